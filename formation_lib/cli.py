@@ -1,0 +1,94 @@
+"""Command line: ``python -m formation_lib figures|simulate``.
+
+A user's mistake (a bad argument, an unknown mode, an unwritable path) is answered with one
+line on standard error and exit status 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+
+from . import scenarios
+from .parameters import MODES, ControllerParams
+
+PROG = "formation-lab"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + message
+        raise SystemExit(_fail(message))
+
+
+def _fail(message: str) -> int:
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog=PROG, description="Cooperative on-line object detection in a multi-robot formation.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    f = sub.add_parser("figures", help="simulate the paper's scenarios and draw Figs. 7-12")
+    f.add_argument("--out", default="figures", help="folder for the figures (default: figures)")
+    f.add_argument("--data", default="data", help="folder for the logs (default: data)")
+    s = sub.add_parser("simulate", help="simulate one scenario and write its log")
+    s.add_argument("--mode", required=True, help=f"detection mode: {', '.join(MODES)}")
+    s.add_argument("--out", required=True, help="log file, FILE.csv (a FILE.json is written beside it)")
+    s.add_argument("--duration", type=float, help="simulated time [s] (default: the paper scenario's)")
+    s.add_argument("--sigma", type=float, help="sigma of eq. (16) [m]")
+    s.add_argument("--kp", type=float, help="K_p of eq. (17) [1/s]")
+    s.add_argument("--seed", type=int, default=0, help="seed recorded with the run")
+    return p
+
+
+def _simulate(args) -> int:
+    from .figures import summary
+    from .logs import write_log
+    from .simulation import simulate
+
+    changes = {"seed": args.seed}
+    if args.duration is not None:
+        changes["duration"] = args.duration
+    if args.sigma is not None or args.kp is not None:
+        base = ControllerParams()
+        changes["controller"] = ControllerParams(
+            sigma=base.sigma if args.sigma is None else args.sigma,
+            k_p=base.k_p if args.kp is None else args.kp,
+        )
+    out = Path(args.out)
+    scenario = scenarios.paper(args.mode, **changes)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = simulate(scenario)
+    for w in caught:
+        print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+    write_log(result.to_dataframe(), scenario, out, summary(result))
+    ss = ", ".join(f"{e * 1000:.2f}" for e in result.steady_state_error())
+    print(f"wrote {out} ({len(result.t)} samples); steady-state error per robot [mm]: {ss}")
+    return 0
+
+
+def _figures(args) -> int:
+    from .figures import make_paper_figures
+
+    written = make_paper_figures(args.out, args.data, progress=lambda line: print(line, flush=True))
+    print(f"wrote {len(written)} files to {args.out}/ and {args.data}/")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Entry point; returns the exit status."""
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    try:
+        return _simulate(args) if args.command == "simulate" else _figures(args)
+    except ValueError as exc:
+        return _fail(str(exc))
+    except OSError as exc:
+        return _fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
+    except KeyboardInterrupt:
+        return _fail("interrupted")

@@ -1,0 +1,145 @@
+"""The paper's figures 7-12 and their logs, from one call (what ``make figures`` runs).
+
+Figures are written as PNG and PDF with no time stamps or software versions in their
+metadata, each atomically, so the same code and library versions give the same bytes.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import matplotlib
+
+from . import scenarios
+from .logs import write_log
+from .parameters import MODES
+from .plotting import plot_errors, plot_trajectory
+from .simulation import SimResult, simulate
+
+#: Paper figure number -> (mode, kind).
+PAPER_FIGURES = {
+    7: ("exact", "trajectory"),
+    8: ("exact", "errors"),
+    9: ("separate", "trajectory"),
+    10: ("separate", "errors"),
+    11: ("cooperative", "trajectory"),
+    12: ("cooperative", "errors"),
+}
+
+_METADATA = {
+    ".png": {"Software": None},
+    ".pdf": {"Creator": None, "Producer": None, "CreationDate": None},
+}
+
+
+def run_paper_scenarios(progress: Callable[[str], None] | None = None) -> dict[str, SimResult]:
+    """Simulate the paper's scenario in every mode."""
+    results = {}
+    for mode in MODES:
+        if progress:
+            progress(f"simulating the {mode} scenario")
+        results[mode] = simulate(scenarios.paper(mode))
+    return results
+
+
+def paper_figure(number: int, result: SimResult):
+    """The counterpart of the paper's figure ``number`` (7-12), drawn from ``result``."""
+    if number not in PAPER_FIGURES:
+        raise ValueError(f"number must be one of {sorted(PAPER_FIGURES)}, got {number!r}")
+    mode, kind = PAPER_FIGURES[number]
+    if result.scenario.mode != mode:
+        raise ValueError(f"figure {number} shows the {mode!r} mode, got a {result.scenario.mode!r} result")
+    if kind == "trajectory":
+        return plot_trajectory(result, ellipses=0 if mode == "exact" else 6)
+    return plot_errors(result)
+
+
+def save_figure(fig, stem, formats=(".png", ".pdf"), dpi: int = 150) -> list[Path]:
+    """Save ``fig`` as ``stem.png`` and ``stem.pdf`` deterministically and atomically."""
+    stem = Path(stem)
+    paths = []
+    for ext in formats:
+        target = stem.with_suffix(ext)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=ext)
+        os.close(fd)
+        try:
+            with matplotlib.rc_context({"svg.hashsalt": "formation-lab", "pdf.compression": 6}):
+                fig.savefig(tmp, dpi=dpi, metadata=_METADATA[ext])
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        paths.append(target)
+    return paths
+
+
+def claims_table(results: dict[str, SimResult]) -> str:
+    """Markdown table of the measured claims: steady-state error per mode and robot, t_c."""
+    n = next(iter(results.values())).scenario.n_robots
+    head = "| mode | figures | " + " | ".join(f"robot {i + 1} [mm]" for i in range(n)) + " | t_c [s] |"
+    rule = "|" + " --- |" * (n + 3)
+    rows = [head, rule]
+    for mode in MODES:
+        if mode not in results:
+            continue
+        r = results[mode]
+        ss = r.steady_state_error() * 1000.0
+        t_c = r.change_time()
+        fig = "–".join(str(f) for f in scenarios.PAPER_FIGURES[mode])
+        tc = "–" if t_c != t_c else f"{t_c:.2f}"
+        rows.append(f"| {mode} | {fig} | " + " | ".join(f"{e:.2f}" for e in ss) + f" | {tc} |")
+    return "\n".join(rows) + "\n"
+
+
+def summary(result: SimResult) -> dict:
+    """JSON-ready headline figures of a run."""
+    t_c = result.change_time()
+    return {
+        "steady_state_error_m": [float(e) for e in result.steady_state_error()],
+        "t_c_s": None if t_c != t_c else t_c,
+    }
+
+
+def make_paper_figures(out_dir, data_dir=None, progress: Callable[[str], None] | None = None) -> list[Path]:
+    """Simulate the three scenarios, write their logs and Figs. 7-12.
+
+    Parameters
+    ----------
+    out_dir : path
+        Folder for ``fig07.png`` ... ``fig12.pdf`` (created if absent).
+    data_dir : path, optional
+        Folder for the logs ``paper_<mode>.csv``/``.json`` and ``claims.md``; no logs if None.
+    progress : callable, optional
+        Called with a line of text before each stage.
+
+    Returns
+    -------
+    list of Path
+        Every file written.
+    """
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results = run_paper_scenarios(progress)
+    written = []
+    if data_dir is not None:
+        data = Path(data_dir)
+        data.mkdir(parents=True, exist_ok=True)
+        for mode, r in results.items():
+            if progress:
+                progress(f"writing the {mode} log")
+            written.append(write_log(r.to_dataframe(), r.scenario, data / f"paper_{mode}.csv", summary(r)))
+        table = data / "claims.md"
+        table.write_text(claims_table(results))
+        written.append(table)
+    for number, (mode, _) in PAPER_FIGURES.items():
+        if progress:
+            progress(f"drawing Fig. {number}")
+        fig = paper_figure(number, results[mode])
+        written += save_figure(fig, out / f"fig{number:02d}")
+        plt.close(fig)
+    return written

@@ -1,0 +1,328 @@
+"""Every parameter of a simulation, as frozen dataclasses with units.
+
+This module is the one place where the values are set. Fields marked *paper* carry the
+values of section V; fields marked *choice* are left open by the paper, and their comment
+gives the value's reason (which figure or claim drove it). The README's table of choices
+is a summary of these comments.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields, replace
+
+import numpy as np
+
+from . import _validate as check
+from .detection import MEMORIES
+from .ellipse import EPS
+from .enclosing import get_method
+from .leader import LeaderProfile
+
+MODES = ("exact", "separate", "cooperative")
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """A follower: a unicycle with a round body."""
+
+    radius: float = 0.065  # [m] R_R, paper section V
+    v_max: float = 0.4  # [m/s] maximum linear velocity, paper section V
+
+    def __post_init__(self):
+        check.positive("radius", self.radius)
+        check.positive("v_max", self.v_max)
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """The infrared range sensors on each follower's rim (Fig. 5)."""
+
+    # [deg] beam directions from the heading. choice: six beams spread evenly over the front,
+    # 30 deg apart from -75 to +75 deg. The paper gives the number of sensors, not their
+    # layout. A follower has its leader ahead of it (at -/+60 deg in the paper's formation),
+    # so no beam looks backwards; from its node the +/-45 and +/-75 deg beams reach the
+    # leader's near flank ahead of and behind its centre, and while the formation turns the
+    # beams sweep along it. An even 60-deg ring (0, +/-60, +/-120, 180) was tried first: its
+    # single beam on the leader leaves the cooperative estimate 9 mm off, near C3's 1 cm.
+    directions_deg: tuple[float, ...] = (-75.0, -45.0, -15.0, 15.0, 45.0, 75.0)
+    max_range: float = 0.30  # [m] D_L max, from the rim, paper section V
+    # The paper's readings are noiseless and free of outliers (section IV); both default to 0.
+    noise_std: float = 0.0  # [m] standard deviation of Gaussian noise on each range
+    outlier_prob: float = 0.0  # [-] chance that a beam reports a uniform range in [0, max_range]
+
+    def __post_init__(self):
+        try:
+            raw = tuple(self.directions_deg)
+        except TypeError:
+            raise ValueError("directions_deg must be a sequence of angles [deg]") from None
+        dirs = tuple(check.finite("directions_deg", d) for d in raw)
+        if len(dirs) == 0:
+            raise ValueError("directions_deg must hold at least one beam direction")
+        object.__setattr__(self, "directions_deg", dirs)
+        check.positive("max_range", self.max_range)
+        check.non_negative("noise_std", self.noise_std)
+        p = check.finite("outlier_prob", self.outlier_prob)
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"outlier_prob must be in [0, 1], got {self.outlier_prob!r}")
+
+    @property
+    def noiseless(self) -> bool:
+        """Whether readings are exact, as in the paper."""
+        return self.noise_std == 0.0 and self.outlier_prob == 0.0
+
+    @property
+    def directions(self) -> np.ndarray:
+        """Beam directions [rad]."""
+        return np.deg2rad(np.asarray(self.directions_deg))
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Gains of the control law, eqs. (16)-(17); both > 0 (paper), values are choices."""
+
+    # [m] width of the speed blend of eq. (16). choice: 0.05 m, a little under the leader's
+    # side, so a robot drives at v_max until it is within a few cm of its node; C1's 5 mm
+    # steady-state error needs the blend narrow, since near the node the closing speed is
+    # (v_max - v_S) d^2 / sigma^2.
+    sigma: float = 0.05
+    # [1/s] heading gain of eq. (17). choice: 5 1/s, a 0.2 s heading time constant: fast
+    # against the leader's turn (0.2 rad/s) and K_p dt = 0.05, far inside the stable 2.
+    k_p: float = 5.0
+
+    def __post_init__(self):
+        check.positive("sigma", self.sigma)
+        check.positive("k_p", self.k_p)
+
+
+@dataclass(frozen=True)
+class Formation:
+    """The virtual structure of eq. (1): node i at distance D_i and angle Phi_i."""
+
+    D: tuple[float, ...] = (0.325, 0.325)  # [m] D_i = 5 R_R, paper section V
+    phi_deg: tuple[float, ...] = (-120.0, 120.0)  # [deg] Phi_1, Phi_2, paper section V
+
+    def __post_init__(self):
+        D = tuple(check.positive("D", d) for d in np.atleast_1d(self.D))
+        phi = tuple(check.finite("phi_deg", p) for p in np.atleast_1d(self.phi_deg))
+        if len(D) != len(phi):
+            raise ValueError(f"D and phi_deg must have one entry per robot, got {len(D)} and {len(phi)}")
+        object.__setattr__(self, "D", D)
+        object.__setattr__(self, "phi_deg", phi)
+
+    @property
+    def n_robots(self) -> int:
+        """N, the number of followers."""
+        return len(self.D)
+
+    @property
+    def phi(self) -> np.ndarray:
+        """Phi_i [rad]."""
+        return np.deg2rad(np.asarray(self.phi_deg))
+
+
+def _paper_profile() -> LeaderProfile:
+    # choice: the paper mentions a curve and no numbers. 10 s straight at 0.1 m/s, a 1 s ramp
+    # into a left turn at 0.2 rad/s, a 1 s ramp out so the whole turn is 90 deg, then straight
+    # to 30 s. The straight start lets the formation settle before the curve (Fig. 8's
+    # overshoot "when the robots were tracking the curve"); 0.1 m/s keeps the outer node at
+    # 0.16 m/s, well under v_max, as eq. (14)'s constraint v_S <= v_i asks.
+    turn = 0.5 * math.pi / 0.2 - 1.0  # [s] time at full turn rate, so the turn totals 90 deg
+    return LeaderProfile(
+        keyframes=(
+            (0.0, 0.1, 0.0),
+            (10.0, 0.1, 0.0),
+            (11.0, 0.1, 0.2),
+            (11.0 + turn, 0.1, 0.2),
+            (12.0 + turn, 0.1, 0.0),
+        )
+    )
+
+
+@dataclass(frozen=True)
+class LeaderParams:
+    """The leader (main target): a square body driven by a commanded profile."""
+
+    side: float = 0.13  # [m] l, paper section V
+    start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m, m, rad] choice: the origin
+    profile: LeaderProfile = field(default_factory=_paper_profile)  # choice: see _paper_profile
+
+    def __post_init__(self):
+        check.positive("side", self.side)
+        pose = tuple(check.finite("start_pose", x) for x in self.start_pose)
+        if len(pose) != 3:
+            raise ValueError("start_pose must be (x [m], y [m], theta [rad])")
+        object.__setattr__(self, "start_pose", pose)
+        if not isinstance(self.profile, LeaderProfile):
+            raise ValueError("profile must be a LeaderProfile")
+
+
+@dataclass(frozen=True)
+class DetectionParams:
+    """How the followers estimate the leader's position (section IV)."""
+
+    memory: str = "sequential"  # paper: data accumulate over time; "current" for comparison
+    eps: float = EPS  # [m] collinearity threshold of section IV-A. choice: 1 nm, rounding only
+    min_points: int = 3  # n_data >= 3 before detection starts, paper section V
+    method: str = "heuristic"  # enclosing method, formation_lib.enclosing; paper: the heuristic
+
+    def __post_init__(self):
+        check.choice("memory", self.memory, MEMORIES)
+        get_method(self.method)
+        check.positive("eps", self.eps)
+        if not isinstance(self.min_points, int) or self.min_points < 3:
+            raise ValueError(f"min_points must be an integer >= 3, got {self.min_points!r}")
+
+
+# choice: the followers start in a line 0.6 m behind the leader's start, spread evenly over
+# 0.9 m across its path in the order of their nodes, heading along the path (for N = 2:
+# (-0.6, -0.45) and (-0.6, +0.45)). Each must close in on its node from behind and outside,
+# sweeping its beams along the leader's flank on the way ("the robots start at the same
+# configuration").
+START_BEHIND = 0.6  # [m]
+START_SPREAD = 0.9  # [m]
+
+
+def default_initial_poses(formation: Formation, leader: LeaderParams) -> tuple:
+    """The documented initial poses for any formation: see ``START_BEHIND``, ``START_SPREAD``."""
+    n = formation.n_robots
+    x0, y0, th0 = leader.start_pose
+    lateral = np.asarray(formation.D) * np.sin(formation.phi)  # node offset across the path
+    order = np.argsort(lateral, kind="stable")
+    across = np.zeros(n)
+    across[order] = np.linspace(-0.5, 0.5, n) * START_SPREAD if n > 1 else 0.0
+    c, s = math.cos(th0), math.sin(th0)
+    return tuple(
+        (x0 - START_BEHIND * c - across[i] * s, y0 - START_BEHIND * s + across[i] * c, th0) for i in range(n)
+    )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One simulation: the formation, the robots, the leader and the detection mode.
+
+    Attributes
+    ----------
+    mode : {"exact", "separate", "cooperative"}
+        Leader position used by the controllers: the true one (Figs. 7-8), each robot's own
+        detection (Figs. 9-10), or detection on the pooled data of all robots (Figs. 11-12).
+    initial_poses : tuple of (x, y, theta) or None
+        World poses of the followers at t = 0 [m, m, rad]; None: the documented
+        :func:`default_initial_poses` (choice).
+    initial_guess : tuple of (x, y) or None
+        Each robot's guess of the leader's position at t = 0 [m], used (carried with the
+        leader's known motion) until it has n_data >= 3 points. None: the leader's true
+        start, since the robots start from a known configuration (choice).
+    seed : int
+        Seed recorded with the run; the paper's model is deterministic, and the studies that
+        add randomness draw it from ``numpy.random.default_rng(seed)``.
+    """
+
+    mode: str = "cooperative"
+    duration: float = 30.0  # [s] choice: long enough for the turn and 10 s of straight after it
+    dt: float = 0.01  # [s] sample time, paper section V
+    robot: RobotParams = field(default_factory=RobotParams)
+    sensors: SensorParams = field(default_factory=SensorParams)
+    controller: ControllerParams = field(default_factory=ControllerParams)
+    formation: Formation = field(default_factory=Formation)
+    leader: LeaderParams = field(default_factory=LeaderParams)
+    detection: DetectionParams = field(default_factory=DetectionParams)
+    initial_poses: tuple[tuple[float, float, float], ...] | None = None
+    initial_guess: tuple[tuple[float, float], ...] | None = None
+    seed: int = 0
+
+    def __post_init__(self):
+        for name, cls in (
+            ("robot", RobotParams),
+            ("sensors", SensorParams),
+            ("controller", ControllerParams),
+            ("formation", Formation),
+            ("leader", LeaderParams),
+            ("detection", DetectionParams),
+        ):
+            if not isinstance(getattr(self, name), cls):
+                raise ValueError(f"{name} must be a {cls.__name__}")
+        check.choice("mode", self.mode, MODES)
+        check.positive("duration", self.duration)
+        check.positive("dt", self.dt)
+        if self.duration < self.dt:
+            raise ValueError(f"duration must be >= dt, got {self.duration!r} < {self.dt!r}")
+        n = self.formation.n_robots
+        if self.initial_poses is None:
+            object.__setattr__(self, "initial_poses", default_initial_poses(self.formation, self.leader))
+        poses = _rows("initial_poses", self.initial_poses, 3, n)
+        object.__setattr__(self, "initial_poses", poses)
+        if self.initial_guess is not None:
+            object.__setattr__(self, "initial_guess", _rows("initial_guess", self.initial_guess, 2, n))
+        if not isinstance(self.seed, int | np.integer) or self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+
+    @property
+    def steps(self) -> int:
+        """Number of samples after t = 0."""
+        return int(round(self.duration / self.dt))
+
+    @property
+    def n_robots(self) -> int:
+        """N, the number of followers."""
+        return self.formation.n_robots
+
+    def replace(self, **changes) -> Scenario:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """All parameters as plain JSON-ready data."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Scenario:
+        """Inverse of :meth:`to_dict`; raises ValueError for unknown or missing fields."""
+        return _from_dict(cls, data, "scenario")
+
+
+_NESTED = {
+    "robot": RobotParams,
+    "sensors": SensorParams,
+    "controller": ControllerParams,
+    "formation": Formation,
+    "leader": LeaderParams,
+    "detection": DetectionParams,
+    "profile": LeaderProfile,
+}
+
+
+def _from_dict(cls, data, where):
+    if not isinstance(data, dict):
+        raise ValueError(f"{where} must be a mapping, got {type(data).__name__}")
+    names = {f.name for f in fields(cls)}
+    unknown = set(data) - names
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {sorted(unknown)}")
+    kwargs = {}
+    for key, value in data.items():
+        if key in _NESTED:
+            value = _from_dict(_NESTED[key], value, f"{where}.{key}")
+        elif isinstance(value, list):
+            value = _tuples(value)
+        kwargs[key] = value
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def _tuples(value):
+    return tuple(_tuples(v) for v in value) if isinstance(value, list | tuple) else value
+
+
+def _rows(name, rows, width, n):
+    try:
+        arr = np.asarray(rows, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {n} rows of {width} numbers") from None
+    if arr.shape != (n, width):
+        raise ValueError(f"{name} must have shape ({n}, {width}) (one row per robot), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    return tuple(tuple(float(x) for x in row) for row in arr)

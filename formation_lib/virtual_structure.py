@@ -1,0 +1,76 @@
+"""The dynamical virtual structure: secondary targets around the main target, eq. (1).
+
+Node ``i`` of the structure, the secondary target ``T_i``, sits at distance ``D_i`` and angle
+``Phi_i`` from the main target (the leader), measured from the leader's heading. Because the
+node is rigidly attached to the leader, its velocity follows from the leader's
+``(v_MT, omega_MT)`` in closed form; the paper only says it is "computed from (1)", and the
+derivation is checked symbolically in ``notebooks/01_setpoint_derivation.ipynb``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def secondary_target(main_target, D, phi):
+    """Position of the secondary target, eq. (1).
+
+    Parameters
+    ----------
+    main_target : array_like, shape (..., 3)
+        ``(x_MT, y_MT, theta_MT)`` of the main target in the frame of interest (in the paper
+        the local frame of robot i) [m, m, rad].
+    D, phi : float or array_like
+        Distance [m] and angle [rad] of the node from the main target.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        ``(x_S, y_S)`` in the same frame.
+    """
+    mt = np.asarray(main_target, dtype=float)
+    ang = mt[..., 2] + phi
+    return np.stack([mt[..., 0] + D * np.cos(ang), mt[..., 1] + D * np.sin(ang)], axis=-1)
+
+
+def secondary_target_velocity(v_mt, omega_mt, D, phi, dv_mt=0.0, domega_mt=0.0):
+    """Speed, heading and turn rate of a secondary target, derived from eq. (1).
+
+    Differentiating eq. (1) with ``d theta_MT/dt = omega_MT`` gives the node's velocity in the
+    main target's frame::
+
+        u = v_MT - D omega_MT sin(Phi),   w = D omega_MT cos(Phi)
+        v_S = sqrt(u^2 + w^2),            beta = atan2(w, u)
+
+    and its heading in any frame is ``theta_MT + beta``. Differentiating once more::
+
+        omega_S = omega_MT + (u dw/dt - w du/dt) / v_S^2.
+
+    Parameters
+    ----------
+    v_mt, omega_mt : float or ndarray
+        Main target's linear [m/s] and angular [rad/s] velocity.
+    D, phi : float or ndarray
+        Node distance [m] and angle [rad].
+    dv_mt, domega_mt : float or ndarray
+        Their time derivatives [m/s^2, rad/s^2]; zero for constant commands.
+
+    Returns
+    -------
+    v_S : ndarray
+        Node speed [m/s] (eq. 3's ``v_S``).
+    beta : ndarray
+        Node heading relative to the main target's heading [rad]; 0 when ``v_S = 0``.
+    omega_S : ndarray
+        Rate of the node's heading [rad/s]; ``omega_MT`` when ``v_S = 0``.
+    """
+    s, c = np.sin(phi), np.cos(phi)
+    u = v_mt - D * omega_mt * s
+    w = D * omega_mt * c
+    du = dv_mt - D * domega_mt * s
+    dw = D * domega_mt * c
+    v_s = np.hypot(u, w)
+    beta = np.arctan2(w, u)
+    moving = v_s > 0.0
+    omega_s = omega_mt + np.where(moving, (u * dw - w * du) / np.where(moving, v_s * v_s, 1.0), 0.0)
+    return v_s, beta, omega_s

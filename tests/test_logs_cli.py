@@ -1,0 +1,101 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from formation_lib import scenarios, simulate
+from formation_lib.cli import main
+from formation_lib.logs import load_log, write_log
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    sc = scenarios.paper("cooperative", duration=2.0, seed=4)
+    return sc, simulate(sc)
+
+
+def test_log_round_trip(tmp_path, short_run):
+    sc, r = short_run
+    path = write_log(r.to_dataframe(), sc, tmp_path / "run.csv")
+    log = load_log(path)
+    pd.testing.assert_frame_equal(log.frame, r.to_dataframe())
+    assert log.scenario == sc
+    assert log.meta["seed"] == 4 and log.meta["library_version"]
+    assert not list(tmp_path.glob(".*tmp"))  # no temporary files left
+
+
+def test_same_scenario_same_bytes(tmp_path, short_run):
+    sc, r = short_run
+    a = write_log(r.to_dataframe(), sc, tmp_path / "a.csv")
+    b = write_log(simulate(sc).to_dataframe(), sc, tmp_path / "b.csv")
+    assert a.read_bytes() == b.read_bytes()
+    assert a.with_suffix(".json").read_bytes() == b.with_suffix(".json").read_bytes()
+
+
+def test_truncated_or_edited_log_is_reported(tmp_path, short_run):
+    sc, r = short_run
+    path = write_log(r.to_dataframe(), sc, tmp_path / "run.csv")
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match=r"run\.csv: .*truncated or edited"):
+        load_log(path)
+    path.write_bytes(data)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    meta["scenario"]["controller"]["sigma"] = -1.0
+    path.with_suffix(".json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="sigma must be > 0"):
+        load_log(path)
+    path.with_suffix(".json").write_text("{")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        load_log(path)
+    with pytest.raises(ValueError, match="cannot read"):
+        load_log(tmp_path / "missing.csv")
+
+
+def test_cli_simulate_writes_a_log(tmp_path, capsys):
+    out = tmp_path / "run.csv"
+    assert main(["simulate", "--mode", "exact", "--out", str(out), "--duration", "1"]) == 0
+    log = load_log(out)
+    assert np.isclose(log.frame["t"].max(), 1.0)
+    assert "steady-state error" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["simulate", "--mode", "psychic", "--out", "x.csv"], "mode must be one of"),
+        (["simulate", "--mode", "exact", "--out", "x.txt"], "must end in .csv"),
+        (["simulate", "--mode", "exact", "--out", "x.csv", "--sigma", "-1"], "sigma must be > 0"),
+        (["simulate", "--mode", "exact", "--out", "x.csv", "--duration", "abc"], "invalid float"),
+        (["simulate", "--mode", "exact", "--out", "/nonexistent/dir/x.csv"], "log folder does not exist"),
+        (["explode"], "invalid choice"),
+    ],
+)
+def test_cli_user_errors_are_one_line(argv, match, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("formation-lab: error: ")
+    assert match in err
+    assert not list(tmp_path.iterdir())  # nothing half written
+
+
+def test_module_entry_point_exit_status(tmp_path):
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "formation_lib",
+            "simulate",
+            "--mode",
+            "nope",
+            "--out",
+            str(tmp_path / "a.csv"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert p.returncode == 2 and "Traceback" not in p.stderr and len(p.stderr.splitlines()) == 1
