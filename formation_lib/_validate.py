@@ -1,28 +1,50 @@
 """Small argument checks shared by the parameter dataclasses and public functions.
 
 Every check raises :class:`ValueError` whose message names the parameter and says what is
-allowed, so that a user's mistake is answered in one readable line.
+allowed, so that a user's mistake is answered in one readable line. A number is a real
+number: ``bool`` (an ``int`` subclass) and strings such as ``"0.5"`` are refused, not
+converted, so that a flag or an unparsed text field cannot pass for a value.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
+from os import PathLike
 
 import numpy as np
 
+_REAL_KINDS = "iuf"  # numpy dtype kinds that hold real numbers (signed, unsigned, float)
+_SMALL = 32  # arrays up to this size are checked element by element
 
-def finite(name: str, value: float) -> float:
+
+def is_real(value) -> bool:
+    """Whether ``value`` is a real number (not a bool, not a string, not a container)."""
+    if isinstance(value, bool | np.bool_):
+        return False
+    if isinstance(value, numbers.Real):
+        return True
+    return isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in _REAL_KINDS
+
+
+def _describe(value) -> str:
+    text = repr(value)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return f"{text} ({type(value).__name__})" if not is_real(value) else text
+
+
+def finite(name: str, value) -> float:
     """Return ``value`` as a float, or raise if it is not a finite real number."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    if not is_real(value):
+        raise ValueError(f"{name} must be a finite number, got {_describe(value)}")
+    x = float(value)
     if not math.isfinite(x):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     return x
 
 
-def positive(name: str, value: float) -> float:
+def positive(name: str, value) -> float:
     """Return ``value`` as a float, or raise unless it is finite and > 0."""
     x = finite(name, value)
     if x <= 0.0:
@@ -30,7 +52,7 @@ def positive(name: str, value: float) -> float:
     return x
 
 
-def non_negative(name: str, value: float) -> float:
+def non_negative(name: str, value) -> float:
     """Return ``value`` as a float, or raise unless it is finite and >= 0."""
     x = finite(name, value)
     if x < 0.0:
@@ -38,24 +60,161 @@ def non_negative(name: str, value: float) -> float:
     return x
 
 
-def choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
+def in_range(name: str, value, low: float, high: float) -> float:
+    """Return ``value`` as a float, or raise unless ``low <= value <= high``."""
+    x = finite(name, value)
+    if not low <= x <= high:
+        raise ValueError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
+    return x
+
+
+def integer(name: str, value, minimum: int | None = None) -> int:
+    """Return ``value`` as an int, or raise unless it is an integer (not a bool) >= ``minimum``."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
+        bound = "" if minimum is None else f" >= {minimum}"
+        raise ValueError(f"{name} must be an integer{bound}, got {_describe(value)}")
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def choice(name: str, value, allowed: tuple[str, ...]) -> str:
     """Return ``value``, or raise unless it is one of ``allowed``."""
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
+    if not isinstance(value, str) or value not in allowed:
+        got = repr(value) if isinstance(value, str) else _describe(value)
+        if is_real(value):  # a number where a name belongs
+            got += f" ({type(value).__name__})"
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {got}")
     return value
+
+
+def flag(name: str, value) -> bool:
+    """Return ``value``, or raise unless it is a bool."""
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be True or False, got {_describe(value)}")
+    return bool(value)
+
+
+def instance(name: str, value, cls: type):
+    """Return ``value``, or raise unless it is an instance of ``cls``."""
+    if not isinstance(value, cls):
+        raise ValueError(f"{name} must be a {cls.__name__}, got {type(value).__name__}")
+    return value
+
+
+def path(name: str, value):
+    """Return ``value``, or raise unless it is a file path (str or os.PathLike)."""
+    if not isinstance(value, str | PathLike) or str(value) == "":
+        raise ValueError(f"{name} must be a file path (str or pathlib.Path), got {_describe(value)}")
+    return value
+
+
+def _non_number(value):
+    """The first entry of a nested list/tuple that is not a real number, or None."""
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, list | tuple):
+            stack.extend(reversed(item))
+        elif isinstance(item, np.ndarray):
+            if item.dtype.kind not in _REAL_KINDS:
+                return item
+        elif not is_real(item):
+            return item
+    return None
+
+
+def real_array(
+    name: str,
+    value,
+    *,
+    shape: tuple | None = None,
+    trailing: tuple = (),
+    allow_nan: bool = False,
+    low: float | None = None,
+    what: str = "",
+) -> np.ndarray:
+    """Return ``value`` as a float array of real, finite numbers, or raise.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    shape : tuple, optional
+        Required shape; ``None`` entries match any length.
+    trailing : tuple
+        Required trailing dimensions, e.g. ``(3,)`` for poses of shape ``(..., 3)``.
+    allow_nan : bool
+        Accept NaN (a documented "missing" value); inf is refused anyway.
+    low : float, optional
+        Smallest allowed value (NaN entries, where allowed, are not compared).
+    what : str
+        How to describe the expected shape in the message, e.g. ``"(n, 2)"``.
+    """
+    if isinstance(value, np.ndarray) and value.dtype.kind in _REAL_KINDS:  # the common case, fast
+        arr = value if value.dtype == np.float64 else value.astype(float)
+    elif type(value) is float or type(value) is np.float64:  # a plain number
+        arr = np.float64(value)
+    else:
+        if isinstance(value, np.ndarray):
+            bad = value
+        elif isinstance(value, list | tuple):
+            bad = _non_number(value)
+        elif is_real(value):
+            bad = None
+        else:
+            bad = value
+        if bad is not None:
+            kind = f"dtype {bad.dtype}" if isinstance(bad, np.ndarray) else _describe(bad)
+            raise ValueError(
+                f"{name} must be an array of numbers{' of shape ' + what if what else ''}, got {kind}"
+            )
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError, OverflowError):  # ragged nesting, or an int beyond float
+            raise ValueError(
+                f"{name} must be a rectangular array of numbers{' of shape ' + what if what else ''}"
+            ) from None
+    expected = what or (str(shape) if shape is not None else f"(..., {', '.join(map(str, trailing))})")
+    if shape is not None and (
+        arr.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, arr.shape))
+    ):
+        raise ValueError(f"{name} must have shape {expected}, got shape {arr.shape}")
+    if trailing and (arr.ndim < len(trailing) or arr.shape[arr.ndim - len(trailing) :] != tuple(trailing)):
+        raise ValueError(f"{name} must have shape {expected}, got shape {arr.shape}")
+    if arr.size <= _SMALL:  # the per-sample calls of a simulation: plain Python is faster here
+        values = arr.ravel().tolist()
+        if not any(map(math.isinf, values)) and (allow_nan or all(map(math.isfinite, values))):
+            if low is not None and any(x < low for x in values):
+                raise ValueError(f"{name} must be >= {low:g}, got {min(x for x in values if x == x)!r}")
+            return arr
+    ok = ~np.isinf(arr) if allow_nan else np.isfinite(arr)
+    if not ok.all():
+        rows = int(np.count_nonzero(~ok.reshape(arr.shape[0], -1).all(axis=1))) if arr.ndim > 1 else None
+        where = f"; {rows} row(s) hold {'inf' if allow_nan else 'NaN or inf'}" if rows else ""
+        raise ValueError(f"{name} must be finite{where}")
+    if low is not None and np.any(arr < low):
+        raise ValueError(f"{name} must be >= {low:g}, got {float(np.nanmin(arr))!r}")
+    return arr
+
+
+def numbers_tuple(name: str, value, min_length: int = 1) -> tuple[float, ...]:
+    """A scalar or a flat sequence of finite numbers as a tuple of floats."""
+    if is_real(value):
+        items = (value,)
+    elif isinstance(value, list | tuple | np.ndarray):
+        items = tuple(np.asarray(value).ravel()) if isinstance(value, np.ndarray) else tuple(value)
+    else:
+        raise ValueError(f"{name} must be a number or a sequence of numbers, got {_describe(value)}")
+    out = tuple(finite(name, x) for x in items)
+    if len(out) < min_length:
+        raise ValueError(f"{name} must hold at least {min_length} number(s), got {len(out)}")
+    return out
 
 
 def points_array(name: str, points, min_points: int = 0) -> np.ndarray:
     """Return ``points`` as a float array of shape (n, 2) with finite entries."""
-    try:
-        p = np.asarray(points, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an array of shape (n, 2) of numbers") from None
-    if p.ndim != 2 or p.shape[1] != 2:
-        raise ValueError(f"{name} must have shape (n, 2), got shape {p.shape}")
-    if not np.all(np.isfinite(p)):
-        bad = int(np.count_nonzero(~np.isfinite(p).all(axis=1)))
-        raise ValueError(f"{name} must be finite; {bad} row(s) hold NaN or inf")
+    p = real_array(name, points, shape=(None, 2), what="(n, 2)")
     if p.shape[0] < min_points:
         raise ValueError(f"{name} needs at least {min_points} points, got {p.shape[0]}")
     return p

@@ -1,7 +1,7 @@
-"""Command line: ``python -m formation_lib figures|simulate``.
+"""Command line: ``python -m formation_lib figures|simulate|show``.
 
-A user's mistake (a bad argument, an unknown mode, an unwritable path) is answered with one
-line on standard error and exit status 2; no traceback.
+A user's mistake (a bad argument, an unknown mode, an unwritable path, an unreadable or
+damaged log) is answered with one line on standard error and exit status 2; no traceback.
 """
 
 from __future__ import annotations
@@ -40,7 +40,23 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--sigma", type=float, help="sigma of eq. (16) [m]")
     s.add_argument("--kp", type=float, help="K_p of eq. (17) [1/s]")
     s.add_argument("--seed", type=int, default=0, help="seed recorded with the run")
+    w = sub.add_parser("show", help="check a log and print what it holds")
+    w.add_argument("log", help="log file, FILE.csv (with its FILE.json beside it)")
     return p
+
+
+def _show(args) -> int:
+    from .logs import load_log
+
+    log = load_log(args.log)
+    sc, meta = log.scenario, log.meta
+    print(
+        f"{args.log}: {sc.mode} mode, {sc.duration:g} s at dt = {sc.dt:g} s, {sc.n_robots} robots, "
+        f"seed {sc.seed}, {meta['rows']} rows, library {meta['library_version']}"
+    )
+    for key, value in sorted(meta["summary"].items()):
+        print(f"  {key}: {value}")
+    return 0
 
 
 def _simulate(args) -> int:
@@ -85,7 +101,7 @@ def main(argv=None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0)
     try:
-        return _simulate(args) if args.command == "simulate" else _figures(args)
+        return {"simulate": _simulate, "figures": _figures, "show": _show}[args.command](args)
     except ValueError as exc:
         return _fail(str(exc))
     except OSError as exc:

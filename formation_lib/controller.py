@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _validate as check
 from .kinematics import wrap_angle
 
 #: [m] below this distance the bearing gamma to the target is undefined; the set-point then
@@ -22,7 +23,20 @@ def linear_velocity(d_s, v_s, v_max, sigma):
 
     ``v = v_max - (v_max - v_S) exp(-d_S^2 / sigma^2)``: full speed far from the target,
     blending to the target's own speed as ``d_S -> 0``.
+
+    Parameters
+    ----------
+    d_s : float or ndarray
+        Distance to the target [m], >= 0.
+    v_s : float or ndarray
+        Target speed [m/s], >= 0.
+    v_max, sigma : float
+        Maximum speed [m/s] and blend width [m], both > 0 (section III-B).
     """
+    d_s = check.real_array("d_s", d_s, low=0.0)
+    v_s = check.real_array("v_s", v_s, low=0.0)
+    v_max = check.positive("v_max", v_max)
+    sigma = check.positive("sigma", sigma)
     return v_max - (v_max - v_s) * np.exp(-(d_s * d_s) / (sigma * sigma))
 
 
@@ -58,11 +72,12 @@ def setpoint_angle(target_xy, v_s, theta_s, v):
     When ``d_S < D_S_MIN`` the bearing is undefined and ``theta_sp = theta_S``, the limit of
     eq. (14) as the robot reaches its target.
     """
-    xy = np.asarray(target_xy, dtype=float)
+    xy = check.real_array("target_xy", target_xy, trailing=(2,), what="(..., 2)")
+    v_s = check.real_array("v_s", v_s, low=0.0)
+    theta_s = check.real_array("theta_s", theta_s)
+    v = check.real_array("v", v, low=0.0)
     d = np.hypot(xy[..., 0], xy[..., 1])
     gamma = np.arctan2(xy[..., 1], xy[..., 0])
-    v = np.asarray(v, dtype=float)
-    v_s = np.asarray(v_s, dtype=float)
     ratio = np.where(v_s > 0.0, v_s / np.where(v > 0.0, v, 1.0), 0.0)
     ratio = np.where((v_s > 0.0) & (v <= 0.0), np.inf, ratio)
     arg = ratio * np.sin(theta_s - gamma)
@@ -89,8 +104,13 @@ def angular_velocity(theta_sp, theta_sp_prev, omega_prev, dt, k_p):
     omega_prev : ndarray
         The robot's angular velocity over the last sample [rad/s].
     dt, k_p : float
-        Sample time [s] and proportional gain [1/s].
+        Sample time [s] and proportional gain [1/s], both > 0.
     """
+    theta_sp = check.real_array("theta_sp", theta_sp)
+    theta_sp_prev = check.real_array("theta_sp_prev", theta_sp_prev, allow_nan=True)
+    omega_prev = check.real_array("omega_prev", omega_prev)
+    dt = check.positive("dt", dt)
+    k_p = check.positive("k_p", k_p)
     first = np.isnan(theta_sp_prev)
     delta = wrap_angle(np.where(first, 0.0, theta_sp - theta_sp_prev) + omega_prev * dt)
     omega_s = np.where(first, 0.0, delta / dt)

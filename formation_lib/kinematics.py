@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _validate as check
+
 _SMALL_TURN = 1e-6  # [rad] below this turn per step the arc formula uses its series
 
 
@@ -79,7 +81,9 @@ def unicycle_step(pose, v, omega, dt):
     ndarray, shape (..., 3)
         The pose after the step, heading wrapped to [-pi, pi).
     """
-    pose = np.asarray(pose, dtype=float)
+    pose = check.real_array("pose", pose, trailing=(3,), what="(..., 3) = (x, y, theta)")
+    v, omega = check.real_array("v", v), check.real_array("omega", omega)
+    dt = check.positive("dt", dt)
     dx, dy, dth = arc_displacement(pose[..., 2], v, omega, dt)
     out = np.empty(np.broadcast_shapes(pose.shape, np.shape(dx) + (3,)))
     out[..., 0] = pose[..., 0] + dx
@@ -100,14 +104,16 @@ def to_local(points, pose) -> np.ndarray:
     The LRF has its origin at the robot and its x axis along the heading; it is the frame
     in which the paper writes the controller (theta_i = 0, Fig. 4).
     """
-    p = np.asarray(points, dtype=float) - np.asarray(pose[:2], dtype=float)
+    pose = check.real_array("pose", pose, shape=(3,), what="(3,) = (x, y, theta)")
+    p = check.real_array("points", points, trailing=(2,), what="(..., 2)") - pose[:2]
     c, s = np.cos(pose[2]), np.sin(pose[2])
     return np.stack([c * p[..., 0] + s * p[..., 1], -s * p[..., 0] + c * p[..., 1]], axis=-1)
 
 
 def to_world(points, pose) -> np.ndarray:
     """Inverse of :func:`to_local`: points given in the LRF of ``pose`` to the world frame."""
-    p = np.asarray(points, dtype=float)
+    pose = check.real_array("pose", pose, shape=(3,), what="(3,) = (x, y, theta)")
+    p = check.real_array("points", points, trailing=(2,), what="(..., 2)")
     c, s = np.cos(pose[2]), np.sin(pose[2])
     x = c * p[..., 0] - s * p[..., 1] + pose[0]
     y = s * p[..., 0] + c * p[..., 1] + pose[1]

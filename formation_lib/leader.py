@@ -31,9 +31,13 @@ class LeaderProfile:
     keyframes: tuple[tuple[float, float, float], ...]
 
     def __post_init__(self):
-        kf = tuple(tuple(check.finite("keyframes", x) for x in row) for row in self.keyframes)
-        if len(kf) < 1 or any(len(row) != 3 for row in kf):
-            raise ValueError("keyframes must be a non-empty sequence of (t [s], v [m/s], omega [rad/s])")
+        usage = "keyframes must be a non-empty sequence of (t [s], v [m/s], omega [rad/s])"
+        rows = self.keyframes
+        if not isinstance(rows, list | tuple | np.ndarray) or len(rows) < 1:
+            raise ValueError(f"{usage}, got {rows!r}")
+        if any(not isinstance(row, list | tuple | np.ndarray) or len(row) != 3 for row in rows):
+            raise ValueError(f"{usage}, got {rows!r}")
+        kf = tuple(tuple(check.finite("keyframes", x) for x in row) for row in rows)
         times = [row[0] for row in kf]
         if times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:])):
             raise ValueError(f"keyframes times must start at 0 and increase strictly, got {times}")
@@ -43,13 +47,14 @@ class LeaderProfile:
 
     def commands(self, t):
         """Commanded ``(v, omega)`` at time(s) ``t`` [s]."""
+        t = check.real_array("t", t)
         kf = np.asarray(self.keyframes)
         return np.interp(t, kf[:, 0], kf[:, 1]), np.interp(t, kf[:, 0], kf[:, 2])
 
     def rates(self, t):
         """Time derivatives ``(dv/dt, domega/dt)`` at ``t`` (right-hand slope of the profile)."""
         kf = np.asarray(self.keyframes)
-        t = np.atleast_1d(np.asarray(t, dtype=float))
+        t = np.atleast_1d(check.real_array("t", t))
         if len(kf) == 1:
             z = np.zeros_like(t)
             return z, z
@@ -86,8 +91,22 @@ class LeaderTrajectory:
 
 
 def leader_trajectory(profile: LeaderProfile, start_pose, dt: float, steps: int) -> LeaderTrajectory:
-    """Integrate the leader's commands over ``steps`` samples of ``dt`` (eq. 2, exact arc)."""
+    """Integrate the leader's commands over ``steps`` samples of ``dt`` (eq. 2, exact arc).
+
+    Parameters
+    ----------
+    profile : LeaderProfile
+    start_pose : array_like, shape (3,)
+        ``(x, y, theta)`` at t = 0 [m, m, rad].
+    dt : float
+        Sample time [s], > 0.
+    steps : int
+        Number of samples after t = 0, >= 0.
+    """
+    check.instance("profile", profile, LeaderProfile)
+    start_pose = check.real_array("start_pose", start_pose, shape=(3,), what="(3,) = (x, y, theta)")
     dt = check.positive("dt", dt)
+    steps = check.integer("steps", steps, minimum=0)
     t = np.arange(steps + 1) * dt
     v, omega = profile.commands(t)
     dv, domega = profile.rates(t)
@@ -101,7 +120,8 @@ def leader_trajectory(profile: LeaderProfile, start_pose, dt: float, steps: int)
 
 def square_corners(pose, side: float) -> np.ndarray:
     """World corners, shape (4, 2), of the leader's square body of side ``side`` [m] at ``pose``."""
-    h = 0.5 * side
+    pose = check.real_array("pose", pose, shape=(3,), what="(3,) = (x, y, theta)")
+    h = 0.5 * check.positive("side", side)
     local = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
     c, s = np.cos(pose[2]), np.sin(pose[2])
     rot = np.array([[c, -s], [s, c]])

@@ -21,6 +21,10 @@ from .leader import LeaderProfile
 
 MODES = ("exact", "separate", "cooperative")
 
+#: Most samples a scenario may ask for: 10^6 samples of N robots fill about 20 N arrays of
+#: 8 MB each (a 10^4 s run at the paper's dt); beyond that a typo, not a study, is likely.
+MAX_STEPS = 1_000_000
+
 
 @dataclass(frozen=True)
 class RobotParams:
@@ -52,19 +56,11 @@ class SensorParams:
     outlier_prob: float = 0.0  # [-] chance that a beam reports a uniform range in [0, max_range]
 
     def __post_init__(self):
-        try:
-            raw = tuple(self.directions_deg)
-        except TypeError:
-            raise ValueError("directions_deg must be a sequence of angles [deg]") from None
-        dirs = tuple(check.finite("directions_deg", d) for d in raw)
-        if len(dirs) == 0:
-            raise ValueError("directions_deg must hold at least one beam direction")
+        dirs = check.numbers_tuple("directions_deg", self.directions_deg, min_length=1)
         object.__setattr__(self, "directions_deg", dirs)
         check.positive("max_range", self.max_range)
         check.non_negative("noise_std", self.noise_std)
-        p = check.finite("outlier_prob", self.outlier_prob)
-        if not 0.0 <= p <= 1.0:
-            raise ValueError(f"outlier_prob must be in [0, 1], got {self.outlier_prob!r}")
+        check.in_range("outlier_prob", self.outlier_prob, 0.0, 1.0)
 
     @property
     def noiseless(self) -> bool:
@@ -103,8 +99,8 @@ class Formation:
     phi_deg: tuple[float, ...] = (-120.0, 120.0)  # [deg] Phi_1, Phi_2, paper section V
 
     def __post_init__(self):
-        D = tuple(check.positive("D", d) for d in np.atleast_1d(self.D))
-        phi = tuple(check.finite("phi_deg", p) for p in np.atleast_1d(self.phi_deg))
+        D = tuple(check.positive("D", d) for d in check.numbers_tuple("D", self.D))
+        phi = check.numbers_tuple("phi_deg", self.phi_deg)
         if len(D) != len(phi):
             raise ValueError(f"D and phi_deg must have one entry per robot, got {len(D)} and {len(phi)}")
         object.__setattr__(self, "D", D)
@@ -149,12 +145,11 @@ class LeaderParams:
 
     def __post_init__(self):
         check.positive("side", self.side)
-        pose = tuple(check.finite("start_pose", x) for x in self.start_pose)
-        if len(pose) != 3:
-            raise ValueError("start_pose must be (x [m], y [m], theta [rad])")
-        object.__setattr__(self, "start_pose", pose)
-        if not isinstance(self.profile, LeaderProfile):
-            raise ValueError("profile must be a LeaderProfile")
+        pose = check.real_array(
+            "start_pose", self.start_pose, shape=(3,), what="(3,) = (x [m], y [m], theta [rad])"
+        )
+        object.__setattr__(self, "start_pose", tuple(float(x) for x in pose))
+        check.instance("profile", self.profile, LeaderProfile)
 
 
 @dataclass(frozen=True)
@@ -168,10 +163,13 @@ class DetectionParams:
 
     def __post_init__(self):
         check.choice("memory", self.memory, MEMORIES)
+        if not isinstance(self.method, str):
+            raise ValueError(
+                f"method must be the name of an enclosing method, got {type(self.method).__name__}"
+            )
         get_method(self.method)
         check.positive("eps", self.eps)
-        if not isinstance(self.min_points, int) or self.min_points < 3:
-            raise ValueError(f"min_points must be an integer >= 3, got {self.min_points!r}")
+        object.__setattr__(self, "min_points", check.integer("min_points", self.min_points, minimum=3))
 
 
 # choice: the followers start in a line 0.6 m behind the leader's start, spread evenly over
@@ -240,13 +238,19 @@ class Scenario:
             ("leader", LeaderParams),
             ("detection", DetectionParams),
         ):
-            if not isinstance(getattr(self, name), cls):
-                raise ValueError(f"{name} must be a {cls.__name__}")
+            check.instance(name, getattr(self, name), cls)
         check.choice("mode", self.mode, MODES)
-        check.positive("duration", self.duration)
-        check.positive("dt", self.dt)
-        if self.duration < self.dt:
+        duration = check.positive("duration", self.duration)
+        dt = check.positive("dt", self.dt)
+        samples = duration / dt
+        if samples < 1.0 - 1e-9:
             raise ValueError(f"duration must be >= dt, got {self.duration!r} < {self.dt!r}")
+        if abs(samples - round(samples)) > 1e-6 * max(1.0, samples):
+            raise ValueError(
+                f"duration must be a whole number of samples dt = {self.dt!r} s, got {self.duration!r} s"
+            )
+        if samples > MAX_STEPS:
+            raise ValueError(f"duration / dt must be at most {MAX_STEPS:,} samples, got {samples:,.0f}")
         n = self.formation.n_robots
         if self.initial_poses is None:
             object.__setattr__(self, "initial_poses", default_initial_poses(self.formation, self.leader))
@@ -254,8 +258,7 @@ class Scenario:
         object.__setattr__(self, "initial_poses", poses)
         if self.initial_guess is not None:
             object.__setattr__(self, "initial_guess", _rows("initial_guess", self.initial_guess, 2, n))
-        if not isinstance(self.seed, int | np.integer) or self.seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        object.__setattr__(self, "seed", check.integer("seed", self.seed, minimum=0))
 
     @property
     def steps(self) -> int:
@@ -269,6 +272,9 @@ class Scenario:
 
     def replace(self, **changes) -> Scenario:
         """A copy with some fields changed (validated again)."""
+        unknown = sorted(set(changes) - {f.name for f in fields(self)})
+        if unknown:
+            raise ValueError(f"unknown scenario field(s) {unknown}")
         return replace(self, **changes)
 
     def to_dict(self) -> dict:
@@ -317,12 +323,5 @@ def _tuples(value):
 
 
 def _rows(name, rows, width, n):
-    try:
-        arr = np.asarray(rows, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {n} rows of {width} numbers") from None
-    if arr.shape != (n, width):
-        raise ValueError(f"{name} must have shape ({n}, {width}) (one row per robot), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite")
+    arr = check.real_array(name, rows, shape=(n, width), what=f"({n}, {width}), one row per robot")
     return tuple(tuple(float(x) for x in row) for row in arr)

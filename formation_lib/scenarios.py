@@ -6,6 +6,8 @@ The values themselves, and the reasons for those the paper leaves open, live in
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 from . import _validate as check
 from .parameters import MODES, Scenario
 
@@ -26,4 +28,8 @@ def paper(mode: str = "cooperative", **changes) -> Scenario:
         Any :class:`~formation_lib.parameters.Scenario` field, e.g. ``duration=5.0``.
     """
     check.choice("mode", mode, MODES)
+    allowed = {f.name for f in fields(Scenario)} - {"mode"}
+    unknown = sorted(set(changes) - allowed)
+    if unknown:
+        raise ValueError(f"unknown scenario field(s) {unknown}; allowed: {', '.join(sorted(allowed))}")
     return Scenario(mode=mode, **changes)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _validate as check
+
 
 def secondary_target(main_target, D, phi):
     """Position of the secondary target, eq. (1).
@@ -21,14 +23,18 @@ def secondary_target(main_target, D, phi):
         ``(x_MT, y_MT, theta_MT)`` of the main target in the frame of interest (in the paper
         the local frame of robot i) [m, m, rad].
     D, phi : float or array_like
-        Distance [m] and angle [rad] of the node from the main target.
+        Distance [m], > 0, and angle [rad] of the node from the main target.
 
     Returns
     -------
     ndarray, shape (..., 2)
         ``(x_S, y_S)`` in the same frame.
     """
-    mt = np.asarray(main_target, dtype=float)
+    mt = check.real_array("main_target", main_target, trailing=(3,), what="(..., 3) = (x, y, theta)")
+    D = check.real_array("D", D)
+    if np.any(D <= 0.0):
+        raise ValueError(f"D must be > 0, got {float(D.min())!r}")
+    phi = check.real_array("phi", phi)
     ang = mt[..., 2] + phi
     return np.stack([mt[..., 0] + D * np.cos(ang), mt[..., 1] + D * np.sin(ang)], axis=-1)
 
@@ -51,7 +57,7 @@ def secondary_target_velocity(v_mt, omega_mt, D, phi, dv_mt=0.0, domega_mt=0.0):
     v_mt, omega_mt : float or ndarray
         Main target's linear [m/s] and angular [rad/s] velocity.
     D, phi : float or ndarray
-        Node distance [m] and angle [rad].
+        Node distance [m], > 0, and angle [rad].
     dv_mt, domega_mt : float or ndarray
         Their time derivatives [m/s^2, rad/s^2]; zero for constant commands.
 
@@ -64,6 +70,14 @@ def secondary_target_velocity(v_mt, omega_mt, D, phi, dv_mt=0.0, domega_mt=0.0):
     omega_S : ndarray
         Rate of the node's heading [rad/s]; ``omega_MT`` when ``v_S = 0``.
     """
+    v_mt = check.real_array("v_mt", v_mt)
+    omega_mt = check.real_array("omega_mt", omega_mt)
+    D = check.real_array("D", D)
+    if np.any(D <= 0.0):
+        raise ValueError(f"D must be > 0, got {float(D.min())!r}")
+    phi = check.real_array("phi", phi)
+    dv_mt = check.real_array("dv_mt", dv_mt)
+    domega_mt = check.real_array("domega_mt", domega_mt)
     s, c = np.sin(phi), np.cos(phi)
     u = v_mt - D * omega_mt * s
     w = D * omega_mt * c

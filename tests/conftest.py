@@ -1,9 +1,25 @@
-"""Shared fixtures: the paper's three runs are simulated once per test session."""
+"""Shared fixtures: the paper's three runs are simulated once per test session.
+
+Hypothesis profiles: ``ci`` (loaded when the environment has ``CI=true``) is derandomised,
+so every CI run tries the same examples, with a fixed number of them; ``dev`` (otherwise)
+draws fresh examples each run and keeps failures in ``.hypothesis/`` to replay them.
+``HYPOTHESIS_PROFILE=ci`` selects a profile by hand. Tests that run simulations per example
+set their own, smaller ``max_examples``.
+"""
+
+import os
 
 import matplotlib
 import pytest
+from hypothesis import settings
 
 matplotlib.use("Agg")
+
+settings.register_profile("ci", derandomize=True, max_examples=400, deadline=None, database=None)
+settings.register_profile("dev", max_examples=200, deadline=None)
+settings.load_profile(
+    os.environ.get("HYPOTHESIS_PROFILE") or ("ci" if os.environ.get("CI") == "true" else "dev")
+)
 
 from formation_lib import scenarios, simulate  # noqa: E402
 from formation_lib.parameters import MODES  # noqa: E402

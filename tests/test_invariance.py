@@ -1,0 +1,129 @@
+"""Frame invariance, the paper's central point (sections II-A and III).
+
+Each robot computes its commands in its own local frame from local quantities, and the
+detector is equivariant under rigid motions, so rotating and translating the whole world
+(the leader's start, the robots' initial poses, their initial guesses) must leave the
+distance and orientation errors unchanged, in every detection mode. The runs are 4 s long,
+on the paper's straight start and on a leader that begins to turn after 2 s.
+
+The bound is 1e-9 (m and rad) for any rotation, with translations up to 1 km when the
+controllers get the exact leader position and up to 2 m (the size of the experiment) when
+they detect it. The detecting loop amplifies rounding: an extra range point that lengthens
+the farthest pair moves the estimate, the set-point jumps by that over d_S, the feed-forward
+of eq. (19) turns the robot by the whole jump in one sample, and the next hit, 0.3 m away,
+lands range x angle off, a gain of about range / (2 d_S) ~ 7 per new extreme point. World
+coordinates carry rounding of 1e-16 of their size, so the differences grow with the
+translation: measured up to 3e-11 for 1 m, 3e-10 for 10 m, 2e-9 for 100 m, the same as
+moving a robot's start by 1e-13 m does in the original frame: rounding amplified, not a
+dependence on the frame (a frame-dependent rule, such as the lexicographic tie-break the
+detector once had, gives differences of 0.6 m here).
+
+Hypothesis draws 10 rigid motions per case (no shrinking: each example costs two runs).
+"""
+
+import inspect
+import math
+
+import numpy as np
+import pytest
+from hypothesis import Phase, example, given, settings
+from hypothesis import strategies as st
+
+from formation_lib import LeaderParams, LeaderProfile, scenarios, simulate
+
+TOL = 1e-9  # [m] and [rad]
+DURATION = 4.0  # [s]
+
+#: The leader drives straight for 2 s, then ramps into a 0.2 rad/s left turn over 1 s.
+TURNING = LeaderProfile(((0.0, 0.1, 0.0), (2.0, 0.1, 0.0), (3.0, 0.1, 0.2)))
+PROFILES = {"straight": None, "turning": TURNING}
+
+#: The reference engine is named when simulate() offers a choice of engines, so that both the
+#: default engine and the reference are held to the same bound.
+ENGINES = ["default"] + (["reference"] if "engine" in inspect.signature(simulate).parameters else [])
+
+
+def base_scenario(mode, profile):
+    # the documented initial guess, the leader's true start, given explicitly so that it moves
+    changes = {"duration": DURATION, "initial_guess": ((0.0, 0.0), (0.0, 0.0))}
+    if PROFILES[profile] is not None:
+        changes["leader"] = LeaderParams(profile=PROFILES[profile])
+    return scenarios.paper(mode, **changes)
+
+
+def moved(scenario, angle, tx, ty):
+    """The same scenario in a world rotated by ``angle`` and translated by (tx, ty)."""
+    c, s = math.cos(angle), math.sin(angle)
+
+    def point(x, y):
+        return (c * x - s * y + tx, s * x + c * y + ty)
+
+    lx, ly, lth = scenario.leader.start_pose
+    leader = LeaderParams(
+        side=scenario.leader.side, start_pose=(*point(lx, ly), lth + angle), profile=scenario.leader.profile
+    )
+    poses = tuple((*point(x, y), th + angle) for x, y, th in scenario.initial_poses)
+    guesses = tuple(point(x, y) for x, y in scenario.initial_guess)
+    return scenario.replace(leader=leader, initial_poses=poses, initial_guess=guesses)
+
+
+def run(scenario, engine):
+    return simulate(scenario) if engine == "default" else simulate(scenario, engine=engine)
+
+
+_base_runs = {}
+
+
+def base_run(mode, profile, engine):
+    key = (mode, profile, engine)
+    if key not in _base_runs:
+        _base_runs[key] = run(base_scenario(mode, profile), engine)
+    return _base_runs[key]
+
+
+def angle_difference(a, b):
+    return np.abs((a - b + np.pi) % (2 * np.pi) - np.pi)
+
+
+def check_invariance(mode, profile, engine, angle, tx, ty):
+    ref = base_run(mode, profile, engine)
+    other = run(moved(ref.scenario, angle, tx, ty), engine)
+    assert np.abs(other.d_S - ref.d_S).max() <= TOL
+    assert angle_difference(other.e_theta, ref.e_theta).max() <= TOL
+    # the world quantities moved with the world
+    c, s = math.cos(angle), math.sin(angle)
+    x, y = ref.pose[..., 0], ref.pose[..., 1]
+    assert np.allclose(other.pose[..., 0], c * x - s * y + tx, rtol=0, atol=1e-8)
+    assert np.allclose(other.pose[..., 1], s * x + c * y + ty, rtol=0, atol=1e-8)
+
+
+expensive = settings(max_examples=10, phases=(Phase.explicit, Phase.reuse, Phase.generate))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("profile", PROFILES)
+@expensive
+@given(angle=st.floats(-math.pi, math.pi), tx=st.floats(-1e3, 1e3), ty=st.floats(-1e3, 1e3))
+@example(angle=math.pi, tx=0.0, ty=0.0)
+def test_exact_mode_is_invariant_under_any_rigid_motion(profile, engine, angle, tx, ty):
+    check_invariance("exact", profile, engine, angle, tx, ty)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("profile", PROFILES)
+@pytest.mark.parametrize("mode", ["separate", "cooperative"])
+@expensive
+@given(angle=st.floats(-math.pi, math.pi), tx=st.floats(-2.0, 2.0), ty=st.floats(-2.0, 2.0))
+@example(angle=math.pi / 2, tx=1.0, ty=-1.0)
+def test_detection_modes_are_invariant_under_rigid_motions(mode, profile, engine, angle, tx, ty):
+    check_invariance(mode, profile, engine, angle, tx, ty)
+
+
+def test_the_runs_reach_the_cases_that_matter():
+    """The 4 s runs detect the leader from range data and, on the turning leader, turn."""
+    for mode in ("separate", "cooperative"):
+        r = base_run(mode, "turning", "default")
+        assert r.n_points[-1].min() >= 10  # range points gathered by every robot
+        assert np.isfinite(r.ellipse[-1, :, 0]).all()
+    r = base_run("exact", "turning", "default")
+    assert abs(r.leader[-1, 2]) > 0.1  # [rad] the leader has begun its turn

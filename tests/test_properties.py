@@ -1,0 +1,191 @@
+"""Properties of the heuristic ellipse (section IV-A) for arbitrary point sets, with Hypothesis.
+
+The strategies draw small sets of every awkward kind: spread out, near-collinear and exactly
+collinear, with duplicated points, in tight clusters, mirror-symmetric, all coincident; at
+scales from micrometres to kilometres and far from the origin. The number of examples is set
+by the Hypothesis profile (tests/conftest.py): 400 per property in CI.
+"""
+
+import numpy as np
+from hypothesis import assume, given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from formation_lib import heuristic_ellipse
+from formation_lib.detection import convex_hull, hull_ellipse
+from formation_lib.ellipse import TIE_RTOL, _chirality, farthest_pair
+
+KINDS = ("spread", "near-collinear", "collinear", "duplicated", "clustered", "mirror", "coincident")
+
+
+# Coordinates in [-1, 1], zero or of magnitude >= 1e-30: smaller ones underflow when squared
+# (in a distance or the hull's orientation test), far below any length a robot measures.
+coordinates = st.floats(-1.0, 1.0).map(lambda x: 0.0 if abs(x) < 1e-30 else x)
+
+
+@st.composite
+def unit_sets(draw, kinds=KINDS, min_size=3, max_size=40):
+    """A point set of size about 1 around the origin, of one of the awkward kinds."""
+    n = draw(st.integers(min_size, max_size))
+    p = draw(arrays(np.float64, (n, 2), elements=coordinates))
+    kind = draw(st.sampled_from(kinds))
+    if kind in ("near-collinear", "collinear"):
+        theta = draw(st.floats(-np.pi, np.pi))
+        width = 0.0 if kind == "collinear" else draw(st.sampled_from([1e-12, 1e-9, 1e-6, 1e-3]))
+        u, v = p[:, 0], p[:, 1] * width
+        p = np.column_stack([u * np.cos(theta) - v * np.sin(theta), u * np.sin(theta) + v * np.cos(theta)])
+    elif kind == "duplicated":
+        p = p[draw(st.lists(st.integers(0, n - 1), min_size=n, max_size=n))]
+    elif kind == "clustered":
+        k = draw(st.integers(1, 3))
+        centres = draw(arrays(np.float64, (k, 2), elements=coordinates))
+        spread = draw(st.sampled_from([1e-9, 1e-6, 1e-3]))
+        p = centres[np.arange(n) % k] + spread * p
+    elif kind == "mirror":  # the set and its reflection about a line through the origin
+        theta = draw(st.floats(-np.pi, np.pi))
+        c, s = np.cos(2 * theta), np.sin(2 * theta)
+        p = np.vstack([p, p @ np.array([[c, s], [s, -c]])])
+    elif kind == "coincident":
+        p = np.repeat(p[:1], n, axis=0)
+    return p
+
+
+@st.composite
+def placed_sets(draw, kinds=KINDS):
+    """A unit set scaled by 1e-6 .. 1e3 and moved up to 1e6 m from the origin."""
+    p = draw(unit_sets(kinds))
+    scale = 10.0 ** draw(st.integers(-6, 3))
+    offset = np.array(draw(st.tuples(st.floats(-1e6, 1e6), st.floats(-1e6, 1e6))))
+    return p * scale + draw(st.sampled_from([0.0, 1.0])) * offset
+
+
+rigid_motions = st.tuples(
+    st.floats(-np.pi, np.pi), st.floats(-1e3, 1e3), st.floats(-1e3, 1e3)
+)  # (angle [rad], tx [m], ty [m])
+
+
+def move(points, motion):
+    angle, tx, ty = motion
+    c, s = np.cos(angle), np.sin(angle)
+    return points @ np.array([[c, s], [-s, c]]) + [tx, ty]
+
+
+def pair_gap(points):
+    """Relative gap between the largest distance and the next one of a different pair of points."""
+    u = np.unique(points, axis=0)
+    d = np.hypot(*(u[:, None] - u[None]).transpose(2, 0, 1))[np.triu_indices(len(u), 1)]
+    d = np.sort(d)[::-1]
+    return 1.0 if len(d) < 2 else (d[0] - d[1]) / d[0]
+
+
+def axes_coordinates(points):
+    """(|x'|, |y'|) of every point in the frame of eq. (21) of the farthest pair, and a_1."""
+    i, j = farthest_pair(points)
+    if i == j:
+        return np.zeros(len(points)), np.zeros(len(points)), 0.0
+    e = points[j] - points[i]
+    a1 = np.hypot(*e) / 2
+    e = e / (2 * a1)
+    rel = points - 0.5 * (points[i] + points[j])
+    return np.abs(e[0] * rel[:, 0] + e[1] * rel[:, 1]), np.abs(-e[1] * rel[:, 0] + e[0] * rel[:, 1]), a1
+
+
+def well_posed(points, reach):
+    """Whether the ellipse of ``points`` is a well-conditioned function of them.
+
+    The set's extent is resolved by its coordinates (moved up to ``reach`` from the origin);
+    no point is near the threshold eps = 1e-9 of |y'| (collinear points are exactly so); and
+    no off-axis point is next to an end of the farthest pair, where b_i of eq. (20) grows as
+    1 / sqrt(a_1 - |x'|) and a rounding of the coordinates changes it at will.
+    """
+    extent = np.ptp(points, axis=0).max()
+    x, y, a1 = axes_coordinates(points)
+    resolved = extent == 0.0 or extent > 1e-6 * (np.abs(points).max() + reach)
+    off = y > 1e-8
+    return bool(resolved and np.all(off | (y < 1e-10)) and np.all(a1 - x[off] > 1e-3 * a1))
+
+
+def same_axis(angle_a, angle_b):
+    """How far apart two axis directions are, as lines (modulo pi) [rad]."""
+    return abs((angle_a - angle_b + np.pi / 2) % np.pi - np.pi / 2)
+
+
+@given(placed_sets(), st.sampled_from([1e-12, 1e-9, 1e-6, 1e-3]))
+def test_encloses_every_point(points, eps):
+    """Sec. IV-A: "the ellipse will enclose all points without regard of the object shape"."""
+    e = heuristic_ellipse(points, eps)
+    assert e.contains(points, tol=eps).all(), e.distance_outside(points).max()
+    # and it is no larger than the heuristic allows: a_1 = d_max / 2 (widened by at most the
+    # tie tolerance for a tied pair), b_i <= sqrt(3) a_1
+    d_max = np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1)).max()
+    assert e.b <= e.a <= np.sqrt(3) * d_max / 2 * (1 + 2 * TIE_RTOL)
+    assert e.a >= d_max / 2 * (1 - 1e-12)
+
+
+@given(placed_sets(), st.randoms(use_true_random=False))
+def test_same_ellipse_for_any_order(points, rnd):
+    order = list(range(len(points)))
+    rnd.shuffle(order)
+    assert heuristic_ellipse(points[order]) == heuristic_ellipse(points)
+
+
+def assert_moved(e, moved, motion, size):
+    angle, tx, ty = motion
+    c, s = np.cos(angle), np.sin(angle)
+    h, k = e.center
+    tol = 1e-9 * size
+    assert np.allclose(moved.center, (c * h - s * k + tx, s * h + c * k + ty), rtol=0, atol=tol + 1e-12)
+    assert abs(moved.a - e.a) <= tol and abs(moved.b - e.b) <= tol
+    if e.a - e.b > 1e-6 * size:  # the major axis is defined
+        assert same_axis(moved.angle, e.angle + angle) <= 1e-9
+
+
+@given(unit_sets(), rigid_motions)
+def test_rigid_motion_moves_the_ellipse_rigidly(points, motion):
+    """Without near-ties of the farthest pair (relative gap > 1e-6), for well-posed sets."""
+    assume(pair_gap(points) > 1e-6 and well_posed(points, reach=np.hypot(*motion[1:])))
+    e, moved = heuristic_ellipse(points), heuristic_ellipse(move(points, motion))
+    assert_moved(e, moved, motion, size=2 * e.a + 1.0)
+
+
+@given(unit_sets(kinds=("mirror",)), rigid_motions)
+def test_mirror_symmetric_sets_move_rigidly_too(points, motion):
+    """Exact ties between mirror-image pairs are split by a frame-free rule (ellipse.py, "Ties").
+
+    Sets are kept where that rule decides: one pair of mirror-image candidates at the top,
+    every other pair shorter by a relative 1e-6, and chiralities that differ by 1e-6 d_max.
+    """
+    assume(well_posed(points, reach=np.hypot(*motion[1:])))
+    u = np.unique(points, axis=0)
+    ii, jj = np.triu_indices(len(u), 1)
+    d = np.hypot(*(u[ii] - u[jj]).T)
+    top = np.argsort(d)[::-1][:3]
+    assume(len(d) >= 3 and d[top[2]] < (1 - 1e-6) * d[top[0]])
+    chi = _chirality(u, ii[top[:2]], jj[top[:2]])
+    assume(abs(chi[0] - chi[1]) > 1e-6 * d[top[0]])
+    e, moved = heuristic_ellipse(points), heuristic_ellipse(move(points, motion))
+    assert_moved(e, moved, motion, size=2 * e.a + 1.0)
+
+
+@given(unit_sets(), st.floats(1e-3, 1e3))
+def test_scaling_scales_the_ellipse(points, factor):
+    """Scaling the points (and eps with them) scales the ellipse; the axis stays."""
+    assume(pair_gap(points) > 1e-6 and well_posed(points, reach=0.0))
+    e, scaled = heuristic_ellipse(points), heuristic_ellipse(points * factor, 1e-9 * factor)
+    tol = 1e-12 * factor * (2 * e.a + 1.0)
+    assert np.allclose(scaled.center, np.multiply(e.center, factor), rtol=1e-12, atol=tol)
+    assert np.isclose(scaled.a, e.a * factor, rtol=1e-9, atol=tol)
+    assert np.isclose(scaled.b, e.b * factor, rtol=1e-9, atol=tol)
+    if e.a - e.b > 1e-6 * e.a:
+        assert same_axis(scaled.angle, e.angle) <= 1e-9
+
+
+@given(placed_sets(), st.sampled_from([1e-12, 1e-9, 1e-6]))
+def test_hull_reduced_detector_gives_the_pairwise_ellipse(points, eps):
+    """detection.py keeps only the convex hull; its ellipse is the all-pairs one."""
+    full = heuristic_ellipse(points, eps)
+    hull = hull_ellipse(convex_hull(points), eps)
+    size = 2 * full.a + np.abs(full.center).max()
+    tol = 1e-12 * size + 2 * TIE_RTOL * full.a
+    assert np.allclose(hull.center, full.center, rtol=0, atol=tol)
+    assert abs(hull.a - full.a) <= tol and abs(hull.b - full.b) <= tol + 1e-9 * full.a
