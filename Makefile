@@ -7,15 +7,20 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: figures test lint format lab app bench freeze clean
+.PHONY: figures studies test lint format lab app bench peer freeze clean
 
 $(STAMP): requirements.txt pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(PY) -c "import formation_lib.engine as e; e.warm_up()"  # compile the fast engine once (cached)
 	@touch $(STAMP)
 
-figures: $(STAMP)  ## all paper figures into figures/, their logs into data/
+figures: $(STAMP)  ## all paper and study figures into figures/, logs and tables into data/
 	$(PY) -m formation_lib figures --out figures --data data
+	$(PY) -m formation_lib.studies figures --out figures --data data
+
+studies: $(STAMP)  ## only the studies beyond the paper
+	$(PY) -m formation_lib.studies figures --out figures --data data
 
 test: $(STAMP) lint  ## the whole suite
 	$(PY) -m pytest
@@ -31,9 +36,20 @@ format: $(STAMP)
 lab: $(STAMP)  ## JupyterLab on notebooks/ with the project's environment as kernel
 	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
 
+app: $(STAMP)  ## notebooks/05_interactive.ipynb alone as a web app (Voila)
+	$(VENV)/bin/voila notebooks/05_interactive.ipynb
+
+PEER := .venv-peer/bin/python
+bench: $(STAMP)  ## performance figures P1-P6 and the IR-SIM peer into benchmarks/results.json (not part of test)
+	$(PY) benchmarks/run.py $(if $(wildcard $(PEER)),--peer-python $(PEER))
+
+peer:  ## IR-SIM 2.12, the benchmark's optional peer, in an environment of its own
+	test -x $(PEER) || $(PYTHON) -m venv .venv-peer
+	$(PEER) -m pip install --quiet ir-sim==2.12.0
+
 freeze: $(STAMP)
 	@{ sed -n '1,2p' requirements.txt; echo "-e ."; $(PY) -m pip freeze --exclude-editable | grep -v '^formation'; } > requirements.tmp
 	@mv requirements.tmp requirements.txt
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) .venv-peer .pytest_cache .ruff_cache

@@ -6,6 +6,7 @@ range data with an ellipse.
 """
 
 from . import scenarios
+from .batch import simulate_many
 from .ellipse import Ellipse, heuristic_ellipse
 from .leader import LeaderProfile
 from .logs import load_log, write_log
@@ -39,6 +40,7 @@ __all__ = [
     "load_log",
     "scenarios",
     "simulate",
+    "simulate_many",
     "write_log",
     "__version__",
 ]

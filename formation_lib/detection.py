@@ -16,6 +16,9 @@ position. Two facts make this cheap and exact:
   ``omega_MT dt`` about the robots' current estimate of its centre (the only centre they
   have). On straight stretches this keeps the points on the leader's body exactly; on a
   curve a centre error ``e`` displaces them by about ``|e| omega_MT dt`` a sample.
+
+This is the reference implementation; the fast engine (:mod:`formation_lib.engine`) runs a
+compiled twin of the store, step for step the same, tested against this one.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _validate as check
-from .ellipse import EPS, Ellipse, _tie_break, ellipse_from_pair
+from .ellipse import EPS, Ellipse, ellipse_from_pair, farthest_pair
 from .enclosing import get_method
 
 MEMORIES = ("sequential", "current")
@@ -34,7 +37,8 @@ def convex_hull(points) -> np.ndarray:
 
     Andrew's monotone chain, O(n log n). One or two distinct points are returned as they are.
     """
-    p = np.unique(np.asarray(points, dtype=float).reshape(-1, 2), axis=0)  # sorted by x, then y
+    p = check.real_array("points", points, trailing=(2,), what="(..., 2)").reshape(-1, 2)
+    p = np.unique(p, axis=0)  # sorted by x, then y
     if len(p) <= 2:
         return p
 
@@ -57,10 +61,7 @@ def convex_hull(points) -> np.ndarray:
 def hull_ellipse(hull, eps: float = EPS) -> Ellipse:
     """The heuristic ellipse of the points whose convex hull is ``hull`` (any n >= 1)."""
     h = np.asarray(hull, dtype=float)
-    d2 = ((h[:, None, :] - h[None, :, :]) ** 2).sum(axis=-1)
-    m = d2.max()
-    ii, jj = np.nonzero(d2 == m)
-    i, j = _tie_break(h, list(zip(ii.tolist(), jj.tolist())))
+    i, j = farthest_pair(h)  # all pairs of the hull's vertices, with the ellipse's tie rule
     return ellipse_from_pair(h, i, j, eps)
 
 
@@ -97,8 +98,15 @@ class PointStore:
         return convex_hull(pts) if self.method.hull_invariant else pts
 
     def add(self, points) -> bool:
-        """Add one sample's hits (rows with NaN are misses); True if the stored set changed."""
-        new = np.asarray(points, dtype=float).reshape(-1, 2)
+        """Add one sample's hits (rows with NaN are misses).
+
+        True if the ellipse is due: the stored set changed, or the store has just become
+        :attr:`ready` (points inside an unchanged hull still count towards n_data; whether
+        nearly collinear points change the hull depends on rounding, so the first detection
+        must not wait for it).
+        """
+        new = check.real_array("points", points, trailing=(2,), allow_nan=True, what="(..., 2)")
+        new = new.reshape(-1, 2)
         new = new[np.isfinite(new).all(axis=1)]
         if self.memory == "current":
             changed = len(new) > 0 or len(self.points) > 0
@@ -107,16 +115,21 @@ class PointStore:
             return changed
         if len(new) == 0:
             return False
+        was_ready = self.ready
         self.n_points += len(new)
         old = self.points
         self.points = self._reduce(np.vstack([old, new]))
-        return len(old) != len(self.points) or not np.array_equal(old, self.points)
+        changed = len(old) != len(self.points) or not np.array_equal(old, self.points)
+        return changed or (self.ready and not was_ready)
 
     def carry(self, center, displacement, dtheta: float) -> None:
         """Move the stored points with the leader's rigid motion over one sample.
 
         ``p <- center + displacement + R(dtheta) (p - center)``, see the module notes.
         """
+        center = check.real_array("center", center, shape=(2,), what="(2,)")
+        displacement = check.real_array("displacement", displacement, shape=(2,), what="(2,)")
+        dtheta = check.finite("dtheta", dtheta)
         if len(self.points) == 0:
             return
         c, s = np.cos(dtheta), np.sin(dtheta)

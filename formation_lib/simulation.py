@@ -14,6 +14,10 @@ At every sample ``k`` (period ``dt``) each follower
 
 Then the leader moves, and every store of points is carried with the leader's known motion
 (:mod:`formation_lib.detection`).
+
+The loop below, in NumPy, is the reference. :func:`simulate` runs it compiled by default
+(:mod:`formation_lib.engine`, the same steps, about 200 times faster) and keeps this one for
+``engine="reference"`` and for what the compiled one does not cover.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from . import _validate as check
 from .controller import angular_velocity, linear_velocity, setpoint_angle
 from .detection import PointStore
 from .kinematics import arc_displacement, to_local, unicycle_step, wrap_angle
@@ -42,14 +47,14 @@ class Feasibility:
     """Where, and by how much, the nodes' speed v_S exceeds v_max (eq. 14 asks v_S <= v_i)."""
 
     feasible: bool
-    worst_robot: int  # index of the robot whose node is fastest relative to v_max
+    worst_robot: int  # index (from 0) of the robot whose node is fastest; the message counts from 1
     worst_time: float  # [s] when that happens
     excess: float  # [m/s] max(v_S - v_max) over the run; <= 0 when feasible
 
     def message(self, v_max: float) -> str:
         """One line for a user."""
         return (
-            f"robot {self.worst_robot}'s secondary target needs {v_max + self.excess:.3f} m/s "
+            f"robot {self.worst_robot + 1}'s secondary target needs {v_max + self.excess:.3f} m/s "
             f"at t = {self.worst_time:.2f} s, {self.excess:.3f} m/s over v_max = {v_max} m/s"
         )
 
@@ -66,17 +71,29 @@ def node_speeds(scenario: Scenario, leader: LeaderTrajectory | None = None) -> n
     return v_s
 
 
-def check_feasibility(scenario: Scenario) -> Feasibility:
-    """Check, before a run, that every node stays within v_max along the leader's path."""
-    leader = leader_trajectory(
-        scenario.leader.profile, scenario.leader.start_pose, scenario.dt, scenario.steps
-    )
-    excess = node_speeds(scenario, leader) - scenario.robot.v_max
+def check_feasibility(scenario: Scenario, leader: LeaderTrajectory | None = None) -> Feasibility:
+    """Check, before a run, that every node stays within v_max along the leader's path.
+
+    ``leader`` is the scenario's leader trajectory if already computed.
+    """
+    check.instance("scenario", scenario, Scenario)
+    if leader is not None:
+        check.instance("leader", leader, LeaderTrajectory)
+    if leader is None:
+        leader = leader_trajectory(
+            scenario.leader.profile, scenario.leader.start_pose, scenario.dt, scenario.steps
+        )
+    return _feasibility(node_speeds(scenario, leader), leader.t, scenario.robot.v_max)
+
+
+def _feasibility(v_s: np.ndarray, t: np.ndarray, v_max: float) -> Feasibility:
+    """Feasibility from the nodes' speeds v_s (T+1, N) at times t."""
+    excess = v_s - v_max
     k, i = np.unravel_index(int(np.argmax(excess)), excess.shape)
     return Feasibility(
         feasible=bool(excess[k, i] <= 0.0),
         worst_robot=int(i),
-        worst_time=float(leader.t[k]),
+        worst_time=float(t[k]),
         excess=float(excess[k, i]),
     )
 
@@ -127,7 +144,7 @@ class SimResult:
 
     def steady_state_error(self, fraction: float = 0.1) -> np.ndarray:
         """Mean distance error d_S over the last ``fraction`` of the run, per robot [m]."""
-        if not 0.0 < fraction <= 1.0:
+        if not 0.0 < check.finite("fraction", fraction) <= 1.0:
             raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
         start = int(np.floor(len(self.t) * (1.0 - fraction)))
         return self.d_S[start:].mean(axis=0)
@@ -143,6 +160,7 @@ class SimResult:
         detection, NaN if there is none (always in ``exact`` mode). The paper reports
         t_c ~ 10 s for its cooperative run (Figs. 11-12).
         """
+        threshold = check.positive("threshold", threshold)
         err = self.estimate - self.leader[:, None, :2]
         detected = np.isfinite(self.ellipse[..., 0])
         jump = np.hypot(*(np.diff(err, axis=0)).transpose(2, 0, 1))
@@ -184,7 +202,7 @@ class SimResult:
         return pd.DataFrame(frame)
 
 
-def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
+def simulate(scenario: Scenario, *, warn: bool = True, engine: str = "auto") -> SimResult:
     """Run one scenario of the paper's closed loop; see the module notes.
 
     Parameters
@@ -193,6 +211,12 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
         All parameters; :func:`formation_lib.scenarios.paper` gives the paper's.
     warn : bool
         Issue a :class:`FeasibilityWarning` if a node needs more than v_max somewhere.
+    engine : {"auto", "fast", "reference"}
+        ``"reference"``: the loop below, in NumPy, step by step. ``"fast"``: the same loop
+        compiled (:mod:`formation_lib.engine`, about 200 times faster); a ValueError
+        says why if it cannot run the scenario. ``"auto"`` (default): the fast engine when it
+        can run the scenario, the reference otherwise. Both give the same results to
+        rounding (tested to 1e-9 m); each gives the same bits on every run.
 
     Returns
     -------
@@ -200,14 +224,44 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
     """
     if not isinstance(scenario, Scenario):
         raise ValueError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+    from . import engine as fast
+
     sc = scenario
-    dt, steps, n = sc.dt, sc.steps, sc.n_robots
-    leader = leader_trajectory(sc.leader.profile, sc.leader.start_pose, dt, steps)
+    use = fast.choose(sc, engine)
+    if use == "fast":
+        prepared = fast.prepare(sc)
+        leader, v_s = prepared.leader, prepared.v_s
+    else:
+        leader = leader_trajectory(sc.leader.profile, sc.leader.start_pose, sc.dt, sc.steps)
+        v_s = node_speeds(sc, leader) if warn else None
     if warn:
-        feas = check_feasibility(sc)
+        feas = _feasibility(v_s, leader.t, sc.robot.v_max)
         if not feas.feasible:
             warnings.warn(FeasibilityWarning(feas.message(sc.robot.v_max)), stacklevel=2)
+    if use == "fast":
+        return SimResult(scenario=sc, t=leader.t, leader=leader.pose, **fast.run(sc, prepared))
+    return SimResult(scenario=sc, t=leader.t, leader=leader.pose, **_reference_loop(sc, leader))
 
+
+def empty_outputs(T: int, n: int) -> dict:
+    """Arrays, to be filled, of the per-sample fields of :class:`SimResult` but ``target``."""
+    return {
+        "pose": np.empty((T, n, 3)),
+        "estimate": np.empty((T, n, 2)),
+        "d_S": np.empty((T, n)),
+        "e_theta": np.empty((T, n)),
+        "theta_tilde": np.empty((T, n)),
+        "v": np.empty((T, n)),
+        "omega": np.empty((T, n)),
+        "ellipse": np.empty((T, n, 5)),
+        "n_points": np.empty((T, n), dtype=np.int64),
+        "saturated": np.empty((T, n), dtype=bool),
+    }
+
+
+def _reference_loop(sc: Scenario, leader: LeaderTrajectory) -> dict:
+    """The closed loop in NumPy, sample by sample: the fields of :class:`SimResult`."""
+    dt, steps, n = sc.dt, sc.steps, sc.n_robots
     D = np.asarray(sc.formation.D)
     phi = sc.formation.phi
     v_max, sigma, k_p = sc.robot.v_max, sc.controller.sigma, sc.controller.k_p
@@ -234,19 +288,8 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
     omega_prev = np.zeros(n)
 
     T = steps + 1
-    out = {
-        "pose": np.empty((T, n, 3)),
-        "target": np.empty((T, n, 2)),
-        "estimate": np.empty((T, n, 2)),
-        "d_S": np.empty((T, n)),
-        "e_theta": np.empty((T, n)),
-        "theta_tilde": np.empty((T, n)),
-        "v": np.empty((T, n)),
-        "omega": np.empty((T, n)),
-        "ellipse": np.empty((T, n, 5)),
-        "n_points": np.empty((T, n), dtype=np.int64),
-        "saturated": np.empty((T, n), dtype=bool),
-    }
+    out = empty_outputs(T, n)
+    out["target"] = np.empty((T, n, 2))
 
     for k in range(T):
         lp = leader.pose[k]
@@ -306,4 +349,4 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
             ell[:, :2] += np.array([dx, dy])
             ell[:, 4] = (ell[:, 4] + dth + 0.5 * np.pi) % np.pi - 0.5 * np.pi
 
-    return SimResult(scenario=sc, t=leader.t, leader=leader.pose, **out)
+    return out
