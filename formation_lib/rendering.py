@@ -1,0 +1,185 @@
+"""Fast rendering of a figure whose data change while its frame stays: blitting to PNG.
+
+A slider that re-simulates must redraw its plots in a few tens of milliseconds. Most of a
+matplotlib draw goes into ticks, tick labels and grids, which do not change while the axes'
+limits stand; :class:`BlitRenderer` draws them once and afterwards only the data, and
+:func:`hold_limits` keeps the limits standing through small changes of the data.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+from matplotlib.transforms import Bbox, IdentityTransform
+from PIL import Image as PILImage
+
+
+def _encode_png(canvas) -> bytes:
+    width, height = canvas.get_width_height(physical=True)
+    image = PILImage.frombuffer("RGBA", (width, height), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+    out = io.BytesIO()
+    # Level 1 compresses a plot to within a few per cent of the default, at a third of the time.
+    image.convert("RGB").save(out, format="png", compress_level=1)
+    return out.getvalue()
+
+
+def render_png(figure: Figure) -> bytes:
+    """Draw ``figure`` with Agg and return it as PNG bytes."""
+    figure.canvas.draw()
+    return _encode_png(figure.canvas)
+
+
+class BlitRenderer:
+    """Renders a figure to PNG, redrawing only its data while the rest of it stands.
+
+    The first render draws the figure without its data (lines, patches, texts, titles and
+    legends) and keeps that picture, the background; later renders paste it back and draw
+    only the data on top (matplotlib's blitting). Ticks, labels and grids, the costly part of
+    a draw, are drawn once. When an axes' limits change, only that axes' part of the
+    background is drawn again (with any axes it overlaps). A legend is drawn once too and its
+    pixels pasted over the data afterwards; this needs an opaque, square legend
+    (``framealpha=1``, ``fancybox=False``), as the explorer of
+    :mod:`formation_lib.interactive` asks for.
+
+    Attributes
+    ----------
+    background_draws : int
+        Renders that drew (part of) the background again.
+    """
+
+    def __init__(self, figure: Figure):
+        self.figure = figure
+        self._background = None
+        self._state = None
+        self._boxes = None  # each axes' extent on the canvas, labels included, when drawn
+        self._legends = {}  # legend identity and place -> its pixels (opaque: they need no redraw)
+        self.background_draws = 0
+
+    @staticmethod
+    def _data_artists(ax) -> list:
+        return sorted([*ax.lines, *ax.patches, *ax.texts, ax.title], key=lambda a: a.get_zorder())
+
+    def _current_state(self):
+        return [(ax.get_xlim(), ax.get_ylim()) for ax in self.figure.axes]
+
+    def _draw_background(self, stale) -> None:
+        canvas, axes = self.figure.canvas, self.figure.axes
+        hidden = [a for ax in axes for a in self._data_artists(ax)]
+        hidden += [ax.get_legend() for ax in axes if ax.get_legend() is not None]
+        shown = [a.get_visible() for a in hidden]
+        for a in hidden:
+            a.set_visible(False)
+        try:
+            if self._background is None:
+                canvas.draw()  # also applies the equal aspect, which may widen the limits
+                renderer = canvas.get_renderer()
+                self._boxes = [ax.get_tightbbox(renderer) for ax in axes]
+                self._legends = {}
+            else:
+                renderer = canvas.get_renderer()
+                canvas.restore_region(self._background)
+                fresh = {i: axes[i].get_tightbbox(renderer) for i in stale}
+                # Clear the stale axes' old and new extents, grown until no other axes reaches
+                # into the cleared region, then draw every axes in it.
+                redraw = set(stale)
+                region = Bbox.union([self._boxes[i] for i in stale] + list(fresh.values())).padded(2.0)
+                while True:
+                    more = {
+                        i for i in range(len(axes)) if i not in redraw and self._boxes[i].overlaps(region)
+                    }
+                    if not more:
+                        break
+                    redraw |= more
+                    region = Bbox.union([region] + [self._boxes[i].padded(2.0) for i in more])
+                blank = Rectangle(
+                    region.p0,
+                    region.width,
+                    region.height,
+                    transform=IdentityTransform(),
+                    fc=self.figure.get_facecolor(),
+                    ec="none",
+                )
+                blank.set_figure(self.figure)
+                blank.draw(renderer)
+                for i in sorted(redraw):
+                    axes[i].draw(renderer)
+                for i, box in fresh.items():
+                    self._boxes[i] = box
+        finally:
+            for a, v in zip(hidden, shown):
+                a.set_visible(v)
+        self._background = canvas.copy_from_bbox(self.figure.bbox)
+        self._state = self._current_state()
+        self.background_draws += 1
+
+    def render(self) -> bytes:
+        """The figure as PNG bytes."""
+        canvas = self.figure.canvas
+        state = self._current_state()
+        if self._background is None or len(state) != len(self._state):
+            self._background = None
+            self._draw_background(range(len(state)))
+        elif state != self._state:
+            self._draw_background([i for i, (a, b) in enumerate(zip(state, self._state)) if a != b])
+        else:
+            canvas.restore_region(self._background)
+        for ax in self.figure.axes:
+            for artist in self._data_artists(ax):
+                if artist.get_visible():
+                    ax.draw_artist(artist)
+        for ax in self.figure.axes:
+            legend = ax.get_legend()
+            if legend is None or not legend.get_visible():
+                continue
+            box = legend.get_window_extent()
+            key = (id(legend), tuple(np.round(box.bounds, 3)))
+            if key in self._legends:
+                canvas.restore_region(self._legends[key])
+                # The frame's edge straddles the box: draw it again, without the face.
+                frame = legend.legendPatch
+                face = frame.get_facecolor()
+                frame.set_facecolor("none")
+                ax.draw_artist(frame)
+                frame.set_facecolor(face)
+            else:
+                ax.draw_artist(legend)
+                self._legends[key] = canvas.copy_from_bbox(box)
+        return _encode_png(canvas)
+
+
+def hold_limits(ax, previous, slack: float = 1.6, margin: float = 0.05) -> None:
+    """Keep ``ax``'s previous limits unless its new data leave them or fill too little of them.
+
+    ``ax`` has just been autoscaled to new data; ``previous`` are the limits shown before,
+    ``(xlim, ylim)``, or None. The previous limits stay while they contain the new ones and
+    are less than ``slack`` times as wide (in decades on a log axis) in every direction (in
+    some direction, for an equal-aspect axes, which pads the other), so that a small change
+    of a parameter redraws only the data (:class:`BlitRenderer`). Otherwise the new limits
+    are taken, for the same reason with room to spare: a log axis spans whole decades, and
+    a linear one gets a ``margin`` (a fraction of its span) where the data outgrew it.
+    """
+    if previous is None:
+        return
+    scales = (ax.get_xscale(), ax.get_yscale())
+    new = (ax.get_xlim(), ax.get_ylim())
+    grew, ratios = [], []
+    for scale, (lo, hi), (plo, phi) in zip(scales, new, previous):
+        if scale == "log":
+            lo, hi, plo, phi = np.log10([lo, hi, plo, phi])
+        grew.append((lo < plo, hi > phi))
+        ratios.append((phi - plo) / max(hi - lo, 1e-12))
+    tight = min(ratios) if ax.get_aspect() == 1.0 else max(ratios)
+    # auto=None: set the limits but leave autoscaling on for the next update
+    if not any(map(any, grew)) and tight < slack:
+        ax.set_xlim(previous[0], auto=None)
+        ax.set_ylim(previous[1], auto=None)
+        return
+    for scale, (lo, hi), (low, high), setter in zip(scales, new, grew, (ax.set_xlim, ax.set_ylim)):
+        if scale == "log":
+            setter(10.0 ** np.floor(np.log10(lo)), 10.0 ** np.ceil(np.log10(hi)), auto=None)
+        else:
+            pad = margin * (hi - lo)
+            setter(lo - pad * low, hi + pad * high, auto=None)
