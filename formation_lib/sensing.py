@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _validate as check
+
 
 def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noise=None):
     """Cast every robot's beams against the leader's square.
@@ -30,8 +32,9 @@ def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noi
         Largest range a sensor reports, measured from the rim [m].
     leader_pose : array_like, shape (3,)
         World pose of the square's centre [m, m, rad].
-    side : float
-        Side of the square [m].
+    side : float or (float, float)
+        Side of the square [m], or ``(length, width)`` of a rectangular body, length along the
+        leader's heading (used by the enclosing-methods study for an elongated leader).
     noise : tuple (rng, noise_std, outlier_prob), optional
         Corrupt the exact ranges with :func:`corrupt_ranges`; None: noiseless, as in the paper.
 
@@ -42,21 +45,30 @@ def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noi
     ranges : ndarray, shape (N, m)
         Range from the rim [m]; NaN where a beam sees nothing.
     """
-    poses = np.asarray(robot_poses, dtype=float)
-    ang = poses[:, 2:3] + np.asarray(directions, dtype=float)[None, :]  # (N, m)
+    poses = check.real_array("robot_poses", robot_poses, shape=(None, 3), what="(N, 3)")
+    radius = check.non_negative("radius", radius)
+    directions = check.real_array("directions", directions, shape=(None,), what="(m,)")
+    max_range = check.positive("max_range", max_range)
+    leader_pose = check.real_array("leader_pose", leader_pose, shape=(3,), what="(3,) = (x, y, theta)")
+    side = check.real_array("side", side)
+    if side.shape not in ((), (2,)) or np.any(side <= 0.0):
+        raise ValueError(f"side must be a length > 0 or (length, width) > 0 [m], got {side.tolist()!r}")
+    if noise is not None and (not isinstance(noise, tuple) or len(noise) != 3):
+        raise ValueError("noise must be None or a tuple (rng, noise_std, outlier_prob)")
+    ang = poses[:, 2:3] + directions[None, :]  # (N, m)
     ux, uy = np.cos(ang), np.sin(ang)
     ox = poses[:, 0:1] + radius * ux
     oy = poses[:, 1:2] + radius * uy
-    # Slab test in the square's own frame, where it is the box [-h, h]^2.
+    # Slab test in the body's own frame, where it is the box [-hx, hx] x [-hy, hy].
     lx, ly, lth = leader_pose
     c, s = np.cos(lth), np.sin(lth)
     px, py = c * (ox - lx) + s * (oy - ly), -s * (ox - lx) + c * (oy - ly)
     dx, dy = c * ux + s * uy, -s * ux + c * uy
-    h = 0.5 * side
+    hx, hy = 0.5 * np.broadcast_to(np.asarray(side, dtype=float), (2,))
     with np.errstate(divide="ignore", invalid="ignore"):
         t_near = np.full(px.shape, -np.inf)
         t_far = np.full(px.shape, np.inf)
-        for p, d in ((px, dx), (py, dy)):
+        for p, d, h in ((px, dx, hx), (py, dy, hy)):
             parallel = np.abs(d) < 1e-15
             t1 = (-h - p) / np.where(parallel, 1.0, d)
             t2 = (h - p) / np.where(parallel, 1.0, d)
@@ -95,7 +107,11 @@ def corrupt_ranges(ranges, max_range, rng, noise_std, outlier_prob):
     outlier_prob : float
         Outlier probability per beam and sample.
     """
-    r = np.asarray(ranges, dtype=float)
+    r = check.real_array("ranges", ranges, allow_nan=True)
+    max_range = check.positive("max_range", max_range)
+    check.instance("rng", rng, np.random.Generator)
+    noise_std = check.non_negative("noise_std", noise_std)
+    outlier_prob = check.in_range("outlier_prob", outlier_prob, 0.0, 1.0)
     gauss = rng.standard_normal(r.shape)
     draw = rng.random(r.shape)
     spurious = rng.random(r.shape) * max_range

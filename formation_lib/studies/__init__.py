@@ -1,0 +1,18 @@
+"""Studies beyond the paper: the questions its section VI leaves for future work.
+
+One module per study, each with a compute function that returns data and plot functions
+that take that data and an optional ``ax``:
+
+* :mod:`~formation_lib.studies.montecarlo`: random initial conditions, all three modes;
+* :mod:`~formation_lib.studies.robustness`: range noise and outliers, and a robust detector;
+* :mod:`~formation_lib.studies.methods`: enclosing methods side by side on the same data;
+* :mod:`~formation_lib.studies.robots`: N = 2 to 6 followers, sensor count and range.
+
+:mod:`~formation_lib.studies.batch` runs many scenarios on any
+``concurrent.futures.Executor``; ``python -m formation_lib.studies figures`` writes every
+study's figures and tables (:mod:`~formation_lib.studies.figures`).
+"""
+
+from .batch import RunSummary, SerialExecutor, run_summaries, summarize
+
+__all__ = ["RunSummary", "SerialExecutor", "run_summaries", "summarize"]

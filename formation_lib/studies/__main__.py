@@ -1,0 +1,47 @@
+"""``python -m formation_lib.studies figures --out figures --data data``: every study's output."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def main(argv=None) -> int:
+    """Entry point; returns the exit status (2 and one line on standard error for a mistake)."""
+    parser = argparse.ArgumentParser(
+        prog="python -m formation_lib.studies", description="The studies beyond the paper."
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    f = sub.add_parser("figures", help="run every study and write its figures and tables")
+    f.add_argument("--out", default="figures", help="folder for the figures (default: figures)")
+    f.add_argument("--data", default="data", help="folder for the tables (default: data)")
+    f.add_argument("--short", action="store_true", help="tiny sizes (as FORMATION_LAB_SHORT=1)")
+    f.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
+    args = parser.parse_args(argv)
+
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .figures import StudySizes, make_study_figures
+
+    if args.workers is not None and args.workers < 1:
+        print(f"{parser.prog}: error: --workers must be >= 1, got {args.workers}", file=sys.stderr)
+        return 2
+    sizes = StudySizes.short() if args.short else None
+    try:
+        executor = None if args.workers is None else ProcessPoolExecutor(args.workers)
+        try:
+            written = make_study_figures(
+                args.out, args.data, sizes, executor, progress=lambda s: print(s, flush=True), bars=True
+            )
+        finally:
+            if executor is not None:
+                executor.shutdown()
+    except (ValueError, OSError) as exc:
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {len(written)} files to {args.out}/ and {args.data}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,187 @@
+"""Running many scenarios: on any ``concurrent.futures.Executor``, reduced to small summaries.
+
+A study needs a few numbers per run, not the run's full arrays, so each run is reduced to a
+:class:`RunSummary` where it was simulated (a worker process, or a machine of a cluster) and
+only that travels back. Results come back in the order of the scenarios whatever the
+executor, and a run depends only on its scenario (its seed included), so a sweep gives the
+same numbers serially, on local processes or across machines.
+
+Running on a cluster: any object with the ``concurrent.futures.Executor`` interface will do,
+for instance Dask's::
+
+    from dask.distributed import Client
+    from formation_lib.studies import montecarlo
+
+    client = Client("tcp://scheduler:8786")  # or Client() for a local cluster
+    mc = montecarlo.monte_carlo(n_runs=1000, executor=client.get_executor())
+
+The workers need ``formation_lib`` installed (the same version, for the same numbers).
+
+When the library offers a batch simulator (``formation_lib.simulate_many``), the runs go
+through it, reduced where they ran, so its chunking and faster engines speed the studies up
+without a change here; otherwise each run is one task of ``executor.map``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..parameters import Scenario
+from ..simulation import SimResult, simulate
+
+#: [-] fraction of the run over which steady-state quantities are averaged (the last 10 %,
+#: as for the paper's claims in the README).
+STEADY_FRACTION = 0.1
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """The figures of one run that the studies use.
+
+    Attributes
+    ----------
+    steady_state_error : tuple of float
+        Mean distance error d_S over the last ``STEADY_FRACTION`` of the run, per robot [m].
+    estimate_error : tuple of float
+        Mean distance of each robot's leader estimate from the true leader over the same
+        window [m] (0 in ``exact`` mode).
+    first_detection : float
+        Time of the first detection by any robot [s]; NaN if none (always in ``exact``).
+    saturated : bool
+        Whether the set-point of eq. (14) was clipped anywhere.
+    """
+
+    steady_state_error: tuple[float, ...]
+    estimate_error: tuple[float, ...]
+    first_detection: float
+    saturated: bool
+
+    @property
+    def worst_error(self) -> float:
+        """Steady-state formation error of the worse robot [m]."""
+        return max(self.steady_state_error)
+
+    @property
+    def worst_estimate_error(self) -> float:
+        """Steady-state detection error of the worse robot [m]."""
+        return max(self.estimate_error)
+
+
+def summarize(result: SimResult, fraction: float = STEADY_FRACTION) -> RunSummary:
+    """Reduce a run to its :class:`RunSummary`."""
+    start = int(np.floor(len(result.t) * (1.0 - fraction)))
+    detected = np.isfinite(result.ellipse[..., 0]).any(axis=1)
+    first = float(result.t[np.argmax(detected)]) if detected.any() else math.nan
+    return RunSummary(
+        steady_state_error=tuple(float(e) for e in result.steady_state_error(fraction)),
+        estimate_error=tuple(float(e) for e in result.estimate_error[start:].mean(axis=0)),
+        first_detection=first,
+        saturated=bool(result.saturated.any()),
+    )
+
+
+def simulate_summary(scenario: Scenario) -> RunSummary:
+    """Simulate ``scenario`` and summarise it (what a worker runs)."""
+    return summarize(simulate(scenario, warn=False))
+
+
+class SerialExecutor(Executor):
+    """An executor that runs each call at once in the calling thread (for small sweeps)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # handed to the caller through the future, as executors do
+            future.set_exception(exc)
+        return future
+
+
+def local_executor(max_workers: int | None = None) -> Executor:
+    """The default executor: one process per core, with the platform's start method.
+
+    Where that method is ``spawn`` (macOS, Windows), a script that runs a sweep needs the
+    usual ``if __name__ == "__main__":`` guard; notebooks need nothing.
+    """
+    return ProcessPoolExecutor(max_workers=max_workers or os.cpu_count() or 1)
+
+
+def run_summaries(
+    scenarios: Sequence[Scenario],
+    executor: Executor | None = None,
+    progress: bool = False,
+    desc: str = "runs",
+) -> list[RunSummary]:
+    """Simulate every scenario and return their summaries, in order.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+    executor : concurrent.futures.Executor, optional
+        Where to run: a ``ProcessPoolExecutor``, ``ThreadPoolExecutor``, Dask's
+        ``Client.get_executor()``, :class:`SerialExecutor`, ... Default: local processes,
+        one per core (:func:`local_executor`), shut down afterwards.
+    progress : bool
+        Show a ``tqdm`` progress bar (a widget in Jupyter).
+    desc : str
+        Label of the progress bar.
+
+    Returns
+    -------
+    list of RunSummary
+    """
+    from tqdm.auto import tqdm
+
+    scenarios = list(scenarios)
+    for i, sc in enumerate(scenarios):
+        if not isinstance(sc, Scenario):
+            raise ValueError(f"scenarios[{i}] must be a Scenario, got {type(sc).__name__}")
+    if not scenarios:
+        return []
+    if executor is not None and not isinstance(executor, Executor):
+        raise ValueError(f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
+    batch = batch_simulator()
+    with tqdm(total=len(scenarios), desc=desc, disable=not progress, leave=False) as bar:
+        if batch is not None:  # the library's batch path: chunks, its own pool when executor is None
+            return batch(
+                scenarios,
+                executor=executor,
+                progress=lambda done, total: bar.update(done - bar.n),
+                warn=False,
+                reduce=summarize,
+            )
+        own = executor is None
+        if own:
+            executor = local_executor(min(len(scenarios), os.cpu_count() or 1))
+        try:
+            return _run(scenarios, executor, bar)
+        finally:
+            if own:
+                executor.shutdown(wait=True, cancel_futures=True)
+
+
+def batch_simulator():
+    """The library's batch simulator ``simulate_many`` if it has one, else None."""
+    import formation_lib
+
+    batch = getattr(formation_lib, "simulate_many", None)
+    if batch is None:
+        try:
+            from ..batch import simulate_many as batch
+        except ImportError:
+            return None
+    return batch
+
+
+def _run(scenarios, executor, bar) -> list[RunSummary]:
+    out: list[RunSummary] = []
+    for summary in executor.map(simulate_summary, scenarios):
+        out.append(summary)
+        bar.update(1)
+    return out

@@ -1,0 +1,179 @@
+"""Every study's figures and tables from one call (``python -m formation_lib.studies figures``).
+
+Figures go through :func:`formation_lib.figures.save_figure` (no time stamps: the same code
+and library versions give the same bytes); tables are written atomically as CSV (every run)
+and Markdown (the summary). The time-per-call column of the methods table is a measurement
+of this machine and varies from run to run; it appears in no figure.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from concurrent.futures import Executor
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from ..figures import save_figure
+from ..logs import _atomic_write
+from ..parameters import Scenario
+from . import methods, montecarlo, robots, robustness
+
+#: environment variable that selects the short sizes (set by the test harness)
+SHORT_ENV = "FORMATION_LAB_SHORT"
+
+
+def short_run() -> bool:
+    """Whether ``FORMATION_LAB_SHORT=1`` asks for the short sizes."""
+    return os.environ.get(SHORT_ENV, "") == "1"
+
+
+@dataclass(frozen=True)
+class StudySizes:
+    """How big each study is: the full sizes are those the README reports."""
+
+    mc_runs: int = 200  # random initial conditions per mode (the issue asks >= 200)
+    noise_reps: int = 5  # noise seeds per noise level / outlier rate
+    robots_reps: int = 5  # random initial conditions per N and sensor set-up
+    beams: tuple[int, ...] = (3, 6, 12)  # beam counts of the robots study
+    ranges: tuple[float, ...] = (0.20, 0.30, 0.40)  # [m] sensor ranges of the robots study
+    duration: float = 30.0  # [s] every run: the paper scenario's
+
+    @classmethod
+    def short(cls) -> StudySizes:
+        """Tiny sizes for tests and FORMATION_LAB_SHORT=1: the pipeline, not the answer."""
+        return cls(mc_runs=3, noise_reps=1, robots_reps=1, beams=(6,), ranges=(0.30,), duration=6.0)
+
+
+def markdown_table(frame: pd.DataFrame, digits: int = 3) -> str:
+    """A frame as a Markdown table, numbers to ``digits`` significant digits."""
+
+    def name(x):
+        return " ".join(str(p) for p in x) if isinstance(x, tuple) else str(x)
+
+    def cell(v):
+        if isinstance(v, float | int) and not isinstance(v, bool):
+            return f"{v:.{digits}g}"
+        return str(v)
+
+    index = name(tuple(frame.index.names)) if frame.index.nlevels > 1 else str(frame.index.name or "")
+    head = [index] + [name(c) for c in frame.columns]
+    lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    for key, row in frame.iterrows():
+        lines.append("| " + " | ".join([name(key)] + [cell(v) for v in row.tolist()]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _write_table(frame: pd.DataFrame, path: Path) -> Path:
+    if path.suffix == ".md":
+        _atomic_write(path, markdown_table(frame).encode())
+    else:
+        _atomic_write(path, frame.to_csv(float_format="%.6g", lineterminator="\n").encode())
+    return path
+
+
+def make_study_figures(
+    out_dir,
+    data_dir=None,
+    sizes: StudySizes | None = None,
+    executor: Executor | None = None,
+    progress: Callable[[str], None] | None = None,
+    bars: bool = False,
+) -> list[Path]:
+    """Run the four studies and write their figures (and tables if ``data_dir``).
+
+    Parameters
+    ----------
+    out_dir, data_dir : path
+        Folders for the figures ``study_*.png/.pdf`` and the tables ``study_*.csv/.md``.
+    sizes : StudySizes, optional
+        Default: the full sizes, or the short ones under ``FORMATION_LAB_SHORT=1``.
+    executor : concurrent.futures.Executor, optional
+        Where the runs go (default: local processes).
+    progress : callable, optional
+        Called with a line of text before each stage.
+    bars : bool
+        Show tqdm progress bars for the sweeps.
+
+    Returns
+    -------
+    list of Path
+    """
+    import matplotlib.pyplot as plt
+
+    sizes = (StudySizes.short() if short_run() else StudySizes()) if sizes is None else sizes
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    data = None if data_dir is None else Path(data_dir)
+    if data is not None:
+        data.mkdir(parents=True, exist_ok=True)
+    say = progress or (lambda line: None)
+    base = Scenario(duration=sizes.duration)
+    written: list[Path] = []
+
+    def figure(fig, stem):
+        written.extend(save_figure(fig, out / stem))
+        plt.close(fig)
+
+    def table(frame, name):
+        if data is not None:
+            written.append(_write_table(frame, data / name))
+
+    say(f"Monte Carlo: {sizes.mc_runs} runs per mode")
+    mc = montecarlo.monte_carlo(sizes.mc_runs, base=base, executor=executor, progress=bars)
+    figure(montecarlo.plot_error_distribution(mc), "study_montecarlo")
+    summary = montecarlo.summary_table(mc)
+    summary["cooperative beats separate [%]"] = 100.0 * montecarlo.cooperative_beats_separate(mc)
+    table(mc.runs, "study_montecarlo.csv")
+    table(summary, "study_montecarlo.md")
+
+    say("noise and outliers")
+    noise = robustness.noise_study(reps=sizes.noise_reps, base=base, executor=executor, progress=bars)
+    figure(robustness.plot_noise_study(noise), "study_noise")
+    table(noise.runs, "study_noise.csv")
+    if data is not None:
+        text = "\n".join(
+            f"Median steady-state error [mm], {sweep} sweep\n\n"
+            + markdown_table(robustness.median_table(noise, sweep))
+            for sweep in ("noise", "outliers")
+        )
+        _atomic_write(data / "study_noise.md", text.encode())
+        written.append(data / "study_noise.md")
+
+    say("enclosing methods on the same data")
+    comp = methods.compare_methods(base=base)
+    fig, axes = plt.subplots(1, 2, figsize=(9.6, 4.4), layout="constrained")
+    methods.plot_snapshot(comp, "square", "robot 1", 10.0, ax=axes[0])
+    methods.plot_snapshot(comp, "rectangle", "pooled", ax=axes[1])
+    figure(fig, "study_methods_data")
+    figure(methods.plot_method_scores(comp), "study_methods")
+    table(comp.scores.drop(columns="time"), "study_methods.csv")
+    table(methods.method_table(comp), "study_methods.md")
+    say("enclosing methods in the loop")
+    loop = methods.methods_in_simulation(base=base, executor=executor, progress=bars)
+    table(loop, "study_methods_loop.csv")
+    table(loop.pivot(index="method", columns="mode", values="error") * 1000.0, "study_methods_loop.md")
+
+    say("more robots")
+    rob = robots.robots_study(
+        beams=sizes.beams, ranges=(0.30,), reps=sizes.robots_reps, base=base, executor=executor, progress=bars
+    )
+    extra = [r for r in sizes.ranges if abs(r - 0.30) > 1e-12]
+    if extra:
+        more = robots.robots_study(
+            modes=("separate", "cooperative"),
+            beams=(6,),
+            ranges=tuple(extra),
+            reps=sizes.robots_reps,
+            base=base,
+            executor=executor,
+            progress=bars,
+        )
+        rob = robots.RobotsStudy(runs=pd.concat([rob.runs, more.runs], ignore_index=True))
+    figure(robots.plot_robots(rob), "study_robots")
+    figure(robots.plot_sensor_knobs(rob), "study_robots_sensors")
+    table(rob.runs, "study_robots.csv")
+    table(robots.robots_table(rob, "estimate_error"), "study_robots.md")
+    return written

@@ -1,0 +1,185 @@
+"""More robots: does pooling more followers' data lower the detection and formation error?
+
+The paper flies N = 2 followers on Fig. 1's triangle, nodes at D = 5 R_R and
+Phi = -120 deg, +120 deg. Here N = 2 to 6 followers share the leader's rear arc
+(:func:`rear_arc_formation`), each with its beams spread evenly over the front fan
+(:func:`fan_directions`), and the number of beams and their range are knobs. Every
+configuration is run from the same random initial conditions of the Monte Carlo study
+(:class:`~formation_lib.studies.montecarlo.InitialConditions`), so its answer is not that of
+one lucky start.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import Executor
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pandas as pd
+
+from .. import _validate as check
+from ..parameters import MODES, Formation, Scenario
+from .batch import run_summaries
+from .montecarlo import random_scenarios
+
+#: [deg] the arc of node angles Phi, from the paper's -120 deg through the rear to +120 deg.
+#: choice: from a node on this arc the leader lies within +/-60 deg of the follower's heading,
+#: inside its +/-75 deg beam fan (a node abeam, Phi = +/-90 deg, would have the leader at
+#: 90 deg, outside every beam). N = 2 gives the paper's triangle; N = 3 adds a robot right
+#: behind the leader; at N = 6 neighbours are 24 deg apart, 0.135 m between centres at
+#: D = 5 R_R, just clear of the 0.13 m robot diameter.
+ARC_DEG = (-120.0, -240.0)
+#: [deg] half-width of the beam fan of :func:`fan_directions`: the paper scenario's beams
+#: span -75 to +75 deg (formation_lib.parameters.SensorParams).
+FAN_DEG = 75.0
+ROBOTS = (2, 3, 4, 5, 6)
+SEED = 11
+
+
+def rear_arc_formation(n_robots: int, D: float = 0.325) -> Formation:
+    """N nodes evenly spaced on the leader's rear arc at distance ``D`` [m] (see ``ARC_DEG``)."""
+    if not isinstance(n_robots, int | np.integer) or n_robots < 1:
+        raise ValueError(f"n_robots must be a positive integer, got {n_robots!r}")
+    if n_robots == 1:
+        return Formation(D=(D,), phi_deg=(180.0,))
+    phi = np.linspace(ARC_DEG[0], ARC_DEG[1], n_robots)
+    phi = (phi + 180.0) % 360.0 - 180.0  # wrapped to [-180, 180)
+    return Formation(D=(D,) * n_robots, phi_deg=tuple(float(p) for p in phi))
+
+
+def fan_directions(n_beams: int) -> tuple[float, ...]:
+    """``n_beams`` directions [deg] spread evenly over +/-FAN_DEG; 6 gives the paper's layout."""
+    if not isinstance(n_beams, int | np.integer) or n_beams < 1:
+        raise ValueError(f"n_beams must be a positive integer, got {n_beams!r}")
+    if n_beams == 1:
+        return (0.0,)
+    return tuple(float(d) for d in np.linspace(-FAN_DEG, FAN_DEG, n_beams))
+
+
+@dataclass(frozen=True)
+class RobotsStudy:
+    """Steady-state errors for N followers, per mode and sensor configuration.
+
+    Attributes
+    ----------
+    runs : DataFrame
+        One row per run: ``n_robots``, ``n_beams``, ``max_range`` [m], ``mode``, ``rep``,
+        ``error`` and ``estimate_error`` (worse robot, steady state) [m],
+        ``mean_estimate_error`` (mean over the robots) [m], ``first_detection`` [s].
+    """
+
+    runs: pd.DataFrame
+
+
+def robots_study(
+    robots=ROBOTS,
+    modes=MODES,
+    beams=(6,),
+    ranges=(0.30,),
+    reps: int = 5,
+    base: Scenario | None = None,
+    seed: int = SEED,
+    executor: Executor | None = None,
+    progress: bool = False,
+) -> RobotsStudy:
+    """Simulate every N in ``robots`` with every beam count and range, in every mode.
+
+    Parameters
+    ----------
+    robots : sequence of int
+        Numbers of followers N.
+    modes : sequence of str
+    beams : sequence of int
+        Beams per robot, spread over the fan (:func:`fan_directions`).
+    ranges : sequence of float
+        Sensor ranges D_L max [m].
+    reps : int
+        Random initial conditions per configuration (the same draws for every mode).
+    base : Scenario, optional
+        Everything else; default the paper's scenario.
+    """
+    if not isinstance(reps, int) or reps < 1:
+        raise ValueError(f"reps must be a positive integer, got {reps!r}")
+    modes = tuple(check.choice("modes", m, MODES) for m in modes)
+    base = Scenario() if base is None else base
+    todo, keys = [], []
+    for n in robots:
+        for nb in beams:
+            for rng_ in ranges:
+                sensors = replace(base.sensors, directions_deg=fan_directions(nb), max_range=rng_)
+                cfg = base.replace(formation=rear_arc_formation(n), sensors=sensors, initial_poses=None)
+                for rep, sc in enumerate(random_scenarios(reps, cfg, seed + 1000 * n)):
+                    for mode in modes:
+                        todo.append(sc.replace(mode=mode))
+                        keys.append((n, nb, float(rng_), mode, rep))
+    summaries = run_summaries(todo, executor, progress, desc="more robots")
+    rows = [
+        dict(zip(("n_robots", "n_beams", "max_range", "mode", "rep"), k))
+        | {
+            "error": s.worst_error,
+            "estimate_error": s.worst_estimate_error,
+            "mean_estimate_error": float(np.mean(s.estimate_error)),
+            "first_detection": s.first_detection,
+        }
+        for k, s in zip(keys, summaries)
+    ]
+    return RobotsStudy(runs=pd.DataFrame(rows))
+
+
+def robots_table(study: RobotsStudy, value: str = "error") -> pd.DataFrame:
+    """Median of ``value`` [mm] per N (rows) and mode, beam count and range (columns)."""
+    check.choice("value", value, ("error", "estimate_error", "mean_estimate_error"))
+    return (
+        study.runs.pivot_table(
+            index="n_robots", columns=["mode", "n_beams", "max_range"], values=value, aggfunc="median"
+        )
+        * 1000.0
+    )
+
+
+def plot_robots(study: RobotsStudy, axes=None, n_beams: int = 6, max_range: float = 0.30):
+    """Detection and formation error against N per mode (median, band 25-75 %), one sensor setup."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.9), layout="constrained")
+    else:
+        fig = axes[0].figure
+    runs = study.runs[(study.runs["n_beams"] == n_beams) & np.isclose(study.runs["max_range"], max_range)]
+    colors = {"exact": "0.3", "separate": "tab:orange", "cooperative": "tab:blue"}
+    for ax, value, label in (
+        (axes[0], "estimate_error", "detection error, worse robot [mm]"),
+        (axes[1], "error", "steady-state formation error, worse robot [mm]"),
+    ):
+        for mode, grp in runs.groupby("mode", sort=False):
+            if value == "estimate_error" and mode == "exact":
+                continue
+            q = grp.groupby("n_robots")[value].quantile([0.25, 0.5, 0.75]).unstack() * 1000.0
+            ax.plot(q.index, q[0.5], "-o", ms=3, color=colors.get(mode), label=mode)
+            ax.fill_between(q.index, q[0.25], q[0.75], color=colors.get(mode), alpha=0.15, lw=0)
+        ax.set_yscale("log")
+        ax.set_xlabel("followers N")
+        ax.set_ylabel(label)
+        ax.set_xticks(sorted(runs["n_robots"].unique()))
+        ax.grid(True, lw=0.3, alpha=0.6)
+    axes[1].legend(fontsize=8)
+    fig.suptitle(f"{n_beams} beams of {max_range:.2f} m per robot", fontsize=10)
+    return fig
+
+
+def plot_sensor_knobs(study: RobotsStudy, ax=None, mode: str = "cooperative"):
+    """Detection error against N for every beam count and range of the study, one mode."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.0, 4.0), layout="constrained") if ax is None else (ax.figure, ax)
+    runs = study.runs[study.runs["mode"] == mode]
+    for (nb, rng_), grp in runs.groupby(["n_beams", "max_range"]):
+        med = grp.groupby("n_robots")["estimate_error"].median() * 1000.0
+        ax.plot(med.index, med.to_numpy(), "-o", ms=3, label=f"{nb} beams, {rng_:.2f} m")
+    ax.set_yscale("log")
+    ax.set_xlabel("followers N")
+    ax.set_ylabel(f"detection error, {mode}, median [mm]")
+    ax.set_xticks(sorted(runs["n_robots"].unique()))
+    ax.grid(True, lw=0.3, alpha=0.6)
+    ax.legend(fontsize=8)
+    return fig

@@ -1,0 +1,35 @@
+"""``python -m formation_lib.studies``: one-line errors, and figures that are byte-reproducible."""
+
+from formation_lib import Scenario
+from formation_lib.figures import save_figure
+from formation_lib.studies import SerialExecutor, montecarlo
+from formation_lib.studies.__main__ import main
+from formation_lib.studies.figures import StudySizes, markdown_table, short_run
+
+
+def test_bad_arguments_exit_with_status_2(capsys):
+    assert main(["figures", "--workers", "0"]) == 2
+    assert "--workers must be >= 1" in capsys.readouterr().err
+
+
+def test_short_sizes_follow_the_switch(monkeypatch):
+    monkeypatch.setenv("FORMATION_LAB_SHORT", "1")
+    assert short_run()
+    monkeypatch.setenv("FORMATION_LAB_SHORT", "0")
+    assert not short_run()
+    assert StudySizes().mc_runs >= 200  # the issue's minimum for the full study
+
+
+def test_study_figure_bytes_are_reproducible(tmp_path):
+    import matplotlib.pyplot as plt
+
+    mc = montecarlo.monte_carlo(2, base=Scenario(duration=2.0), executor=SerialExecutor())
+    files = []
+    for run in ("a", "b"):
+        fig = montecarlo.plot_error_distribution(mc)
+        files.append(save_figure(fig, tmp_path / f"mc_{run}"))
+        plt.close(fig)
+    for x, y in zip(*files):
+        assert x.read_bytes() == y.read_bytes(), x.suffix
+    table = markdown_table(montecarlo.summary_table(mc))
+    assert table.splitlines()[0].startswith("| mode | runs | median [mm]")
