@@ -242,6 +242,20 @@ def _choose(p, ii, jj) -> tuple[int, int]:
     return (i, j) if tuple(p[i]) <= tuple(p[j]) else (j, i)
 
 
+def semi_axes_through(x, y, a1: float) -> np.ndarray:
+    """The b_i of eq. (20): the second semi-axis of the ellipse with semi-axis ``a1`` along x'
+    that passes through each point ``(x', y')`` of the pair's frame, eq. (21).
+
+    ``b_i^2 = y'^2 a1^2 / (a1^2 - x'^2)``. A point within 2 a1 of both ends of the pair has
+    ``y'^2 <= (a1 - |x'|)(3 a1 + |x'|) <= 3 (a1^2 - x'^2)``, so ``b_i <= sqrt(3) a1``; the
+    denominator is floored at that bound, which only guards rounding at the pair's ends.
+    Computed in units of ``a1``, so tiny coordinates do not underflow.
+    """
+    xk, yk = np.abs(np.asarray(x, dtype=float)) / a1, np.abs(np.asarray(y, dtype=float)) / a1
+    den = np.maximum((1.0 - xk) * (1.0 + xk), yk * yk / 3.0)
+    return yk / np.sqrt(den) * a1
+
+
 def ellipse_from_pair(points, i: int, j: int, eps: float = EPS) -> Ellipse:
     """The heuristic ellipse given the farthest pair ``(i, j)``: eqs. (21), (20), (22).
 
@@ -270,15 +284,7 @@ def ellipse_from_pair(points, i: int, j: int, eps: float = EPS) -> Ellipse:
     x = c * rel[:, 0] + s * rel[:, 1]  # eq. (21)
     y = -s * rel[:, 0] + c * rel[:, 1]
     keep = np.abs(y) > eps
-    if np.any(keep):
-        xk, yk = np.abs(x[keep]) / a1, np.abs(y[keep]) / a1  # in units of a1: no underflow
-        # b_i from eq. (20) through (x', y'): b_i^2 = y'^2 a1^2 / (a1^2 - x'^2). A point within
-        # 2 a1 of both ends of the pair has y'^2 <= (a1 - |x'|)(3 a1 + |x'|) <= 3 (a1^2 - x'^2),
-        # so b_i <= sqrt(3) a1; the floor is that bound and only guards rounding at the ends.
-        den = np.maximum((1.0 - xk) * (1.0 + xk), yk * yk / 3.0)
-        a2 = float(np.max(yk / np.sqrt(den))) * a1
-    else:
-        a2 = 0.0
+    a2 = float(np.max(semi_axes_through(x[keep], y[keep], a1))) if np.any(keep) else 0.0
     if a1 >= a2:  # eq. (22)
         a, b, angle = a1, a2, omega
     else:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate as check
-from .ellipse import EPS, Ellipse, ellipse_from_pair, farthest_pair
+from .ellipse import EPS, Ellipse, ellipse_from_pair, farthest_pair, semi_axes_through
 
 
 @dataclass(frozen=True)
@@ -70,9 +70,8 @@ def heuristic_steps(points, eps: float = EPS) -> HeuristicSteps:
     rotated = (p - center) @ rot.T
     xr, yr = rotated[:, 0], rotated[:, 1]
     off_axis = np.abs(yr) > eps
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # eq. (20) with semi-axis a1 along x' through (x'_i, y'_i), solved for the other one
-        b = np.where(off_axis, np.abs(yr) * a1 / np.sqrt(np.maximum(a1 * a1 - xr * xr, 0.0)), np.nan)
+    b = np.full(len(p), np.nan)  # no b_i for the points on the axis (|y'| <= eps)
+    b[off_axis] = semi_axes_through(xr[off_axis], yr[off_axis], a1)
     a2 = float(np.nanmax(b)) if off_axis.any() else 0.0
     return HeuristicSteps(
         points=p,
