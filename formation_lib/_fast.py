@@ -139,6 +139,23 @@ def _dedup(x, y, n):
 
 
 @njit(**_JIT)
+def _half_chain(x, y, start, stop, step, sx, sy):
+    """One half of the monotone chain over rows start, start + step, ... (stop excluded),
+    kept in sx/sy; returns its length (its last vertex is the next half's first)."""
+    m = 0
+    for i in range(start, stop, step):
+        qx, qy = x[i], y[i]
+        while m >= 2:
+            ox, oy, ax, ay = sx[m - 2], sy[m - 2], sx[m - 1], sy[m - 1]
+            if (ax - ox) * (qy - oy) - (ay - oy) * (qx - ox) > 0.0:
+                break
+            m -= 1
+        sx[m], sy[m] = qx, qy
+        m += 1
+    return m
+
+
+@njit(**_JIT)
 def _chain(x, y, n, hx, hy, sx, sy):
     """Andrew's monotone chain on sorted unique rows; the hull goes to hx/hy.
 
@@ -151,31 +168,13 @@ def _chain(x, y, n, hx, hy, sx, sy):
         for i in range(n):
             hx[i], hy[i] = x[i], y[i]
         return n, max(n - 1, 0)
-    m = 0
-    for i in range(n):  # lower chain
-        qx, qy = x[i], y[i]
-        while m >= 2:
-            ox, oy, ax, ay = sx[m - 2], sy[m - 2], sx[m - 1], sy[m - 1]
-            if (ax - ox) * (qy - oy) - (ay - oy) * (qx - ox) > 0.0:
-                break
-            m -= 1
-        sx[m], sy[m] = qx, qy
-        m += 1
     h = 0
+    m = _half_chain(x, y, 0, n, 1, sx, sy)  # lower chain
     for i in range(m - 1):
         hx[h], hy[h] = sx[i], sy[i]
         h += 1
     split = h
-    m = 0
-    for i in range(n - 1, -1, -1):  # upper chain
-        qx, qy = x[i], y[i]
-        while m >= 2:
-            ox, oy, ax, ay = sx[m - 2], sy[m - 2], sx[m - 1], sy[m - 1]
-            if (ax - ox) * (qy - oy) - (ay - oy) * (qx - ox) > 0.0:
-                break
-            m -= 1
-        sx[m], sy[m] = qx, qy
-        m += 1
+    m = _half_chain(x, y, n - 1, -1, -1, sx, sy)  # upper chain
     for i in range(m - 1):
         hx[h], hy[h] = sx[i], sy[i]
         h += 1
