@@ -12,7 +12,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): requirements.txt pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
-	$(PY) -c "import formation_lib.engine as e; e.warm_up()"  # compile the fast engine once (cached)
+	$(PY) -c "import formation_lib.simulation as s; s.warm_up()"  # compile the model once (cached)
 	@touch $(STAMP)
 
 figures: $(STAMP)  ## all paper and study figures into figures/, logs and tables into data/

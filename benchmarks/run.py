@@ -300,7 +300,7 @@ def p4(reps, n_runs):
 
 def p5(reps):
     try:
-        from formation_lib.interactive import FormationExplorer
+        from formation_lib.view.interactive import FormationExplorer
     except ImportError:
         FormationExplorer = None
     if FormationExplorer is not None:
@@ -320,7 +320,7 @@ def p5(reps):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from formation_lib.plotting import plot_errors, plot_trajectory
+    from formation_lib.view.plotting import plot_errors, plot_trajectory
 
     fig = plt.figure(figsize=(10, 4.6))
     axes = fig.subplots(1, 3)

@@ -5,9 +5,11 @@ virtual structure around a leader whose position they estimate on-line by enclos
 range data with an ellipse.
 """
 
-from . import scenarios
+from . import jit, scenarios
 from .batch import simulate_many
+from .detection import PointStore
 from .ellipse import Ellipse, heuristic_ellipse
+from .jit import COMPILED
 from .leader import LeaderProfile
 from .logs import load_log, write_log
 from .parameters import (
@@ -28,6 +30,8 @@ __all__ = [
     "DetectionParams",
     "Ellipse",
     "FeasibilityWarning",
+    "COMPILED",
+    "PointStore",
     "Formation",
     "LeaderParams",
     "LeaderProfile",
@@ -37,6 +41,7 @@ __all__ = [
     "SimResult",
     "check_feasibility",
     "heuristic_ellipse",
+    "jit",
     "load_log",
     "scenarios",
     "simulate",

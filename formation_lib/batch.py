@@ -4,14 +4,12 @@ The runs are cut into chunks and the chunks handed to a :class:`concurrent.futur
 results come back in the order of the scenarios, whatever the order the chunks finish in.
 Chunks amortise what each task costs besides its simulations.
 
-By default one worker per core. The fast engine's compiled loop releases the GIL, so for
-its runs the workers are threads: they share the results without pickling them (about 1 MB
-each for the paper's 30 s run; a process pool spends about 5 ms of CPU a run moving one, more
-than half the run itself, see benchmarks/run.py, P4). Runs on the reference loop
-hold the GIL and go to local processes; the compiled kernels are loaded in this process
-before that pool starts, so workers forked from it start with them, and workers spawned
-afresh load them from the on-disk cache. ``reduce`` keeps only what a study needs, computed
-where the run is, which also makes a process pool cheap.
+By default one worker per core. The compiled loop releases the GIL, so the workers are
+threads: they share the results without pickling them (about 1 MB each for the paper's 30 s
+run; a process pool spends about 5 ms of CPU a run moving one, more than half the run
+itself, see benchmarks/run.py, P4). When the model runs interpreted (:mod:`formation_lib.jit`)
+the loop holds the GIL and the runs go to local processes. ``reduce`` keeps only what a
+study needs, computed where the run is, which also makes a process pool cheap.
 """
 
 from __future__ import annotations
@@ -23,17 +21,19 @@ import warnings
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 
+from . import _validate as check
+from .jit import COMPILED
 from .parameters import Scenario
 from .simulation import FeasibilityWarning, simulate
 
 
-def _run_chunk(scenarios, engine, warn, reduce):
+def _run_chunk(scenarios, warn, reduce):
     """Simulate a chunk; returns [(result or reduce(result), [feasibility messages])]."""
     out = []
     for sc in scenarios:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", FeasibilityWarning)
-            r = simulate(sc, warn=warn, engine=engine)
+            r = simulate(sc, warn=warn)
         msgs = [str(w.message) for w in caught if issubclass(w.category, FeasibilityWarning)]
         out.append((r if reduce is None else reduce(r), msgs))
     return out
@@ -62,7 +62,6 @@ def simulate_many(
     progress: bool | Callable[[int, int], None] = False,
     *,
     chunksize: int | None = None,
-    engine: str = "auto",
     warn: bool = True,
     reduce: Callable | None = None,
 ) -> list:
@@ -73,16 +72,14 @@ def simulate_many(
     scenarios : iterable of Scenario
     executor : concurrent.futures.Executor, optional
         Where the chunks run; it is used, not shut down. None: one worker per core, created
-        and shut down here: threads when every run takes the fast engine (its compiled loop
-        releases the GIL, and the results need no pickling), local processes otherwise (the
-        reference loop holds the GIL). A single chunk runs in this process.
+        and shut down here: threads when the model is compiled (its loop releases the GIL,
+        and the results need no pickling), local processes when it runs interpreted. A
+        single chunk runs in this process.
     progress : bool or callable
         True: a progress bar (tqdm if installed, else a line on standard error); a callable
         is called as ``progress(done, total)`` whenever a chunk finishes.
     chunksize : int, optional
         Scenarios per task; default: about four tasks per worker.
-    engine : {"auto", "fast", "reference"}
-        As for :func:`formation_lib.simulate`.
     warn : bool
         Issue each distinct :class:`~formation_lib.FeasibilityWarning` of the runs once.
     reduce : callable, optional
@@ -95,15 +92,21 @@ def simulate_many(
     list
         One :class:`~formation_lib.SimResult` (or ``reduce`` of it) per scenario.
     """
-    from . import engine as fast
-
     runs = list(scenarios)
     for i, sc in enumerate(runs):
         if not isinstance(sc, Scenario):
             raise ValueError(f"scenarios[{i}] must be a Scenario, got {type(sc).__name__}")
-        fast.choose(sc, engine)  # a bad engine, or engine="fast" on an unsupported scenario
-    if chunksize is not None and (not isinstance(chunksize, int) or chunksize < 1):
-        raise ValueError(f"chunksize must be a positive integer, got {chunksize!r}")
+    if executor is not None and not isinstance(executor, Executor):
+        raise ValueError(
+            f"executor must be a concurrent.futures.Executor or None, got {type(executor).__name__}"
+        )
+    if chunksize is not None:
+        chunksize = check.integer("chunksize", chunksize, minimum=1)
+    check.flag("warn", warn)
+    if not (isinstance(progress, bool) or callable(progress)):
+        raise ValueError(f"progress must be True, False or a callable, got {type(progress).__name__}")
+    if reduce is not None and not callable(reduce):
+        raise ValueError(f"reduce must be a callable or None, got {type(reduce).__name__}")
     if not runs:
         return []
     workers = getattr(executor, "_max_workers", None) or os.cpu_count() or 1
@@ -114,20 +117,16 @@ def simulate_many(
     own = executor is None and len(chunks) > 1
     if own:
         n = min(workers, len(chunks))
-        if all(fast.choose(sc, engine) == "fast" for sc in runs):
-            executor = ThreadPoolExecutor(max_workers=n)  # the compiled loop releases the GIL
-        else:
-            if fast.available():
-                fast.warm_up()  # compile or load the kernels once, before the workers fork
-            executor = ProcessPoolExecutor(max_workers=n)
+        # the compiled loop releases the GIL; the interpreted one does not
+        executor = ThreadPoolExecutor(max_workers=n) if COMPILED else ProcessPoolExecutor(max_workers=n)
     results: list = [None] * len(chunks)
     try:
         if executor is None:
-            results[0] = _run_chunk(chunks[0], engine, warn, reduce)
+            results[0] = _run_chunk(chunks[0], warn, reduce)
             if report:
                 report(len(runs), len(runs))
         else:
-            futures = [executor.submit(_run_chunk, c, engine, warn, reduce) for c in chunks]
+            futures = [executor.submit(_run_chunk, c, warn, reduce) for c in chunks]
             done = 0
             for i, f in enumerate(futures):
                 results[i] = f.result()

@@ -60,9 +60,9 @@ def _show(args) -> int:
 
 
 def _simulate(args) -> int:
-    from .figures import summary
     from .logs import write_log
     from .simulation import simulate
+    from .view.figures import summary
 
     changes = {"seed": args.seed}
     if args.duration is not None:
@@ -87,7 +87,7 @@ def _simulate(args) -> int:
 
 
 def _figures(args) -> int:
-    from .figures import make_paper_figures
+    from .view.figures import make_paper_figures
 
     written = make_paper_figures(args.out, args.data, progress=lambda line: print(line, flush=True))
     print(f"wrote {len(written)} files to {args.out}/ and {args.data}/")

@@ -187,7 +187,7 @@ def _in_alpha_psi(expr) -> sp.Expr:
 
 
 @cache
-def setpoint() -> SetPoint:
+def derive_setpoint() -> SetPoint:
     """Solve eq. (13) for the heading, pick the closing branch: eqs. (14), (15), local frame.
 
     ``theta_S - gamma`` is the node's world heading minus the world bearing (both angles are
@@ -213,7 +213,7 @@ def setpoint() -> SetPoint:
 @cache
 def setpoint_function():
     """``f(x_T, y_T, v_S, theta_S, v) -> theta_SP``, the local set-point (lambdified, numpy)."""
-    return sp.lambdify((x_T, y_T, v_S, theta_S, v), setpoint().local, "numpy")
+    return sp.lambdify((x_T, y_T, v_S, theta_S, v), derive_setpoint().local, "numpy")
 
 
 def _at_heading(expr) -> sp.Expr:
@@ -285,7 +285,7 @@ class NodeMotion:
 
 
 @cache
-def node_motion() -> NodeMotion:
+def derive_node_motion() -> NodeMotion:
     """Differentiate eq. (1) with the main target's kinematics, eq. (2)."""
     kin = {
         x_MT.diff(t): v_MT * sp.cos(theta_MT),
@@ -310,12 +310,12 @@ def node_motion() -> NodeMotion:
 
 @cache
 def node_motion_functions():
-    """Lambdified ``(speed, heading, turn_rate)`` of :func:`node_motion`.
+    """Lambdified ``(speed, heading, turn_rate)`` of :func:`derive_node_motion`.
 
     ``speed(v_MT, omega_MT, D, Phi)``; ``heading(v_MT, omega_MT, D, Phi, theta_MT)``, the
     world heading; ``turn_rate(v_MT, omega_MT, D, Phi, dv_MT, domega_MT)``.
     """
-    m = node_motion()
+    m = derive_node_motion()
     return (
         sp.lambdify((v_L, omega_L, D, Phi), m.speed, "numpy"),
         sp.lambdify((v_L, omega_L, D, Phi, theta_L), m.heading, "numpy"),
@@ -356,7 +356,7 @@ class Approach:
 def approach() -> Approach:
     """Derive the approach law of :class:`Approach`."""
     speed = v_max - (v_max - v_S) * sp.exp(-(d_S**2) / sigma**2)  # eq. (16)
-    rate = setpoint().closing_rates[0].subs(psi, 0).subs(v, speed)
+    rate = derive_setpoint().closing_rates[0].subs(psi, 0).subs(v, speed)
     rate = sp.simplify(rate)
     lead = sp.series(rate, d_S, 0, 3).removeO()
     d = sp.Function("d", positive=True)

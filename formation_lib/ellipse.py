@@ -32,6 +32,12 @@ The chosen pair's ``a_1`` is widened to cover every point's projection
 (:func:`ellipse_from_pair`), so a tied pair a hair shorter than the farthest still encloses
 the data. Where there is a single farthest pair, none of this changes the paper's ellipse.
 
+**Cost.** The farthest pair and the largest ``b_i`` both lie on the convex hull
+(:mod:`formation_lib.detection`), so :func:`heuristic_ellipse` takes the hull first
+(:mod:`formation_lib.hull`, O(n log n)) and finds the farthest pair of the hull by rotating
+calipers; only vertices that can end a tied pair are paired. The all-pairs search the paper
+describes is the test oracle of this one (``tests/oracle.py``).
+
 **Conditioning.** ``b_i`` grows as ``1 / sqrt(a_1 - |x'|)`` for a point off the axis next
 to an end of the pair, so for such sets (a thin triangle, say) the ellipse's second axis
 responds strongly to a rounding of the coordinates; it still encloses the points.
@@ -39,15 +45,15 @@ responds strongly to a rounding of the coordinates; it still encloses the points
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import _validate as check
-
-#: [m] default threshold eps of section IV-A: points closer than this to the farthest pair's
-#: axis are treated as collinear with it (they lie on the axis, inside the ellipse, to eps).
-EPS = 1e-9
+from .hull import diameter, hull_of, lex_less
+from .jit import kernel
+from .parameters import EPS
 
 #: [-] pairs whose distance is within this fraction of the largest count as tied. choice: 1e-8,
 #: above the rounding that a change of world frame leaves in range data carried over hundreds
@@ -61,8 +67,10 @@ TIE_RTOL = 1e-8
 #: of about 1e-16 M, so no absolute tolerance can hold for data far from the origin.
 ROUNDING = 16 * np.finfo(float).eps / 2
 
-_BLOCK = 2048  # rows per block of the pairwise search, to bound its memory
 _MAX_TIED = 4096  # tied pairs beyond this skip the chirality rule (degenerate, clustered data)
+_BRUTE_MAX = 24  # hulls up to this size: all pairs (cheaper than calipers)
+_WINDOWS_MIN = 200  # and above this, only vertices in angular windows (see hull_farthest_pair)
+_WINDOW_SLACK = 1e-7  # [rad] margin of the angular windows of hull_farthest_pair, far above rounding
 
 
 @dataclass(frozen=True)
@@ -152,16 +160,341 @@ class Ellipse:
         return self.distance_outside(points) <= tol + slack
 
 
-def _pair_distances(p, blk):
-    return (blk[:, None, 0] - p[None, :, 0]) ** 2 + (blk[:, None, 1] - p[None, :, 1]) ** 2
+@kernel
+def b_ratio(xq, yq, a1):
+    """``b_i / a_1`` of eq. (20): the ellipse with semi-axis ``a1`` along x' through ``(x', y')``.
+
+    ``b_i^2 = y'^2 a1^2 / (a1^2 - x'^2)``. A point within 2 a1 of both ends of the pair has
+    ``y'^2 <= (a1 - |x'|)(3 a1 + |x'|) <= 3 (a1^2 - x'^2)``, so ``b_i <= sqrt(3) a1``; the
+    denominator is floored at that bound, which only guards rounding at the pair's ends.
+    Computed in units of ``a1``, so tiny coordinates do not underflow.
+    """
+    xk = abs(xq) / a1
+    yk = abs(yq) / a1
+    den = max((1.0 - xk) * (1.0 + xk), yk * yk / 3.0)
+    return yk / math.sqrt(den)
+
+
+@kernel
+def chirality(x, y, n, i, j):
+    """The set's width along the pair's axis turned +45 deg, minus its width along -45 deg.
+
+    A width is ``max - min`` of the projections, so it depends on the convex hull only and
+    is the same for all points or for their hull. Reversing the pair's direction leaves the
+    value unchanged, a rotation or translation of the set leaves it unchanged, and a
+    reflection changes its sign: mirror-image candidates get opposite values.
+    """
+    ex = x[j] - x[i]
+    ey = y[j] - y[i]
+    length = math.hypot(ex, ey)
+    ex, ey = ex / length, ey / length
+    r2 = math.sqrt(2.0)
+    ppx, ppy = (ex - ey) / r2, (ey + ex) / r2  # e + n, n = e turned +90 deg
+    pmx, pmy = (ex + ey) / r2, (ey - ex) / r2  # e - n
+    lo_p = hi_p = x[0] * ppx + y[0] * ppy
+    lo_m = hi_m = x[0] * pmx + y[0] * pmy
+    for k in range(1, n):
+        wp = x[k] * ppx + y[k] * ppy
+        wm = x[k] * pmx + y[k] * pmy
+        lo_p, hi_p = min(lo_p, wp), max(hi_p, wp)
+        lo_m, hi_m = min(lo_m, wm), max(hi_m, wm)
+    return (hi_p - lo_p) - (hi_m - lo_m)
+
+
+@kernel
+def choose_pair(x, y, n, ii, jj):
+    """The canonical pair among the tied candidates ``(ii[k], jj[k])`` of the set ``x, y``.
+
+    The largest :func:`chirality` (to ``4 TIE_RTOL d_max``, the most that moving an end of a
+    pair by ``TIE_RTOL d_max`` can change it), then the longest pair (a pair of hull
+    vertices, so that the hull gives the same choice as all the points), then the
+    lexicographic order of (smaller point, larger point). Returned smaller point first.
+    """
+    count = ii.shape[0]
+    d = np.empty(count)
+    keep = np.ones(count, dtype=np.bool_)
+    dmax = 0.0
+    for c in range(count):
+        d[c] = math.hypot(x[jj[c]] - x[ii[c]], y[jj[c]] - y[ii[c]])
+        dmax = max(dmax, d[c])
+    if 1 < count <= _MAX_TIED:
+        chi = np.empty(count)
+        top = -np.inf
+        for c in range(count):
+            chi[c] = chirality(x, y, n, ii[c], jj[c])
+            top = max(top, chi[c])
+        for c in range(count):
+            keep[c] = chi[c] >= top - 4.0 * TIE_RTOL * dmax
+    longest = 0.0
+    for c in range(count):
+        if keep[c]:
+            longest = max(longest, d[c])
+    best = -1
+    bx0 = by0 = bx1 = by1 = 0.0
+    for c in range(count):
+        if not keep[c] or d[c] != longest:
+            continue
+        i, j = ii[c], jj[c]
+        if lex_less(x[j], y[j], x[i], y[i]):
+            i, j = j, i
+        key_less = best < 0 or lex_less(x[i], y[i], bx0, by0)
+        if not key_less and x[i] == bx0 and y[i] == by0:
+            key_less = lex_less(x[j], y[j], bx1, by1)
+        if key_less:
+            best = c
+            bx0, by0, bx1, by1 = x[i], y[i], x[j], y[j]
+    i, j = ii[best], jj[best]
+    if lex_less(x[j], y[j], x[i], y[i]):
+        i, j = j, i
+    return i, j
+
+
+@kernel
+def candidate_pairs(qx, qy, n, ws, m, windowed, mode, thr, ii, jj):
+    """Go through the candidate pairs (i < j) of :func:`hull_farthest_pair`.
+
+    ``mode`` 0: the largest squared distance; 1: the number of pairs at ``thr`` or more and
+    the last of them; 2: those pairs into ``ii, jj``. Without windows, the pairs of the m
+    selected vertices ``ws[2]``; with them, each selected vertex i against the vertices
+    whose angle about the centre (``ws[3]``, increasing along the polygon) lies in its
+    window (start ``ws[4]``, length ``ws[5]``, or everything if the length is negative).
+    """
+    sel, phi, lo, wl = ws[2], ws[3], ws[4], ws[5]
+    two_pi = 2.0 * np.pi
+    best = 0.0
+    count = 0
+    bi, bj = 0, 0
+    for a in range(m):
+        i = int(sel[a])
+        if windowed and wl[a] >= 0.0:
+            k0 = np.searchsorted(phi[:n], lo[a]) - 2
+            steps = n
+        else:
+            k0 = 0
+            steps = n if windowed else m
+        for t in range(steps):
+            if windowed:
+                k = (k0 + t) % n
+                if wl[a] >= 0.0:
+                    d = (phi[k] - lo[a]) % two_pi
+                    if d > wl[a] + _WINDOW_SLACK and d < two_pi - _WINDOW_SLACK:
+                        if t > 2:
+                            break
+                        continue
+                j = k
+            else:
+                j = int(sel[t])
+            if j <= i:
+                continue
+            dx = qx[i] - qx[j]
+            dy = qy[i] - qy[j]
+            d2 = dx * dx + dy * dy
+            if mode == 0:
+                best = max(best, d2)
+            elif d2 >= thr:
+                if mode == 2:
+                    ii[count], jj[count] = i, j
+                count += 1
+                bi, bj = i, j
+    return best, count, bi, bj
+
+
+@kernel
+def hull_farthest_pair(x, y, n, ws):
+    """The farthest pair of a convex polygon (CCW vertices ``x, y``, n of them), with the tie rule.
+
+    Squared distances are taken in coordinates shifted to >= 0 and scaled by a power of two
+    to below 1 (exact), so that neither tiny nor huge sets under- or overflow. The pairs
+    within ``TIE_RTOL`` of the largest distance are tied; one is the answer (smaller point
+    first), several go to :func:`choose_pair`. Small polygons (``_BRUTE_MAX``) try all
+    pairs. Larger ones take the largest distance from rotating calipers and then pair only
+    what can be tied. About a centre (the
+    middle of the longest pair), a vertex at radius r_i and one at r_j <= R at an angle D
+    apart are sqrt(r_i^2 + r_j^2 - 2 r_i r_j cos D) apart, so an end of a tied pair (at
+    least L long) has r_i + R >= L, and only such vertices are paired. Above
+    ``_WINDOWS_MIN`` vertices (round sets, where most pass that test) the partners are also
+    restricted to cos D <= (r_i^2 + R^2 - L^2) / (2 r_i R), a window of angles opposite
+    each vertex, found by bisection (the angles increase along the polygon; if they do not,
+    the centre lies on the boundary and the windows are given up). ``ws`` is scratch space
+    of at least (6, n).
+    """
+    if n == 1:
+        return 0, 0
+    qx, qy, sel = ws[0], ws[1], ws[2]
+    xmin, ymin = x[0], y[0]
+    for i in range(1, n):
+        xmin = min(xmin, x[i])
+        ymin = min(ymin, y[i])
+    qmax = 0.0
+    for i in range(n):
+        qx[i] = x[i] - xmin
+        qy[i] = y[i] - ymin
+        qmax = max(qmax, qx[i], qy[i])
+    if qmax == 0.0:
+        return 0, 0
+    scale = math.ldexp(1.0, -math.frexp(qmax)[1])  # a power of two: exact, as np.ldexp
+    for i in range(n):
+        qx[i] = qx[i] * scale
+        qy[i] = qy[i] * scale
+    keep = 1.0 - 2.0 * TIE_RTOL
+    m = 0
+    windowed = n > _WINDOWS_MIN
+    if n <= _BRUTE_MAX:
+        for i in range(n):
+            sel[i] = i
+        m = n
+    else:
+        phi, lo, wl = ws[3], ws[4], ws[5]
+        top, p, q = diameter(qx, qy, n)
+        # The centre: the middle of the longest pair (tight windows for round sets); if the
+        # angles about it do not increase along the polygon (a centre on its boundary), the
+        # windows are given up: the bound on radii holds about any centre.
+        cx = 0.5 * (qx[p] + qx[q])
+        cy = 0.5 * (qy[p] + qy[q])
+        big_r2 = 0.0
+        for i in range(n):  # squared radii about the centre (in lo for now)
+            lo[i] = (qx[i] - cx) ** 2 + (qy[i] - cy) ** 2
+            big_r2 = max(big_r2, lo[i])
+        if windowed:
+            for i in range(n):  # angles from vertex 0's, in [0, 2 pi)
+                phi[i] = math.atan2(qy[i] - cy, qx[i] - cx)
+            for i in range(n - 1, -1, -1):
+                phi[i] = (phi[i] - phi[0]) % (2.0 * np.pi)
+            for i in range(1, n):
+                if phi[i] < phi[i - 1]:
+                    windowed = False
+                    break
+        big_r = math.sqrt(big_r2) * (1.0 + 1e-9)
+        length = math.sqrt(keep * top) * (1.0 - 1e-9)  # a tied pair is at least this long
+        # an end of a tied pair has r + big_r >= length; r^2 is compared, with the same margins
+        least = max(length - big_r, 0.0) * (1.0 - 1e-9)
+        least2 = least * least
+        for i in range(n):
+            if lo[i] < least2:
+                continue
+            # m <= i: the slots overwrite squared radii already used
+            sel[m] = i
+            if windowed:
+                r = math.sqrt(lo[i])
+                c = (r * r + big_r * big_r - length * length) / (2.0 * r * big_r) if r > 0.0 else 2.0
+                half = math.acos(min(c, 1.0)) - _WINDOW_SLACK if c < 1.0 else -1.0
+                if half > 0.0:
+                    lo[m] = (phi[i] + half) % (2.0 * np.pi)
+                    wl[m] = 2.0 * np.pi - 2.0 * half
+                else:
+                    wl[m] = -1.0  # every vertex
+            m += 1
+    none = np.empty(0, dtype=np.int64)  # modes 0 and 1 store no pairs
+    best, _, _, _ = candidate_pairs(qx, qy, n, ws, m, windowed, 0, 0.0, none, none)
+    _, count, bi, bj = candidate_pairs(qx, qy, n, ws, m, windowed, 1, best * keep, none, none)
+    if count > 1:
+        ii = np.empty(count, dtype=np.int64)
+        jj = np.empty(count, dtype=np.int64)
+        candidate_pairs(qx, qy, n, ws, m, windowed, 2, best * keep, ii, jj)
+        return choose_pair(x, y, n, ii, jj)
+    if lex_less(x[bj], y[bj], x[bi], y[bi]):
+        bi, bj = bj, bi
+    return bi, bj
+
+
+@kernel
+def reach(x, y, n, pax, pay, pbx, pby):
+    """The largest distance (hypot) of any vertex from either end of the pair.
+
+    Squared distances find the few candidates (within a relative 1e-12 of the largest, far
+    above rounding); only those are measured with hypot, as the reference measures all.
+    """
+    top = 0.0
+    for q in range(n):
+        top = max(top, (x[q] - pax) ** 2 + (y[q] - pay) ** 2, (x[q] - pbx) ** 2 + (y[q] - pby) ** 2)
+    low = top * (1.0 - 1e-12)
+    reach = 0.0
+    for q in range(n):
+        if (x[q] - pax) ** 2 + (y[q] - pay) ** 2 >= low:
+            reach = max(reach, math.hypot(x[q] - pax, y[q] - pay))
+        if (x[q] - pbx) ** 2 + (y[q] - pby) ** 2 >= low:
+            reach = max(reach, math.hypot(x[q] - pbx, y[q] - pby))
+    return reach
+
+
+@kernel
+def pair_ellipse(x, y, n, i, j, eps, out):
+    """Eqs. (21), (20), (22) given the farthest pair ``(i, j)`` of ``x, y``: writes ``(h, k, a, b, angle)``.
+
+    The centre ``C_O`` is the pair's midpoint and ``a_1`` half its distance, widened where
+    needed so that every point projects inside ``[-a_1, a_1]``: if every point lies within
+    ``D`` of both ends, its projection is at most ``D - d/2`` from the centre (``d`` the
+    pair's distance). For the farthest pair ``D = d`` and this is the paper's
+    ``a_1 = d_max / 2``; for a tied pair a hair shorter than the farthest, it covers the
+    difference, so the ellipse encloses the data for any pair. Each point off the axis
+    (``|y'| > eps`` in the pair's frame, eq. 21) gives its ``b_i`` (:func:`b_ratio`), and
+    ``a_2 = max b_i``; eq. (22) orders the semi-axes.
+    """
+    pax, pay, pbx, pby = x[i], y[i], x[j], y[j]
+    cx = 0.5 * (pax + pbx)
+    cy = 0.5 * (pay + pby)
+    half = 0.5 * math.hypot(pbx - pax, pby - pay)
+    a1 = max(half, reach(x, y, n, pax, pay, pbx, pby) - half)
+    if a1 == 0.0:
+        out[0], out[1], out[2], out[3], out[4] = cx, cy, 0.0, 0.0, 0.0
+        return
+    omega = math.atan2(pby - pay, pbx - pax)
+    c, s = math.cos(omega), math.sin(omega)
+    top = -1.0
+    for q in range(n):
+        rx = x[q] - cx
+        ry = y[q] - cy
+        xq = c * rx + s * ry  # eq. (21)
+        yq = -s * rx + c * ry
+        if abs(yq) > eps:
+            top = max(top, b_ratio(xq, yq, a1))
+    a2 = top * a1 if top >= 0.0 else 0.0
+    if a1 >= a2:
+        a, b, angle = a1, a2, omega
+    else:
+        a, b, angle = a2, a1, omega + 0.5 * np.pi
+    out[0], out[1], out[2], out[3] = cx, cy, a, b
+    out[4] = (angle + 0.5 * np.pi) % np.pi - 0.5 * np.pi
+
+
+@kernel
+def hull_ellipse(x, y, n, eps, out, ws):
+    """The heuristic ellipse of the points whose convex hull is the polygon ``x, y`` (n vertices,
+    counter-clockwise) into ``out`` = (h, k, a, b, angle); ``ws`` is scratch of at least (6, n)."""
+    i, j = hull_farthest_pair(x, y, n, ws)
+    pair_ellipse(x, y, n, i, j, eps, out)
+
+
+@kernel
+def heuristic(points, eps):
+    """The heuristic ellipse of section IV-A of any point set (n, 2), n >= 1: (h, k, a, b, angle)."""
+    hull = hull_of(points)
+    n = hull.shape[0]
+    x = np.ascontiguousarray(hull[:, 0])
+    y = np.ascontiguousarray(hull[:, 1])
+    out = np.empty(5)
+    hull_ellipse(x, y, n, eps, out, np.empty((6, n)))
+    return out
+
+
+def as_ellipse(e) -> Ellipse:
+    return Ellipse(center=(float(e[0]), float(e[1])), a=float(e[2]), b=float(e[3]), angle=float(e[4]))
+
+
+def semi_axes_through(x, y, a1: float) -> np.ndarray:
+    """The b_i of eq. (20) for points ``(x', y')`` of the pair's frame, eq. (21) (:func:`b_ratio`)."""
+    a1 = check.positive("a1", a1)
+    x, y = check.real_array("x", x), check.real_array("y", y)
+    return np.vectorize(b_ratio, otypes=[float])(x, y, a1) * a1
 
 
 def farthest_pair(points) -> tuple[int, int]:
-    """Indices ``(i, j)`` of the two points at the largest distance: all pairs, O(n^2).
+    """Indices ``(i, j)`` of the two points at the largest distance, with the tie rule.
 
-    Pairs within a relative ``TIE_RTOL`` of the largest distance are tied; the choice among
-    them depends neither on the order of the points nor on the frame they are given in (see
-    the module notes), except for rotationally symmetric sets, which fall back to the
+    The convex hull, then rotating calipers (:func:`hull_farthest_pair`), O(n log n). Pairs
+    within a relative ``TIE_RTOL`` of the largest distance are tied; the choice among them
+    depends neither on the order of the points nor on the frame they are given in (see the
+    module notes), except for rotationally symmetric sets, which fall back to the
     lexicographic order of the pair's coordinates.
 
     Parameters
@@ -171,130 +504,35 @@ def farthest_pair(points) -> tuple[int, int]:
     Returns
     -------
     (i, j) : tuple of int
-        With ``points[i]`` lexicographically before ``points[j]``; ``(i, i)`` if all coincide.
+        With ``points[i]`` lexicographically before ``points[j]`` (the first of equal
+        points); ``(i, i)`` if all coincide.
     """
     p = check.points_array("points", points, min_points=1)
-    n = len(p)
-    # Squared distances of coordinates shifted to >= 0 and scaled by a power of two to below
-    # 1 (exact), so that neither tiny nor huge sets under- or overflow.
-    q = p - p.min(axis=0)
-    q = np.ldexp(q, -int(np.frexp(q.max())[1])) if q.max() > 0.0 else q
-    best, found = 0.0, []
-    keep = 1.0 - 2.0 * TIE_RTOL  # on squared distances
-    for start in range(0, n, _BLOCK):
-        blk = q[start : start + _BLOCK]
-        d2 = _pair_distances(q, blk)
-        best = max(best, float(d2.max()))
-        if best == 0.0:
-            continue
-        ii, jj = np.nonzero(d2 >= best * keep)
-        ii = ii + start
-        upper = ii < jj
-        found.append((ii[upper], jj[upper], d2[ii[upper] - start, jj[upper]]))
-    if best == 0.0:  # all points coincide
-        return 0, 0
-    ii = np.concatenate([f[0] for f in found])
-    jj = np.concatenate([f[1] for f in found])
-    d2 = np.concatenate([f[2] for f in found])
-    tied = d2 >= best * keep
-    return _choose(p, ii[tied], jj[tied])
-
-
-def _chirality(p, ii, jj) -> np.ndarray:
-    """For each candidate pair, the set's width along the pair's axis turned +45 deg, minus -45 deg.
-
-    A width is ``max - min`` of the projections, so it depends on the convex hull only and
-    is the same for all points or for their hull. Reversing the pair's direction leaves the
-    value unchanged, a rotation or translation of the set leaves it unchanged, and a
-    reflection changes its sign: mirror-image candidates get opposite values.
-    """
-    e = p[jj] - p[ii]
-    e = e / np.hypot(e[:, 0], e[:, 1])[:, None]
-    n = np.column_stack([-e[:, 1], e[:, 0]])
-    plus, minus = (e + n) / np.sqrt(2.0), (e - n) / np.sqrt(2.0)
-    w_plus = p @ plus.T
-    w_minus = p @ minus.T
-    return np.ptp(w_plus, axis=0) - np.ptp(w_minus, axis=0)
-
-
-def _choose(p, ii, jj) -> tuple[int, int]:
-    """The canonical pair among the tied candidates ``(ii[k], jj[k])``.
-
-    The largest chirality (to ``4 TIE_RTOL d_max``, the most that moving an end of a pair by
-    ``TIE_RTOL d_max`` can change it), then the longest pair (a pair of hull vertices, so that
-    the hull gives the same choice as all the points), then the lexicographic order.
-    """
-    if len(ii) > 1:
-        d = np.hypot(*(p[jj] - p[ii]).T)
-        if len(ii) <= _MAX_TIED:
-            chi = _chirality(p, ii, jj)
-            keep = chi >= chi.max() - 4.0 * TIE_RTOL * d.max()
-            ii, jj, d = ii[keep], jj[keep], d[keep]
-        longest = d == d.max()
-        ii, jj = ii[longest], jj[longest]
-    if len(ii) > 1:  # lexicographic order of (smaller point, larger point)
-        a, b = p[ii], p[jj]
-        swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
-        lo, hi = np.where(swap[:, None], b, a), np.where(swap[:, None], a, b)
-        k = np.lexsort((hi[:, 1], hi[:, 0], lo[:, 1], lo[:, 0]))[0]
-        ii, jj = ii[k : k + 1], jj[k : k + 1]
-    i, j = int(ii[0]), int(jj[0])
-    return (i, j) if tuple(p[i]) <= tuple(p[j]) else (j, i)
-
-
-def semi_axes_through(x, y, a1: float) -> np.ndarray:
-    """The b_i of eq. (20): the second semi-axis of the ellipse with semi-axis ``a1`` along x'
-    that passes through each point ``(x', y')`` of the pair's frame, eq. (21).
-
-    ``b_i^2 = y'^2 a1^2 / (a1^2 - x'^2)``. A point within 2 a1 of both ends of the pair has
-    ``y'^2 <= (a1 - |x'|)(3 a1 + |x'|) <= 3 (a1^2 - x'^2)``, so ``b_i <= sqrt(3) a1``; the
-    denominator is floored at that bound, which only guards rounding at the pair's ends.
-    Computed in units of ``a1``, so tiny coordinates do not underflow.
-    """
-    xk, yk = np.abs(np.asarray(x, dtype=float)) / a1, np.abs(np.asarray(y, dtype=float)) / a1
-    den = np.maximum((1.0 - xk) * (1.0 + xk), yk * yk / 3.0)
-    return yk / np.sqrt(den) * a1
+    hull = hull_of(np.ascontiguousarray(p))
+    n = len(hull)
+    a, b = hull_farthest_pair(
+        np.ascontiguousarray(hull[:, 0]), np.ascontiguousarray(hull[:, 1]), n, np.empty((6, n))
+    )
+    first = [int(np.flatnonzero((p == hull[v]).all(axis=1))[0]) for v in (a, b)]
+    return first[0], first[1]
 
 
 def ellipse_from_pair(points, i: int, j: int, eps: float = EPS) -> Ellipse:
-    """The heuristic ellipse given the farthest pair ``(i, j)``: eqs. (21), (20), (22).
-
-    ``a_1`` is half the pair's distance, widened where needed so that every point projects
-    inside ``[-a_1, a_1]``: if every point lies within ``D`` of both ends, its projection is
-    at most ``D - d/2`` from the centre (``d`` the pair's distance). For the farthest pair
-    ``D = d`` and this is the paper's ``a_1 = d_max / 2``; for a tied pair a hair shorter
-    than the farthest, it covers the difference, so the ellipse encloses the data for any pair.
-    """
+    """The heuristic ellipse given the farthest pair ``(i, j)`` of ``points``: eqs. (21), (20), (22)
+    (:func:`pair_ellipse`)."""
     p = check.points_array("points", points, min_points=1)
     i = check.integer("i", i, minimum=0)
     j = check.integer("j", j, minimum=0)
     if max(i, j) >= len(p):
         raise ValueError(f"i and j must be indices of points (< {len(p)}), got {i} and {j}")
     eps = check.positive("eps", eps)
-    pa, pb = p[i], p[j]
-    center = 0.5 * (pa + pb)
-    half = 0.5 * float(np.hypot(*(pb - pa)))
-    reach = max(float(np.max(np.hypot(*(p - pa).T))), float(np.max(np.hypot(*(p - pb).T))))
-    a1 = max(half, reach - half)
-    if a1 == 0.0:  # all points coincide
-        return Ellipse(center=(float(center[0]), float(center[1])), a=0.0, b=0.0, angle=0.0)
-    omega = float(np.arctan2(pb[1] - pa[1], pb[0] - pa[0]))
-    c, s = np.cos(omega), np.sin(omega)
-    rel = p - center
-    x = c * rel[:, 0] + s * rel[:, 1]  # eq. (21)
-    y = -s * rel[:, 0] + c * rel[:, 1]
-    keep = np.abs(y) > eps
-    a2 = float(np.max(semi_axes_through(x[keep], y[keep], a1))) if np.any(keep) else 0.0
-    if a1 >= a2:  # eq. (22)
-        a, b, angle = a1, a2, omega
-    else:
-        a, b, angle = a2, a1, omega + 0.5 * np.pi
-    angle = float((angle + 0.5 * np.pi) % np.pi - 0.5 * np.pi)
-    return Ellipse(center=(float(center[0]), float(center[1])), a=a, b=b, angle=angle)
+    out = np.empty(5)
+    pair_ellipse(np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]), len(p), i, j, eps, out)
+    return as_ellipse(out)
 
 
 def heuristic_ellipse(points, eps: float = EPS) -> Ellipse:
-    """Enclosing ellipse of a point set by the heuristic of section IV-A.
+    """Enclosing ellipse of a point set by the heuristic of section IV-A (:func:`heuristic`).
 
     Parameters
     ----------
@@ -313,6 +551,7 @@ def heuristic_ellipse(points, eps: float = EPS) -> Ellipse:
         number, scale, position or order. The same points in any order give the same
         ellipse; moved rigidly or scaled, they give the ellipse moved or scaled alike (to
         rounding, and up to the choice among tied farthest pairs, see the module notes).
+        O(n log n): the hull, then rotating calipers.
 
     Raises
     ------
@@ -322,5 +561,4 @@ def heuristic_ellipse(points, eps: float = EPS) -> Ellipse:
     """
     p = check.points_array("points", points, min_points=3)
     eps = check.positive("eps", eps)
-    i, j = farthest_pair(p)
-    return ellipse_from_pair(p, i, j, eps)
+    return as_ellipse(heuristic(np.ascontiguousarray(p), eps))

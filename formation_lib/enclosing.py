@@ -30,43 +30,32 @@ Beyond the paper's heuristic:
 
 Only ``"heuristic"``, ``"mvee"`` and ``"circle"`` guarantee to enclose every point; the
 ``pca`` ellipse and the ``consensus`` one do not, by design.
+
+Every method is a kernel on coordinate arrays ``x, y`` (n points) that writes
+``(h, k, a, b, angle)``; :func:`enclose` dispatches on the method's code (its position in
+:data:`formation_lib.parameters.METHODS`), so each runs inside the compiled closed loop.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .ellipse import Ellipse
+from . import _validate as check
+from .ellipse import Ellipse, as_ellipse, hull_ellipse
+from .hull import hull_of
+from .jit import kernel
+from .parameters import METHODS as NAMES
 
+HEURISTIC, MVEE, PCA, CIRCLE, CONSENSUS = (
+    NAMES.index(n) for n in ("heuristic", "mvee", "pca", "circle", "consensus")
+)
 
-@dataclass(frozen=True)
-class EnclosingMethod:
-    """A detector: ``fit(points, eps) -> Ellipse``."""
-
-    name: str
-    fit: Callable[[np.ndarray, float], Ellipse]
-    hull_invariant: bool
-    description: str
-
-
-def _heuristic(points, eps):
-    from .detection import convex_hull, hull_ellipse  # the hull gives the same ellipse, faster
-
-    return hull_ellipse(convex_hull(points), eps)
-
-
-def _from_shape(center, shape) -> Ellipse:
-    """The ellipse ``{x : (x - c)^T shape^-1 (x - c) <= 1}`` for a 2x2 PSD ``shape`` [m^2]."""
-    w, v = np.linalg.eigh(0.5 * (shape + shape.T))  # ascending eigenvalues
-    w = np.maximum(w, 0.0)
-    a, b = float(np.sqrt(w[1])), float(np.sqrt(w[0]))
-    angle = float(np.arctan2(v[1, 1], v[0, 1]))
-    angle = float((angle + 0.5 * np.pi) % np.pi - 0.5 * np.pi)
-    return Ellipse(center=(float(center[0]), float(center[1])), a=a, b=min(b, a), angle=angle)
-
+#: Whether each method (by code) depends on the points only through their convex hull, so
+#: that a point store may keep the hull alone.
+HULL_INVARIANT = (True, True, False, True, False)
 
 #: [-] relative tolerance of Khachiyan's algorithm: stop when every point's normalised
 #: Mahalanobis distance is within (1 + MVEE_TOL) of d + 1 = 3, i.e. the ellipse's area is
@@ -74,141 +63,15 @@ def _from_shape(center, shape) -> Ellipse:
 MVEE_TOL = 1e-7
 MVEE_MAX_ITER = 20_000  # safeguard; the away steps converge linearly, in a few hundred at most
 
-
-def mvee(points, tol: float = MVEE_TOL) -> Ellipse:
-    """Minimum-volume enclosing ellipse, Khachiyan's algorithm with away steps.
-
-    Khachiyan's barycentric coordinate ascent on the dual of the MVEE problem: weights ``u``
-    on the points, lifted to ``q_i = (x_i, 1)``; ``X(u) = sum u_i q_i q_i^T``; each step
-    moves weight towards the point of largest ``M_i = q_i^T X^-1 q_i`` (Khachiyan 1996), or
-    away from the weighted point of smallest ``M_i`` (Todd and Yildirim 2007), whichever
-    gains more. At the optimum ``max M_i = d + 1``.
-
-    Parameters
-    ----------
-    points : ndarray, shape (n, 2)
-    tol : float
-        Relative optimality tolerance on ``max M_i / (d + 1) - 1``.
-
-    Returns
-    -------
-    Ellipse
-        Encloses every point (the shape is scaled by the largest Mahalanobis distance).
-        Collinear points give a flat ellipse around their segment, coincident ones a point.
-    """
-    p = np.asarray(points, dtype=float)
-    center0 = p.mean(axis=0)
-    x = p - center0  # centred for conditioning
-    u0, s0, vt = np.linalg.svd(x, full_matrices=False)
-    if s0[0] <= 1e-12 * max(1.0, float(np.abs(p).max())):  # all points coincide
-        return Ellipse(center=tuple(center0), a=0.0, b=0.0, angle=0.0)
-    if s0[1] <= 1e-9 * s0[0]:  # collinear: the segment itself
-        t = x @ vt[0]
-        mid = 0.5 * (t.min() + t.max())
-        c = center0 + mid * vt[0]
-        angle = float(np.arctan2(vt[0, 1], vt[0, 0]))
-        angle = float((angle + 0.5 * np.pi) % np.pi - 0.5 * np.pi)
-        # built directly: an eigen-decomposition of the rank-1 shape would leave b ~ sqrt(rounding)
-        return Ellipse(
-            center=(float(c[0]), float(c[1])), a=0.5 * float(t.max() - t.min()), b=0.0, angle=angle
-        )
-    n, d = len(x), 2
-    q = np.vstack([x.T, np.ones(n)])  # (3, n)
-    u = np.full(n, 1.0 / n)
-    for _ in range(MVEE_MAX_ITER):
-        X = (q * u) @ q.T
-        m = np.einsum("in,in->n", q, np.linalg.solve(X, q))
-        j = int(np.argmax(m))
-        mj = m[j]
-        weighted = u > 0.0
-        k = int(np.flatnonzero(weighted)[np.argmin(m[weighted])])
-        mk = m[k]
-        if mj <= (1.0 + tol) * (d + 1):
-            break
-        if mj - (d + 1) >= (d + 1) - mk:  # toward step (Khachiyan)
-            step = (mj - d - 1) / ((d + 1) * (mj - 1.0))
-            u *= 1.0 - step
-            u[j] += step
-        else:  # away step (Todd-Yildirim), bounded so that u_k stays >= 0
-            step = min((d + 1 - mk) / ((d + 1) * (mk - 1.0)), u[k] / (1.0 - u[k]))
-            u *= 1.0 + step
-            u[k] -= step
-            u[k] = max(u[k], 0.0)
-    c = x.T @ u
-    cov = (x.T * u) @ x - np.outer(c, c)
-    shape = d * cov  # the ellipse {z : (z - c)^T (d cov)^-1 (z - c) <= 1}
-    inv = np.linalg.inv(shape)
-    rel = x - c
-    scale = float(np.max(np.einsum("ni,ij,nj->n", rel, inv, rel)))
-    return _from_shape(c + center0, shape * max(scale, 1.0))
-
-
 #: [-] semi-axes of the PCA ellipse in standard deviations. choice: 2, so that a uniformly
 #: filled ellipse gives back itself (a uniform disc of semi-axis a has standard deviation a/2
 #: along it); the PCA ellipse is a description of the data's spread, not a bound.
 PCA_SIGMAS = 2.0
 
-
-def pca_ellipse(points, n_sigma: float = PCA_SIGMAS) -> Ellipse:
-    """Covariance (PCA) ellipse: mean centre, principal axes ``n_sigma`` standard deviations."""
-    p = np.asarray(points, dtype=float)
-    c = p.mean(axis=0)
-    rel = p - c
-    cov = rel.T @ rel / len(p)
-    return _from_shape(c, cov * n_sigma**2)
-
-
-def _circle_two(a, b):
-    c = 0.5 * (a + b)
-    return c, float(np.hypot(*(a - c)))
-
-
-def _circle_three(a, b, c):
-    bx, by = b - a
-    cx, cy = c - a
-    den = 2.0 * (bx * cy - by * cx)
-    if abs(den) < 1e-300:  # collinear: the circle on the farthest two
-        pairs = [_circle_two(a, b), _circle_two(a, c), _circle_two(b, c)]
-        return max(pairs, key=lambda cr: cr[1])
-    b2, c2 = bx * bx + by * by, cx * cx + cy * cy
-    ux = (cy * b2 - by * c2) / den
-    uy = (bx * c2 - cx * b2) / den
-    center = a + np.array([ux, uy])
-    return center, float(np.hypot(ux, uy))
-
-
 #: seed of the shuffle in Welzl's algorithm. The smallest enclosing circle is unique, so the
 #: order only changes the running time (expected linear after a random shuffle); a fixed seed
 #: keeps the detector deterministic to the last bit.
 WELZL_SEED = 19
-
-
-def smallest_enclosing_circle(points) -> Ellipse:
-    """Smallest enclosing circle, Welzl's randomised incremental algorithm (ref. [19]).
-
-    Returned as an :class:`~formation_lib.ellipse.Ellipse` with ``a = b`` (``angle = 0``).
-    """
-    p = np.asarray(points, dtype=float)
-    p = p[np.random.default_rng(WELZL_SEED).permutation(len(p))]
-    slack = 1e-12 * max(1.0, float(np.abs(p).max()))
-
-    def inside(center, r, q):
-        return np.hypot(*(q - center)) <= r + slack
-
-    center, r = p[0], 0.0
-    for i in range(1, len(p)):
-        if inside(center, r, p[i]):
-            continue
-        center, r = p[i], 0.0  # p[i] is on the boundary of the circle of p[:i+1]
-        for j in range(i):
-            if inside(center, r, p[j]):
-                continue
-            center, r = _circle_two(p[i], p[j])  # p[i] and p[j] both on it
-            for k in range(j):
-                if not inside(center, r, p[k]):
-                    center, r = _circle_three(p[i], p[j], p[k])
-    return Ellipse(center=(float(center[0]), float(center[1])), a=r, b=r, angle=0.0)
-
 
 #: [m] cell size of the consensus test of the robust method. choice: 1 cm, a few times the
 #: range noise of a good infrared sensor and under a tenth of the leader's side, so the
@@ -218,71 +81,355 @@ CONSENSUS_CELL = 0.01
 CONSENSUS_MIN = 3
 
 
-def consensus_mask(points, cell: float = CONSENSUS_CELL, min_count: int = CONSENSUS_MIN) -> np.ndarray:
-    """Boolean mask of the points confirmed by others: at least ``min_count`` in their grid cell."""
-    p = np.asarray(points, dtype=float)
-    keys = np.floor(p / cell).astype(np.int64)
-    key = (keys[:, 0] << 32) + keys[:, 1]
-    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    return counts[inverse] >= min_count
+@kernel
+def axes_of_shape(h, k, sxx, sxy, syy, out):
+    """The ellipse ``{z : (z - c)^T S^-1 (z - c) <= 1}`` of a 2x2 PSD ``S`` [m^2] into ``out``.
+
+    The eigenvalues of the symmetric ``S`` in closed form: ``(sxx + syy)/2 +- r`` with
+    ``r = hypot((sxx - syy)/2, sxy)``; the major axis at ``atan2(2 sxy, sxx - syy) / 2``.
+    """
+    mean = 0.5 * (sxx + syy)
+    r = math.hypot(0.5 * (sxx - syy), sxy)
+    a = math.sqrt(max(mean + r, 0.0))
+    b = min(math.sqrt(max(mean - r, 0.0)), a)
+    angle = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    out[0], out[1], out[2], out[3] = h, k, a, b
+    out[4] = (angle + 0.5 * np.pi) % np.pi - 0.5 * np.pi
 
 
-def _hull(points):
-    """Convex hull vertices; the fast Qhull when SciPy is there (many points), else the library's."""
-    from .detection import convex_hull
+@kernel
+def mvee_fit(x, y, n, tol, out):
+    """Minimum-volume enclosing ellipse, Khachiyan's algorithm with away steps, into ``out``.
 
-    if len(points) < 64:
-        return convex_hull(points)
-    try:
-        from scipy.spatial import ConvexHull, QhullError
-    except ImportError:  # pragma: no cover - SciPy is in the pinned requirements
-        return convex_hull(points)
-    try:
-        return points[ConvexHull(points).vertices]
-    except QhullError:  # degenerate (collinear) sets
-        return convex_hull(points)
+    Khachiyan's barycentric coordinate ascent on the dual of the MVEE problem: weights ``u``
+    on the points, lifted to ``q_i = (x_i, y_i, 1)``; ``X(u) = sum u_i q_i q_i^T``; each step
+    moves weight towards the point of largest ``M_i = q_i^T X^-1 q_i`` (Khachiyan 1996), or
+    away from the weighted point of smallest ``M_i`` (Todd and Yildirim 2007), whichever
+    gains more. At the optimum ``max M_i = d + 1 = 3``. The result is scaled by the largest
+    Mahalanobis distance, so it encloses every point. Collinear points give a flat ellipse
+    around their segment, coincident ones a point.
+    """
+    cx = 0.0
+    cy = 0.0
+    big = 1.0
+    for q in range(n):
+        cx += x[q]
+        cy += y[q]
+        big = max(big, abs(x[q]), abs(y[q]))
+    cx /= n
+    cy /= n
+    sxx = sxy = syy = 0.0  # scatter of the centred points, for the degenerate cases
+    for q in range(n):
+        dx, dy = x[q] - cx, y[q] - cy
+        sxx += dx * dx
+        sxy += dx * dy
+        syy += dy * dy
+    mean = 0.5 * (sxx + syy)
+    r = math.hypot(0.5 * (sxx - syy), sxy)
+    s0 = math.sqrt(max(mean + r, 0.0))
+    s1 = math.sqrt(max(mean - r, 0.0))
+    if s0 <= 1e-12 * big:  # all points coincide
+        out[0], out[1], out[2], out[3], out[4] = cx, cy, 0.0, 0.0, 0.0
+        return
+    if s1 <= 1e-9 * s0:  # collinear: the segment itself
+        ang = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+        ex, ey = math.cos(ang), math.sin(ang)
+        lo = np.inf
+        hi = -np.inf
+        for q in range(n):
+            t = (x[q] - cx) * ex + (y[q] - cy) * ey
+            lo, hi = min(lo, t), max(hi, t)
+        mid = 0.5 * (lo + hi)
+        out[0], out[1], out[2], out[3] = cx + mid * ex, cy + mid * ey, 0.5 * (hi - lo), 0.0
+        out[4] = (ang + 0.5 * np.pi) % np.pi - 0.5 * np.pi
+        return
+    u = np.full(n, 1.0 / n)
+    m = np.empty(n)
+    for _ in range(MVEE_MAX_ITER):
+        # X = sum u q q^T over q = (dx, dy, 1), and its inverse by cofactors (symmetric 3x3)
+        a11 = a12 = a13 = a22 = a23 = a33 = 0.0
+        for q in range(n):
+            dx, dy, w = x[q] - cx, y[q] - cy, u[q]
+            a11 += w * dx * dx
+            a12 += w * dx * dy
+            a13 += w * dx
+            a22 += w * dy * dy
+            a23 += w * dy
+            a33 += w
+        c11 = a22 * a33 - a23 * a23
+        c12 = a13 * a23 - a12 * a33
+        c13 = a12 * a23 - a13 * a22
+        c22 = a11 * a33 - a13 * a13
+        c23 = a12 * a13 - a11 * a23
+        c33 = a11 * a22 - a12 * a12
+        det = a11 * c11 + a12 * c12 + a13 * c13
+        j = 0
+        k = -1
+        for q in range(n):
+            dx, dy = x[q] - cx, y[q] - cy
+            m[q] = (c11 * dx * dx + c22 * dy * dy + c33 + 2.0 * (c12 * dx * dy + c13 * dx + c23 * dy)) / det
+            if m[q] > m[j]:
+                j = q
+            if u[q] > 0.0 and (k < 0 or m[q] < m[k]):
+                k = q
+        mj, mk = m[j], m[k]
+        if mj <= (1.0 + tol) * 3.0:
+            break
+        if mj - 3.0 >= 3.0 - mk:  # toward step (Khachiyan)
+            step = (mj - 3.0) / (3.0 * (mj - 1.0))
+            for q in range(n):
+                u[q] *= 1.0 - step
+            u[j] += step
+        else:  # away step (Todd-Yildirim), bounded so that u_k stays >= 0
+            step = min((3.0 - mk) / (3.0 * (mk - 1.0)), u[k] / (1.0 - u[k]))
+            for q in range(n):
+                u[q] *= 1.0 + step
+            u[k] = max(u[k] - step, 0.0)
+    hx = hy = 0.0
+    for q in range(n):
+        hx += u[q] * (x[q] - cx)
+        hy += u[q] * (y[q] - cy)
+    vxx = vxy = vyy = 0.0
+    for q in range(n):
+        dx, dy = x[q] - cx - hx, y[q] - cy - hy
+        vxx += u[q] * dx * dx
+        vxy += u[q] * dx * dy
+        vyy += u[q] * dy * dy
+    sxx, sxy, syy = 2.0 * vxx, 2.0 * vxy, 2.0 * vyy  # shape = d cov
+    det = sxx * syy - sxy * sxy
+    scale = 0.0
+    for q in range(n):
+        dx, dy = x[q] - cx - hx, y[q] - cy - hy
+        scale = max(scale, (syy * dx * dx - 2.0 * sxy * dx * dy + sxx * dy * dy) / det)
+    scale = max(scale, 1.0)
+    axes_of_shape(cx + hx, cy + hy, sxx * scale, sxy * scale, syy * scale, out)
 
 
-def consensus_ellipse(points, eps) -> Ellipse:
-    """The heuristic ellipse of the points kept by :func:`consensus_mask` (all, if < 3 kept)."""
-    from .detection import hull_ellipse
+@kernel
+def pca_fit(x, y, n, n_sigma, out):
+    """Covariance (PCA) ellipse into ``out``: mean centre, principal axes ``n_sigma`` std apart."""
+    cx = 0.0
+    cy = 0.0
+    for q in range(n):
+        cx += x[q]
+        cy += y[q]
+    cx /= n
+    cy /= n
+    sxx = sxy = syy = 0.0
+    for q in range(n):
+        dx, dy = x[q] - cx, y[q] - cy
+        sxx += dx * dx
+        sxy += dx * dy
+        syy += dy * dy
+    f = n_sigma * n_sigma / n
+    axes_of_shape(cx, cy, sxx * f, sxy * f, syy * f, out)
 
-    p = np.asarray(points, dtype=float)
-    keep = consensus_mask(p)
-    kept = p[keep] if np.count_nonzero(keep) >= 3 else p
-    return hull_ellipse(_hull(kept), eps)
+
+@kernel
+def _circle_three(ax, ay, bx, by, qx, qy):
+    """The circle through three points (centre x, y, radius); for collinear ones, that on the farthest two."""
+    ux, uy = bx - ax, by - ay
+    vx, vy = qx - ax, qy - ay
+    den = 2.0 * (ux * vy - uy * vx)
+    if abs(den) < 1e-300:
+        hx, hy, r = 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * math.hypot(bx - ax, by - ay)
+        r_aq, r_bq = 0.5 * math.hypot(qx - ax, qy - ay), 0.5 * math.hypot(qx - bx, qy - by)
+        if r_aq > r:
+            hx, hy, r = 0.5 * (ax + qx), 0.5 * (ay + qy), r_aq
+        if r_bq > r:
+            hx, hy, r = 0.5 * (bx + qx), 0.5 * (by + qy), r_bq
+        return hx, hy, r
+    u2, v2 = ux * ux + uy * uy, vx * vx + vy * vy
+    ox = (vy * u2 - uy * v2) / den
+    oy = (ux * v2 - vx * u2) / den
+    return ax + ox, ay + oy, math.hypot(ox, oy)
 
 
-def _mvee(points, eps):
-    return mvee(points)
+@kernel
+def circle_fit(x, y, n, out):
+    """Smallest enclosing circle, Welzl's randomised incremental algorithm (ref. [19]), into ``out``.
+
+    The points are visited in an order shuffled by a fixed-seed generator (Park and Miller's
+    minimal standard, from ``WELZL_SEED``): the circle is unique, the order only sets the
+    running time.
+    """
+    order = np.arange(n)
+    state = WELZL_SEED
+    for i in range(n - 1, 0, -1):  # Fisher-Yates
+        state = (48271 * state) % 2147483647
+        j = state % (i + 1)
+        order[i], order[j] = order[j], order[i]
+    big = 1.0
+    for q in range(n):
+        big = max(big, abs(x[q]), abs(y[q]))
+    slack = 1e-12 * big
+    p0 = order[0]
+    cx, cy, r = x[p0], y[p0], 0.0
+    for a in range(1, n):
+        i = order[a]
+        if math.hypot(x[i] - cx, y[i] - cy) <= r + slack:
+            continue
+        cx, cy, r = x[i], y[i], 0.0  # point i is on the boundary of the circle of the first a+1
+        for b in range(a):
+            j = order[b]
+            if math.hypot(x[j] - cx, y[j] - cy) <= r + slack:
+                continue
+            cx, cy = 0.5 * (x[i] + x[j]), 0.5 * (y[i] + y[j])  # i and j both on it
+            r = math.hypot(x[i] - cx, y[i] - cy)
+            for c in range(b):
+                q = order[c]
+                if math.hypot(x[q] - cx, y[q] - cy) > r + slack:
+                    cx, cy, r = _circle_three(x[i], y[i], x[j], y[j], x[q], y[q])
+    out[0], out[1], out[2], out[3], out[4] = cx, cy, r, r, 0.0
 
 
-def _pca(points, eps):
-    return pca_ellipse(points)
+@kernel
+def consensus_keep(x, y, n, cell, min_count, keep):
+    """Mark in ``keep`` the points confirmed by others: at least ``min_count`` in their grid cell.
+
+    Returns how many were kept.
+    """
+    keys = np.empty(n, dtype=np.int64)
+    for q in range(n):
+        keys[q] = (np.int64(math.floor(x[q] / cell)) << np.int64(32)) + np.int64(math.floor(y[q] / cell))
+    order = np.argsort(keys)
+    kept = 0
+    start = 0
+    while start < n:
+        stop = start + 1
+        while stop < n and keys[order[stop]] == keys[order[start]]:
+            stop += 1
+        ok = stop - start >= min_count
+        for q in range(start, stop):
+            keep[order[q]] = ok
+        kept += (stop - start) if ok else 0
+        start = stop
+    return kept
 
 
-def _circle(points, eps):
-    return smallest_enclosing_circle(points)
+@kernel
+def consensus_fit(x, y, n, eps, out):
+    """The heuristic ellipse of the points kept by :func:`consensus_keep` (all, if fewer than 3)."""
+    keep = np.empty(n, dtype=np.bool_)
+    kept = consensus_keep(x, y, n, CONSENSUS_CELL, CONSENSUS_MIN, keep)
+    use = kept >= 3
+    pts = np.empty((kept if use else n, 2))
+    m = 0
+    for q in range(n):
+        if keep[q] or not use:
+            pts[m, 0], pts[m, 1] = x[q], y[q]
+            m += 1
+    hull = hull_of(pts)
+    h = hull.shape[0]
+    hull_ellipse(
+        np.ascontiguousarray(hull[:, 0]), np.ascontiguousarray(hull[:, 1]), h, eps, out, np.empty((6, h))
+    )
 
+
+@kernel
+def enclose(method, x, y, n, eps, out, ws):
+    """The enclosing ellipse of ``x, y`` (n points) by the method of code ``method`` into ``out``.
+
+    For the hull-invariant methods ``x, y`` may be the convex hull (counter-clockwise), and
+    for the heuristic they must be (:func:`formation_lib.ellipse.hull_ellipse`); ``ws`` is
+    scratch of at least (6, n).
+    """
+    if method == HEURISTIC:
+        hull_ellipse(x, y, n, eps, out, ws)
+    elif method == MVEE:
+        mvee_fit(x, y, n, MVEE_TOL, out)
+    elif method == PCA:
+        pca_fit(x, y, n, PCA_SIGMAS, out)
+    elif method == CIRCLE:
+        circle_fit(x, y, n, out)
+    else:
+        consensus_fit(x, y, n, eps, out)
+
+
+@dataclass(frozen=True)
+class EnclosingMethod:
+    """A detector: ``fit(points, eps) -> Ellipse``, and whether the hull suffices for it."""
+
+    name: str
+    code: int
+    hull_invariant: bool
+    description: str
+
+    def fit(self, points, eps: float) -> Ellipse:
+        """The ellipse of ``points`` (n, 2), n >= 1, by this method (:func:`enclose`)."""
+        p = check.points_array("points", points, min_points=1)
+        eps = check.positive("eps", eps)
+        if self.code == HEURISTIC:
+            p = hull_of(np.ascontiguousarray(p))
+        x, y = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
+        out = np.empty(5)
+        enclose(self.code, x, y, len(p), eps, out, np.empty((6, len(p))))
+        return as_ellipse(out)
+
+
+_DESCRIPTIONS = {
+    "heuristic": "farthest pair and largest b_i, section IV-A (the paper's)",
+    "mvee": "minimum-volume enclosing ellipse, Khachiyan's algorithm",
+    "pca": f"covariance ellipse, mean centre, {PCA_SIGMAS:g} sigma",
+    "circle": "smallest enclosing circle, Welzl [19]",
+    "consensus": f"heuristic on the points with >= {CONSENSUS_MIN} in their {CONSENSUS_CELL * 100:g} cm cell",
+}
 
 METHODS: dict[str, EnclosingMethod] = {
-    "heuristic": EnclosingMethod(
-        "heuristic", _heuristic, True, "farthest pair and largest b_i, section IV-A (the paper's)"
-    ),
-    "mvee": EnclosingMethod("mvee", _mvee, True, "minimum-volume enclosing ellipse, Khachiyan's algorithm"),
-    "pca": EnclosingMethod("pca", _pca, False, f"covariance ellipse, mean centre, {PCA_SIGMAS:g} sigma"),
-    "circle": EnclosingMethod("circle", _circle, True, "smallest enclosing circle, Welzl [19]"),
-    "consensus": EnclosingMethod(
-        "consensus",
-        consensus_ellipse,
-        False,
-        f"heuristic on the points with >= {CONSENSUS_MIN} in their {CONSENSUS_CELL * 100:g} cm cell",
-    ),
+    name: EnclosingMethod(name, code, HULL_INVARIANT[code], _DESCRIPTIONS[name])
+    for code, name in enumerate(NAMES)
 }
 
 
 def get_method(name: str) -> EnclosingMethod:
     """The registered method ``name``; ValueError naming the allowed ones otherwise."""
-    if not isinstance(name, str) or name not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; got {name!r}")
-    return METHODS[name]
+    return METHODS[check.choice("method", name, NAMES)]
+
+
+def mvee(points, tol: float = MVEE_TOL) -> Ellipse:
+    """Minimum-volume enclosing ellipse of ``points`` (n, 2) (:func:`mvee_fit`)."""
+    p = check.points_array("points", points, min_points=1)
+    out = np.empty(5)
+    mvee_fit(
+        np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]), len(p), check.positive("tol", tol), out
+    )
+    return as_ellipse(out)
+
+
+def pca_ellipse(points, n_sigma: float = PCA_SIGMAS) -> Ellipse:
+    """Covariance (PCA) ellipse of ``points`` (n, 2) (:func:`pca_fit`)."""
+    p = check.points_array("points", points, min_points=1)
+    out = np.empty(5)
+    pca_fit(
+        np.ascontiguousarray(p[:, 0]),
+        np.ascontiguousarray(p[:, 1]),
+        len(p),
+        check.positive("n_sigma", n_sigma),
+        out,
+    )
+    return as_ellipse(out)
+
+
+def smallest_enclosing_circle(points) -> Ellipse:
+    """Smallest enclosing circle of ``points`` (n, 2) as an Ellipse with ``a = b`` (:func:`circle_fit`)."""
+    return METHODS["circle"].fit(points, 1.0)
+
+
+def consensus_mask(points, cell: float = CONSENSUS_CELL, min_count: int = CONSENSUS_MIN) -> np.ndarray:
+    """Boolean mask of the points confirmed by others: at least ``min_count`` in their grid cell."""
+    p = check.points_array("points", points)
+    keep = np.empty(len(p), dtype=bool)
+    consensus_keep(
+        np.ascontiguousarray(p[:, 0]),
+        np.ascontiguousarray(p[:, 1]),
+        len(p),
+        check.positive("cell", cell),
+        check.integer("min_count", min_count, minimum=1),
+        keep,
+    )
+    return keep
+
+
+def consensus_ellipse(points, eps) -> Ellipse:
+    """The heuristic ellipse of the points kept by :func:`consensus_mask` (all, if < 3 kept)."""
+    return METHODS["consensus"].fit(points, eps)

@@ -1,4 +1,4 @@
-"""Unicycle kinematics, eq. (2), and the planar rigid-motion helpers used everywhere.
+"""Unicycle kinematics, eq. (2), and the change to a robot's local frame.
 
 The pose of a unicycle is ``(x, y, theta)`` in metres and radians. Eq. (2) is integrated
 with the *exact arc*: over one sample the commands ``(v, omega)`` are held (zero-order hold,
@@ -6,19 +6,77 @@ as a robot's controller applies them), and the unicycle then moves exactly along
 arc of radius ``v / omega`` (a straight segment when ``omega = 0``). Unlike Euler's method
 this has no integration error for piecewise-constant commands, so a robot driven with the
 leader's commands retraces the leader's path to rounding error.
+
+The kernels (:func:`wrap`, :func:`arc`, :func:`local_point`) are what the closed loop runs;
+the functions below them validate their input and apply the kernels to arrays.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import _validate as check
+from .jit import kernel
 
-_SMALL_TURN = 1e-6  # [rad] below this turn per step the arc formula uses its series
+_SMALL_TURN = 1e-6  # [rad] below this half-turn per step the arc's chord uses its series
+
+
+@kernel
+def wrap(a):
+    """An angle (or an array of them) wrapped to [-pi, pi) [rad]."""
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@kernel
+def arc(theta, v, omega, dt):
+    """Eq. (2) over one sample with the commands held: the exact arc.
+
+    Returns the world displacement ``(dx, dy)`` [m] and the heading change ``dtheta``
+    [rad] of a unicycle heading ``theta`` that drives at ``v`` [m/s] and turns at ``omega``
+    [rad/s] for ``dt`` [s]. The chord of the arc, ``v dt sin(dtheta/2) / (dtheta/2)``, lies
+    along the mid-step heading; its series is used below ``_SMALL_TURN`` so that
+    ``omega -> 0`` is exact and smooth.
+    """
+    dtheta = omega * dt
+    half = 0.5 * dtheta
+    if abs(half) < _SMALL_TURN:
+        ratio = 1.0 - half * half / 6.0
+    else:
+        ratio = math.sin(half) / half
+    chord = v * dt * ratio
+    mid = theta + half
+    return chord * math.cos(mid), chord * math.sin(mid), dtheta
+
+
+@kernel
+def local_point(px, py, x, y, theta):
+    """A world point ``(px, py)`` in the local reference frame of a robot at ``(x, y, theta)``.
+
+    The local frame (LRF) has its origin at the robot and its x axis along the heading; it is
+    the frame in which the paper writes the controller (theta_i = 0, Fig. 4).
+    """
+    qx = px - x
+    qy = py - y
+    c, s = math.cos(theta), math.sin(theta)
+    return c * qx + s * qy, -s * qx + c * qy
+
+
+@kernel
+def world_point(lx, ly, x, y, theta):
+    """Inverse of :func:`local_point`: a point of the LRF of ``(x, y, theta)`` in the world."""
+    c, s = math.cos(theta), math.sin(theta)
+    return c * lx - s * ly + x, s * lx + c * ly + y
+
+
+_arc = np.vectorize(arc, otypes=[float, float, float])
+_local = np.vectorize(local_point, otypes=[float, float])
+_world = np.vectorize(world_point, otypes=[float, float])
 
 
 def wrap_angle(angle):
-    """Wrap angles to the interval [-pi, pi).
+    """Wrap angles to the interval [-pi, pi), :func:`wrap` for any array.
 
     Parameters
     ----------
@@ -30,11 +88,11 @@ def wrap_angle(angle):
     float or ndarray
         ``angle`` shifted by a multiple of 2 pi into [-pi, pi).
     """
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+    return wrap(np.asarray(check.real_array("angle", angle, allow_nan=True), dtype=float))
 
 
 def arc_displacement(theta, v, omega, dt):
-    """Displacement of a unicycle over one step of the exact arc, eq. (2).
+    """Displacement of a unicycle over one step of the exact arc, eq. (2) (:func:`arc`).
 
     Parameters
     ----------
@@ -50,18 +108,8 @@ def arc_displacement(theta, v, omega, dt):
     dx, dy, dtheta : ndarray
         World-frame displacement [m] and heading change [rad].
     """
-    theta = np.asarray(theta, dtype=float)
-    v = np.asarray(v, dtype=float)
-    dtheta = np.asarray(omega, dtype=float) * dt
-    # Chord length of the arc, written through sinc so that omega -> 0 is exact and smooth:
-    # |chord| = v dt * sin(dtheta/2) / (dtheta/2), along the mid-step heading.
-    half = 0.5 * dtheta
-    small = np.abs(half) < _SMALL_TURN
-    safe = np.where(small, 1.0, half)
-    ratio = np.where(small, 1.0 - half * half / 6.0, np.sin(safe) / safe)
-    chord = v * dt * ratio
-    mid = theta + half
-    return chord * np.cos(mid), chord * np.sin(mid), dtheta
+    theta, v, omega = (check.real_array(n, a) for n, a in (("theta", theta), ("v", v), ("omega", omega)))
+    return _arc(theta, v, omega, check.positive("dt", dt))
 
 
 def unicycle_step(pose, v, omega, dt):
@@ -82,39 +130,23 @@ def unicycle_step(pose, v, omega, dt):
         The pose after the step, heading wrapped to [-pi, pi).
     """
     pose = check.real_array("pose", pose, trailing=(3,), what="(..., 3) = (x, y, theta)")
-    v, omega = check.real_array("v", v), check.real_array("omega", omega)
-    dt = check.positive("dt", dt)
     dx, dy, dth = arc_displacement(pose[..., 2], v, omega, dt)
     out = np.empty(np.broadcast_shapes(pose.shape, np.shape(dx) + (3,)))
     out[..., 0] = pose[..., 0] + dx
     out[..., 1] = pose[..., 1] + dy
-    out[..., 2] = wrap_angle(pose[..., 2] + dth)
+    out[..., 2] = wrap(pose[..., 2] + dth)
     return out
 
 
-def rotation(angle: float) -> np.ndarray:
-    """2x2 rotation matrix of ``angle`` radians (counter-clockwise)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s], [s, c]])
-
-
 def to_local(points, pose) -> np.ndarray:
-    """Express world points in the local reference frame (LRF) of a robot at ``pose``.
-
-    The LRF has its origin at the robot and its x axis along the heading; it is the frame
-    in which the paper writes the controller (theta_i = 0, Fig. 4).
-    """
+    """World points, shape (..., 2), in the local frame of a robot at ``pose`` (:func:`local_point`)."""
     pose = check.real_array("pose", pose, shape=(3,), what="(3,) = (x, y, theta)")
-    p = check.real_array("points", points, trailing=(2,), what="(..., 2)") - pose[:2]
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    return np.stack([c * p[..., 0] + s * p[..., 1], -s * p[..., 0] + c * p[..., 1]], axis=-1)
+    p = check.real_array("points", points, trailing=(2,), what="(..., 2)")
+    return np.stack(_local(p[..., 0], p[..., 1], *pose), axis=-1)
 
 
 def to_world(points, pose) -> np.ndarray:
     """Inverse of :func:`to_local`: points given in the LRF of ``pose`` to the world frame."""
     pose = check.real_array("pose", pose, shape=(3,), what="(3,) = (x, y, theta)")
     p = check.real_array("points", points, trailing=(2,), what="(..., 2)")
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    x = c * p[..., 0] - s * p[..., 1] + pose[0]
-    y = s * p[..., 0] + c * p[..., 1] + pose[1]
-    return np.stack([x, y], axis=-1)
+    return np.stack(_world(p[..., 0], p[..., 1], *pose), axis=-1)

@@ -14,56 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate as check
-from .kinematics import unicycle_step
+from .jit import kernel
+from .kinematics import arc, to_world, wrap
+from .parameters import LeaderProfile
 
-
-@dataclass(frozen=True)
-class LeaderProfile:
-    """Commanded velocities of the leader, piecewise linear between keyframes.
-
-    Attributes
-    ----------
-    keyframes : tuple of (t, v, omega)
-        Times [s] strictly increasing from 0, linear velocity [m/s] and angular velocity
-        [rad/s]. Before the first and after the last keyframe the commands are held.
-    """
-
-    keyframes: tuple[tuple[float, float, float], ...]
-
-    def __post_init__(self):
-        usage = "keyframes must be a non-empty sequence of (t [s], v [m/s], omega [rad/s])"
-        rows = self.keyframes
-        if not isinstance(rows, list | tuple | np.ndarray) or len(rows) < 1:
-            raise ValueError(f"{usage}, got {rows!r}")
-        if any(not isinstance(row, list | tuple | np.ndarray) or len(row) != 3 for row in rows):
-            raise ValueError(f"{usage}, got {rows!r}")
-        kf = tuple(tuple(check.finite("keyframes", x) for x in row) for row in rows)
-        times = [row[0] for row in kf]
-        if times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:])):
-            raise ValueError(f"keyframes times must start at 0 and increase strictly, got {times}")
-        if any(row[1] < 0.0 for row in kf):
-            raise ValueError("keyframes v must be >= 0 (the leader drives forwards)")
-        object.__setattr__(self, "keyframes", kf)
-
-    def commands(self, t):
-        """Commanded ``(v, omega)`` at time(s) ``t`` [s]."""
-        t = check.real_array("t", t)
-        kf = np.asarray(self.keyframes)
-        return np.interp(t, kf[:, 0], kf[:, 1]), np.interp(t, kf[:, 0], kf[:, 2])
-
-    def rates(self, t):
-        """Time derivatives ``(dv/dt, domega/dt)`` at ``t`` (right-hand slope of the profile)."""
-        kf = np.asarray(self.keyframes)
-        t = np.atleast_1d(check.real_array("t", t))
-        if len(kf) == 1:
-            z = np.zeros_like(t)
-            return z, z
-        seg = np.clip(np.searchsorted(kf[:, 0], t, side="right") - 1, 0, len(kf) - 2)
-        inside = (t >= kf[0, 0]) & (t < kf[-1, 0])
-        span = kf[seg + 1, 0] - kf[seg, 0]
-        dv = np.where(inside, (kf[seg + 1, 1] - kf[seg, 1]) / span, 0.0)
-        dw = np.where(inside, (kf[seg + 1, 2] - kf[seg, 2]) / span, 0.0)
-        return dv, dw
+__all__ = ["LeaderProfile", "LeaderTrajectory", "leader_poses", "leader_trajectory", "square_corners"]
 
 
 @dataclass(frozen=True)
@@ -90,6 +45,21 @@ class LeaderTrajectory:
     domega: np.ndarray
 
 
+@kernel
+def leader_poses(start, v, omega, dt):
+    """The leader's world poses, shape (T, 3): eq. (2), exact arc, from ``start`` (3,) under the
+    commands ``v, omega`` (T,) held over each sample of ``dt``."""
+    T = v.shape[0]
+    pose = np.empty((T, 3))
+    pose[0, 0], pose[0, 1], pose[0, 2] = start[0], start[1], start[2]
+    for k in range(T - 1):
+        dx, dy, dth = arc(pose[k, 2], v[k], omega[k], dt)
+        pose[k + 1, 0] = pose[k, 0] + dx
+        pose[k + 1, 1] = pose[k, 1] + dy
+        pose[k + 1, 2] = wrap(pose[k, 2] + dth)
+    return pose
+
+
 def leader_trajectory(profile: LeaderProfile, start_pose, dt: float, steps: int) -> LeaderTrajectory:
     """Integrate the leader's commands over ``steps`` samples of ``dt`` (eq. 2, exact arc).
 
@@ -110,11 +80,7 @@ def leader_trajectory(profile: LeaderProfile, start_pose, dt: float, steps: int)
     t = np.arange(steps + 1) * dt
     v, omega = profile.commands(t)
     dv, domega = profile.rates(t)
-    pose = np.empty((steps + 1, 3))
-    pose[0] = np.asarray(start_pose, dtype=float)
-    # Exact arc per step: a cumulative loop keeps rounding identical to a step-by-step robot.
-    for k in range(steps):
-        pose[k + 1] = unicycle_step(pose[k], v[k], omega[k], dt)
+    pose = leader_poses(np.asarray(start_pose, dtype=float), v, omega, dt)
     return LeaderTrajectory(t=t, pose=pose, v=v, omega=omega, dv=dv, domega=domega)
 
 
@@ -122,7 +88,4 @@ def square_corners(pose, side: float) -> np.ndarray:
     """World corners, shape (4, 2), of the leader's square body of side ``side`` [m] at ``pose``."""
     pose = check.real_array("pose", pose, shape=(3,), what="(3,) = (x, y, theta)")
     h = 0.5 * check.positive("side", side)
-    local = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    rot = np.array([[c, -s], [s, c]])
-    return local @ rot.T + np.asarray(pose[:2])
+    return to_world(np.array([[h, h], [-h, h], [-h, -h], [h, -h]]), pose)

@@ -14,16 +14,76 @@ from dataclasses import asdict, dataclass, field, fields, replace
 import numpy as np
 
 from . import _validate as check
-from .detection import MEMORIES
-from .ellipse import EPS
-from .enclosing import get_method
-from .leader import LeaderProfile
 
+#: Detection modes (section V): the true leader position, each robot's own range data, or
+#: the pooled data of all robots.
 MODES = ("exact", "separate", "cooperative")
+#: How long range data are kept: every point ever seen (the paper's sequential data) or only
+#: the latest sample's.
+MEMORIES = ("sequential", "current")
+#: Enclosing methods that can serve as the detector (:mod:`formation_lib.enclosing`); the
+#: paper's is the heuristic of section IV-A. The position in this tuple is the method's code
+#: inside the compiled loop.
+METHODS = ("heuristic", "mvee", "pca", "circle", "consensus")
+
+#: [m] default threshold eps of section IV-A: points closer than this to the farthest pair's
+#: axis are treated as collinear with it (they lie on the axis, inside the ellipse, to eps).
+#: choice: 1 nm; the threshold only keeps the farthest pair's own points (y' = 0) out of the
+#: b_i, so it stays at the level of rounding and costs nothing else.
+EPS = 1e-9
 
 #: Most samples a scenario may ask for: 10^6 samples of N robots fill about 20 N arrays of
 #: 8 MB each (a 10^4 s run at the paper's dt); beyond that a typo, not a study, is likely.
 MAX_STEPS = 1_000_000
+
+
+@dataclass(frozen=True)
+class LeaderProfile:
+    """Commanded velocities of the leader, piecewise linear between keyframes.
+
+    Attributes
+    ----------
+    keyframes : tuple of (t, v, omega)
+        Times [s] strictly increasing from 0, linear velocity [m/s] and angular velocity
+        [rad/s]. Before the first and after the last keyframe the commands are held.
+    """
+
+    keyframes: tuple[tuple[float, float, float], ...]
+
+    def __post_init__(self):
+        usage = "keyframes must be a non-empty sequence of (t [s], v [m/s], omega [rad/s])"
+        rows = self.keyframes
+        if not isinstance(rows, list | tuple | np.ndarray) or len(rows) < 1:
+            raise ValueError(f"{usage}, got {rows!r}")
+        if any(not isinstance(row, list | tuple | np.ndarray) or len(row) != 3 for row in rows):
+            raise ValueError(f"{usage}, got {rows!r}")
+        kf = tuple(tuple(check.finite("keyframes", x) for x in row) for row in rows)
+        times = [row[0] for row in kf]
+        if times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:])):
+            raise ValueError(f"keyframes times must start at 0 and increase strictly, got {times}")
+        if any(row[1] < 0.0 for row in kf):
+            raise ValueError("keyframes v must be >= 0 (the leader drives forwards)")
+        object.__setattr__(self, "keyframes", kf)
+
+    def commands(self, t):
+        """Commanded ``(v, omega)`` at time(s) ``t`` [s]."""
+        t = check.real_array("t", t)
+        kf = np.asarray(self.keyframes)
+        return np.interp(t, kf[:, 0], kf[:, 1]), np.interp(t, kf[:, 0], kf[:, 2])
+
+    def rates(self, t):
+        """Time derivatives ``(dv/dt, domega/dt)`` at ``t`` (right-hand slope of the profile)."""
+        kf = np.asarray(self.keyframes)
+        t = np.atleast_1d(check.real_array("t", t))
+        if len(kf) == 1:
+            z = np.zeros_like(t)
+            return z, z
+        seg = np.clip(np.searchsorted(kf[:, 0], t, side="right") - 1, 0, len(kf) - 2)
+        inside = (t >= kf[0, 0]) & (t < kf[-1, 0])
+        span = kf[seg + 1, 0] - kf[seg, 0]
+        dv = np.where(inside, (kf[seg + 1, 1] - kf[seg, 1]) / span, 0.0)
+        dw = np.where(inside, (kf[seg + 1, 2] - kf[seg, 2]) / span, 0.0)
+        return dv, dw
 
 
 @dataclass(frozen=True)
@@ -163,11 +223,7 @@ class DetectionParams:
 
     def __post_init__(self):
         check.choice("memory", self.memory, MEMORIES)
-        if not isinstance(self.method, str):
-            raise ValueError(
-                f"method must be the name of an enclosing method, got {type(self.method).__name__}"
-            )
-        get_method(self.method)
+        check.choice("method", self.method, METHODS)
         check.positive("eps", self.eps)
         object.__setattr__(self, "min_points", check.integer("min_points", self.min_points, minimum=3))
 

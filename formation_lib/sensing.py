@@ -7,18 +7,158 @@ readings are noiseless and free of outliers. A hit becomes a point in the common
 frame through the robot's own pose, the paper's "general frame such as GPS system".
 
 Beyond the paper (its future work), readings can carry Gaussian range noise and outliers,
-drawn from an explicit ``numpy.random.Generator``; see :func:`corrupt_ranges`.
+drawn from an explicit ``numpy.random.Generator``; see :func:`corrupt`.
+
+The kernels (:func:`beam_range`, :func:`corrupt`, :func:`sense`) are what the closed loop
+runs; :func:`cast_rays` and :func:`corrupt_ranges` validate their input and call them.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import _validate as check
+from .jit import kernel
+from .kinematics import local_point
+
+_PARALLEL = 1e-15  # a beam direction component below this is parallel to the body's side
+
+
+@kernel
+def beam_range(ox, oy, ux, uy, lx, ly, lth, half_x, half_y, max_range):
+    """Range along one beam from ``(ox, oy)`` in direction ``(ux, uy)`` to the leader's body.
+
+    The body is the box ``[-half_x, half_x] x [-half_y, half_y]`` of the leader's own frame at
+    ``(lx, ly, lth)``; the slab test runs in that frame. Returns the distance [m] to the first
+    point of the body within ``max_range``, 0 if the beam starts inside it (a collision), NaN
+    if it sees nothing.
+    """
+    px, py = local_point(ox, oy, lx, ly, lth)
+    dx, dy = local_point(ux, uy, 0.0, 0.0, lth)
+    t_near = -np.inf
+    t_far = np.inf
+    for axis in range(2):
+        p = px if axis == 0 else py
+        d = dx if axis == 0 else dy
+        h = half_x if axis == 0 else half_y
+        if abs(d) < _PARALLEL:
+            if abs(p) <= h:
+                lo, hi = -np.inf, np.inf
+            else:
+                lo, hi = np.inf, -np.inf
+        else:
+            t1 = (-h - p) / d
+            t2 = (h - p) / d
+            lo, hi = min(t1, t2), max(t1, t2)
+        t_near = max(t_near, lo)
+        t_far = min(t_far, hi)
+    t_hit = max(t_near, 0.0)
+    if t_near <= t_far and t_far >= 0.0 and t_hit <= max_range:
+        return t_hit
+    return np.nan
+
+
+@kernel
+def corrupt(ranges, rng, max_range, noise_std, outlier_prob):
+    """Range noise and outliers on exact readings ``ranges`` (any shape, NaN = nothing), in place.
+
+    Each hit gets ``N(0, noise_std^2)`` added; a noisy range below 0 reads 0 and one beyond
+    ``max_range`` is lost. Independently, each beam, hit or not, is an outlier with
+    probability ``outlier_prob`` and then reports a range uniform in ``[0, max_range]`` (a
+    reflection, cross-talk or a spurious return). The draws are made for every beam, all the
+    Gaussian ones first, then the outlier draws, then the spurious ranges, so a run is
+    reproducible from its seed.
+    """
+    r = ranges.reshape(-1)
+    n = r.shape[0]
+    gauss = np.empty(n)
+    draw = np.empty(n)
+    spurious = np.empty(n)
+    for q in range(n):
+        gauss[q] = rng.standard_normal()
+    for q in range(n):
+        draw[q] = rng.random()
+    for q in range(n):
+        spurious[q] = rng.random() * max_range
+    for q in range(n):
+        x = r[q]
+        if not math.isnan(x):
+            x = max(x + noise_std * gauss[q], 0.0)
+            if not x <= max_range:
+                x = np.nan
+        r[q] = spurious[q] if draw[q] < outlier_prob else x
+
+
+@kernel
+def sense(
+    poses,
+    radius,
+    directions,
+    max_range,
+    leader,
+    half_x,
+    half_y,
+    noisy,
+    rng,
+    noise_std,
+    outlier_prob,
+    ranges,
+    points,
+):
+    """Every robot's beams against the leader's body: ``ranges`` (N, m) and hits ``points`` (N, m, 2).
+
+    Sensor ``j`` of robot ``i`` sits on the rim (radius R_R) at ``directions[j]`` from the
+    heading and looks outwards; a hit is a world point, NaN where the beam sees nothing. With
+    ``noisy`` the readings are corrupted by :func:`corrupt` from ``rng``.
+    """
+    N, M = ranges.shape
+    reach = radius + max_range + half_x + half_y  # no beam of a robot farther away can touch
+    lx, ly, lth = leader[0], leader[1], leader[2]
+    ux = np.empty((N, M))
+    uy = np.empty((N, M))
+    for i in range(N):
+        near = math.hypot(poses[i, 0] - lx, poses[i, 1] - ly) <= reach
+        for j in range(M):
+            ang = poses[i, 2] + directions[j]
+            ux[i, j] = math.cos(ang)
+            uy[i, j] = math.sin(ang)
+            points[i, j, 0] = poses[i, 0] + radius * ux[i, j]  # the beam's origin, for now
+            points[i, j, 1] = poses[i, 1] + radius * uy[i, j]
+            ranges[i, j] = np.nan
+            if near:
+                ranges[i, j] = beam_range(
+                    points[i, j, 0],
+                    points[i, j, 1],
+                    ux[i, j],
+                    uy[i, j],
+                    lx,
+                    ly,
+                    lth,
+                    half_x,
+                    half_y,
+                    max_range,
+                )
+    if noisy:
+        corrupt(ranges, rng, max_range, noise_std, outlier_prob)
+    for i in range(N):
+        for j in range(M):
+            points[i, j, 0] = points[i, j, 0] + ranges[i, j] * ux[i, j]
+            points[i, j, 1] = points[i, j, 1] + ranges[i, j] * uy[i, j]
+
+
+def half_sides(side) -> tuple[float, float]:
+    """Half the leader body's length and width [m] from ``side``: a square's side or (length, width)."""
+    side = check.real_array("side", side)
+    if side.shape not in ((), (2,)) or np.any(side <= 0.0):
+        raise ValueError(f"side must be a length > 0 or (length, width) > 0 [m], got {side.tolist()!r}")
+    hx, hy = 0.5 * np.broadcast_to(side, (2,))
+    return float(hx), float(hy)
 
 
 def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noise=None):
-    """Cast every robot's beams against the leader's square.
+    """Cast every robot's beams against the leader's square (:func:`sense`).
 
     Parameters
     ----------
@@ -36,7 +176,7 @@ def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noi
         Side of the square [m], or ``(length, width)`` of a rectangular body, length along the
         leader's heading (used by the enclosing-methods study for an elongated leader).
     noise : tuple (rng, noise_std, outlier_prob), optional
-        Corrupt the exact ranges with :func:`corrupt_ranges`; None: noiseless, as in the paper.
+        Corrupt the exact ranges with :func:`corrupt`; None: noiseless, as in the paper.
 
     Returns
     -------
@@ -50,50 +190,37 @@ def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noi
     directions = check.real_array("directions", directions, shape=(None,), what="(m,)")
     max_range = check.positive("max_range", max_range)
     leader_pose = check.real_array("leader_pose", leader_pose, shape=(3,), what="(3,) = (x, y, theta)")
-    side = check.real_array("side", side)
-    if side.shape not in ((), (2,)) or np.any(side <= 0.0):
-        raise ValueError(f"side must be a length > 0 or (length, width) > 0 [m], got {side.tolist()!r}")
+    hx, hy = half_sides(side)
     if noise is not None and (not isinstance(noise, tuple) or len(noise) != 3):
         raise ValueError("noise must be None or a tuple (rng, noise_std, outlier_prob)")
-    ang = poses[:, 2:3] + directions[None, :]  # (N, m)
-    ux, uy = np.cos(ang), np.sin(ang)
-    ox = poses[:, 0:1] + radius * ux
-    oy = poses[:, 1:2] + radius * uy
-    # Slab test in the body's own frame, where it is the box [-hx, hx] x [-hy, hy].
-    lx, ly, lth = leader_pose
-    c, s = np.cos(lth), np.sin(lth)
-    px, py = c * (ox - lx) + s * (oy - ly), -s * (ox - lx) + c * (oy - ly)
-    dx, dy = c * ux + s * uy, -s * ux + c * uy
-    hx, hy = 0.5 * np.broadcast_to(np.asarray(side, dtype=float), (2,))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_near = np.full(px.shape, -np.inf)
-        t_far = np.full(px.shape, np.inf)
-        for p, d, h in ((px, dx, hx), (py, dy, hy)):
-            parallel = np.abs(d) < 1e-15
-            t1 = (-h - p) / np.where(parallel, 1.0, d)
-            t2 = (h - p) / np.where(parallel, 1.0, d)
-            lo = np.where(parallel, np.where(np.abs(p) <= h, -np.inf, np.inf), np.minimum(t1, t2))
-            hi = np.where(parallel, np.where(np.abs(p) <= h, np.inf, -np.inf), np.maximum(t1, t2))
-            t_near = np.maximum(t_near, lo)
-            t_far = np.minimum(t_far, hi)
-    # A beam starting inside the square (a collision) reports range 0.
-    t_hit = np.maximum(t_near, 0.0)
-    hit = (t_near <= t_far) & (t_far >= 0.0) & (t_hit <= max_range)
-    ranges = np.where(hit, t_hit, np.nan)
-    if noise is not None:
-        ranges = corrupt_ranges(ranges, max_range, *noise)
-    points = np.stack([ox + ranges * ux, oy + ranges * uy], axis=-1)
+    if noise is None:
+        rng, std, prob = np.random.default_rng(0), 0.0, 0.0
+    else:
+        rng = check.instance("rng", noise[0], np.random.Generator)
+        std = check.non_negative("noise_std", noise[1])
+        prob = check.in_range("outlier_prob", noise[2], 0.0, 1.0)
+    n, m = len(poses), len(directions)
+    ranges, points = np.empty((n, m)), np.empty((n, m, 2))
+    sense(
+        poses,
+        radius,
+        directions,
+        max_range,
+        leader_pose,
+        hx,
+        hy,
+        noise is not None,
+        rng,
+        std,
+        prob,
+        ranges,
+        points,
+    )
     return points, ranges
 
 
 def corrupt_ranges(ranges, max_range, rng, noise_std, outlier_prob):
-    """Add range noise and outliers to exact readings (NaN = nothing seen).
-
-    Each hit gets ``N(0, noise_std^2)`` added; a noisy range below 0 reads 0 and one beyond
-    ``max_range`` is lost. Independently, each beam, hit or not, is an outlier with
-    probability ``outlier_prob`` and then reports a range uniform in ``[0, max_range]``
-    (a reflection, cross-talk or a spurious return). Draws are made for every beam in a fixed
-    order, so a run is reproducible from its seed.
+    """Exact readings (NaN = nothing seen) with range noise and outliers: :func:`corrupt` on a copy.
 
     Parameters
     ----------
@@ -107,14 +234,10 @@ def corrupt_ranges(ranges, max_range, rng, noise_std, outlier_prob):
     outlier_prob : float
         Outlier probability per beam and sample.
     """
-    r = check.real_array("ranges", ranges, allow_nan=True)
+    r = np.array(check.real_array("ranges", ranges, allow_nan=True), dtype=float)
     max_range = check.positive("max_range", max_range)
     check.instance("rng", rng, np.random.Generator)
     noise_std = check.non_negative("noise_std", noise_std)
     outlier_prob = check.in_range("outlier_prob", outlier_prob, 0.0, 1.0)
-    gauss = rng.standard_normal(r.shape)
-    draw = rng.random(r.shape)
-    spurious = rng.random(r.shape) * max_range
-    noisy = np.maximum(r + noise_std * gauss, 0.0)
-    noisy = np.where(noisy <= max_range, noisy, np.nan)
-    return np.where(draw < outlier_prob, spurious, noisy)
+    corrupt(r, rng, max_range, noise_std, outlier_prob)
+    return r

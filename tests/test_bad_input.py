@@ -8,7 +8,6 @@ a number), arrays of the wrong shape, unknown modes and fields, nested parameter
 wrong type. Each case checks the message.
 """
 
-import inspect
 import json
 import math
 import os
@@ -41,9 +40,10 @@ from formation_lib import (
 )
 from formation_lib.cli import main
 from formation_lib.controller import angular_velocity, linear_velocity, setpoint_angle
-from formation_lib.detection import PointStore, convex_hull, hull_ellipse
+from formation_lib.detection import PointStore
 from formation_lib.ellipse import ellipse_from_pair, farthest_pair
 from formation_lib.enclosing import get_method
+from formation_lib.hull import convex_hull
 from formation_lib.kinematics import to_local, to_world, unicycle_step
 from formation_lib.leader import leader_trajectory, square_corners
 from formation_lib.sensing import cast_rays, corrupt_ranges
@@ -146,7 +146,7 @@ PARAMETERS = [
     case(lambda: DetectionParams(method="magic"), r"method must be one of 'heuristic'", "method-unknown"),
     case(
         lambda: DetectionParams(method=["heuristic"]),
-        r"method must be the name of an enclosing",
+        r"method must be one of .heuristic., .mvee.*got \[.heuristic.\] \(list\)",
         "method-list",
     ),
     # Scenario
@@ -235,8 +235,10 @@ FUNCTIONS = [
     case(lambda: ellipse_from_pair(TRI, True, 1), r"i must be an integer >= 0, got True", "pair-bool"),
     # detection, section IV
     case(lambda: convex_hull(np.zeros((3, 3))), r"points must have shape \(\.\.\., 2\)", "hull-shape"),
-    case(lambda: hull_ellipse(np.zeros((0, 2))), r"points needs at least 1 points", "hull-empty"),
-    case(lambda: hull_ellipse(TRI, eps=-1.0), r"eps must be > 0", "hull-eps"),
+    case(
+        lambda: get_method("mvee").fit(np.zeros((0, 2)), 1e-9), r"points needs at least 1 points", "fit-empty"
+    ),
+    case(lambda: get_method("circle").fit(TRI, -1.0), r"eps must be > 0", "fit-eps"),
     case(lambda: PointStore(memory="all"), r"memory must be one of", "store-memory"),
     case(lambda: PointStore(min_points=2), r"min_points must be an integer >= 3", "store-n_data"),
     case(lambda: PointStore(eps=0.0), r"eps must be > 0", "store-eps"),
@@ -343,12 +345,6 @@ FUNCTIONS = [
     case(lambda: check_feasibility(None), r"scenario must be a Scenario, got NoneType", "feasibility"),
     case(lambda: simulate_many([Scenario(), "x"]), r"scenarios\[1\] must be a Scenario, got str", "many"),
 ]
-if "engine" in inspect.signature(simulate).parameters:
-    FUNCTIONS.append(
-        case(
-            lambda: simulate(Scenario(duration=0.1), engine="warp"), r"engine must be one of 'auto'", "engine"
-        )
-    )
 
 
 @pytest.mark.parametrize("call, match", PARAMETERS + FUNCTIONS)

@@ -46,7 +46,7 @@ def test_approach_law_solves_its_equation():
 
 
 def test_printed_eqs_14_and_15_agree_with_the_derivation():
-    assert dv.setpoint().agrees == (True, True)
+    assert dv.derive_setpoint().agrees == (True, True)
 
 
 def _setpoint_cases(rng):

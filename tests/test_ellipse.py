@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
+from oracle import farthest_pair_all_pairs, heuristic_all_pairs
 
 from formation_lib import Ellipse, heuristic_ellipse
-from formation_lib.detection import PointStore, convex_hull, hull_ellipse
+from formation_lib.detection import PointStore
 from formation_lib.ellipse import farthest_pair
 
 
@@ -41,13 +42,11 @@ def test_encloses_random_sets(seed):
 
 
 @pytest.mark.parametrize("seed", range(20))
-def test_hull_gives_the_pairwise_ellipse(seed):
+def test_hull_and_calipers_give_the_all_pairs_ellipse(seed):
     rng = np.random.default_rng(100 + seed)
     pts = rng.uniform(-1, 1, size=(rng.integers(3, 500), 2))
-    full = heuristic_ellipse(pts)
-    hull = hull_ellipse(convex_hull(pts))
-    assert np.allclose(full.center, hull.center, atol=1e-12)
-    assert np.isclose(full.a, hull.a, atol=1e-12) and np.isclose(full.b, hull.b, atol=1e-12)
+    assert farthest_pair(pts) == farthest_pair_all_pairs(pts)
+    assert heuristic_ellipse(pts) == heuristic_all_pairs(pts)  # the same pair: the same bits
 
 
 def test_degenerate_results_are_documented():
@@ -88,7 +87,9 @@ def test_order_of_points_does_not_matter():
     for _ in range(10):
         e = heuristic_ellipse(sq[rng.permutation(len(sq))])
         assert e == ref
-    assert farthest_pair(sq) == farthest_pair(sq[::-1][::-1])
+    rev = sq[::-1]
+    i, j = farthest_pair(rev)  # the same pair of points, at the reversed indices
+    assert {tuple(rev[i]), tuple(rev[j])} == {tuple(sq[k]) for k in farthest_pair(sq)}
 
 
 def test_contains_measures_distance():

@@ -7,7 +7,6 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from formation_lib import DetectionParams, scenarios, simulate
-from formation_lib.detection import convex_hull
 from formation_lib.enclosing import (
     METHODS,
     consensus_mask,
@@ -16,6 +15,7 @@ from formation_lib.enclosing import (
     pca_ellipse,
     smallest_enclosing_circle,
 )
+from formation_lib.hull import convex_hull
 
 ENCLOSING = ("heuristic", "mvee", "circle")  # the methods that promise to enclose every point
 

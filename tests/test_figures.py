@@ -2,7 +2,7 @@ from pathlib import Path
 
 import pytest
 
-from formation_lib.figures import PAPER_FIGURES, claims_table, paper_figure, save_figure
+from formation_lib.view.figures import PAPER_FIGURES, claims_table, paper_figure, save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -8,11 +8,11 @@ import pytest
 from PIL import Image
 
 from formation_lib import scenarios, simulate
-from formation_lib.animation import FormationAnimation
-from formation_lib.interactive import FormationExplorer
 from formation_lib.parameters import ControllerParams
-from formation_lib.plotting import ErrorsPlot, TrajectoryPlot
-from formation_lib.rendering import BlitRenderer
+from formation_lib.view.animation import FormationAnimation
+from formation_lib.view.interactive import FormationExplorer
+from formation_lib.view.plotting import ErrorsPlot, TrajectoryPlot
+from formation_lib.view.rendering import BlitRenderer
 
 DURATION = 6.0  # [s] short runs: the explorer's behaviour does not depend on the length
 

@@ -17,8 +17,8 @@ import pytest
 from nbclient import NotebookClient
 
 from formation_lib import heuristic_ellipse, scenarios, simulate
-from formation_lib.heuristic_steps import heuristic_steps
-from formation_lib.leader_frame import range_points, to_leader_frame
+from formation_lib.view.heuristic_steps import heuristic_steps
+from formation_lib.view.leader_frame import range_points, to_leader_frame
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 RUN = sorted(NOTEBOOKS.glob("0[1-5]_*.ipynb"))

@@ -10,10 +10,10 @@ import numpy as np
 from hypothesis import assume, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from oracle import heuristic_all_pairs
 
 from formation_lib import heuristic_ellipse
-from formation_lib.detection import convex_hull, hull_ellipse
-from formation_lib.ellipse import TIE_RTOL, _chirality, farthest_pair
+from formation_lib.ellipse import TIE_RTOL, chirality, farthest_pair
 
 KINDS = ("spread", "near-collinear", "collinear", "duplicated", "clustered", "mirror", "coincident")
 
@@ -161,7 +161,8 @@ def test_mirror_symmetric_sets_move_rigidly_too(points, motion):
     d = np.hypot(*(u[ii] - u[jj]).T)
     top = np.argsort(d)[::-1][:3]
     assume(len(d) >= 3 and d[top[2]] < (1 - 1e-6) * d[top[0]])
-    chi = _chirality(u, ii[top[:2]], jj[top[:2]])
+    x, y = np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1])
+    chi = [chirality(x, y, len(u), ii[k], jj[k]) for k in top[:2]]
     assume(abs(chi[0] - chi[1]) > 1e-6 * d[top[0]])
     e, moved = heuristic_ellipse(points), heuristic_ellipse(move(points, motion))
     assert_moved(e, moved, motion, size=2 * e.a + 1.0)
@@ -181,11 +182,7 @@ def test_scaling_scales_the_ellipse(points, factor):
 
 
 @given(placed_sets(), st.sampled_from([1e-12, 1e-9, 1e-6]))
-def test_hull_reduced_detector_gives_the_pairwise_ellipse(points, eps):
-    """detection.py keeps only the convex hull; its ellipse is the all-pairs one."""
-    full = heuristic_ellipse(points, eps)
-    hull = hull_ellipse(convex_hull(points), eps)
-    size = 2 * full.a + np.abs(full.center).max()
-    tol = 1e-12 * size + 2 * TIE_RTOL * full.a
-    assert np.allclose(hull.center, full.center, rtol=0, atol=tol)
-    assert abs(hull.a - full.a) <= tol and abs(hull.b - full.b) <= tol + 1e-9 * full.a
+def test_hull_and_calipers_give_the_all_pairs_ellipse(points, eps):
+    """heuristic_ellipse takes the convex hull and rotating calipers; its ellipse is the one of
+    all pairs (the oracle), bit for bit: the same pair, and the largest b_i on the hull."""
+    assert heuristic_ellipse(points, eps) == heuristic_all_pairs(points, eps)

@@ -1,10 +1,10 @@
 """``python -m formation_lib.studies``: one-line errors, and figures that are byte-reproducible."""
 
 from formation_lib import Scenario
-from formation_lib.figures import save_figure
 from formation_lib.studies import SerialExecutor, montecarlo
 from formation_lib.studies.__main__ import main
 from formation_lib.studies.figures import StudySizes, markdown_table, short_run
+from formation_lib.view.figures import save_figure
 
 
 def test_bad_arguments_exit_with_status_2(capsys):

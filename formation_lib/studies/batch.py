@@ -17,23 +17,22 @@ for instance Dask's::
 
 The workers need ``formation_lib`` installed (the same version, for the same numbers).
 
-When the library offers a batch simulator (``formation_lib.simulate_many``), the runs go
-through it, reduced where they ran, so its chunking and faster engines speed the studies up
-without a change here; otherwise each run is one task of ``executor.map``.
+The runs go through the library's batch simulator (:func:`formation_lib.simulate_many`),
+reduced where they ran.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from concurrent.futures import Executor, Future
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..batch import simulate_many
 from ..parameters import Scenario
-from ..simulation import SimResult, simulate
+from ..simulation import SimResult
 
 #: [-] fraction of the run over which steady-state quantities are averaged (the last 10 %,
 #: as for the paper's claims in the README).
@@ -86,11 +85,6 @@ def summarize(result: SimResult, fraction: float = STEADY_FRACTION) -> RunSummar
     )
 
 
-def simulate_summary(scenario: Scenario) -> RunSummary:
-    """Simulate ``scenario`` and summarise it (what a worker runs)."""
-    return summarize(simulate(scenario, warn=False))
-
-
 class SerialExecutor(Executor):
     """An executor that runs each call at once in the calling thread (for small sweeps)."""
 
@@ -101,15 +95,6 @@ class SerialExecutor(Executor):
         except BaseException as exc:  # handed to the caller through the future, as executors do
             future.set_exception(exc)
         return future
-
-
-def local_executor(max_workers: int | None = None) -> Executor:
-    """The default executor: one process per core, with the platform's start method.
-
-    Where that method is ``spawn`` (macOS, Windows), a script that runs a sweep needs the
-    usual ``if __name__ == "__main__":`` guard; notebooks need nothing.
-    """
-    return ProcessPoolExecutor(max_workers=max_workers or os.cpu_count() or 1)
 
 
 def run_summaries(
@@ -125,8 +110,8 @@ def run_summaries(
     scenarios : sequence of Scenario
     executor : concurrent.futures.Executor, optional
         Where to run: a ``ProcessPoolExecutor``, ``ThreadPoolExecutor``, Dask's
-        ``Client.get_executor()``, :class:`SerialExecutor`, ... Default: local processes,
-        one per core (:func:`local_executor`), shut down afterwards.
+        ``Client.get_executor()``, :class:`SerialExecutor`, ... Default: that of
+        :func:`formation_lib.simulate_many`, one thread per core.
     progress : bool
         Show a ``tqdm`` progress bar (a widget in Jupyter).
     desc : str
@@ -146,42 +131,11 @@ def run_summaries(
         return []
     if executor is not None and not isinstance(executor, Executor):
         raise ValueError(f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
-    batch = batch_simulator()
     with tqdm(total=len(scenarios), desc=desc, disable=not progress, leave=False) as bar:
-        if batch is not None:  # the library's batch path: chunks, its own pool when executor is None
-            return batch(
-                scenarios,
-                executor=executor,
-                progress=lambda done, total: bar.update(done - bar.n),
-                warn=False,
-                reduce=summarize,
-            )
-        own = executor is None
-        if own:
-            executor = local_executor(min(len(scenarios), os.cpu_count() or 1))
-        try:
-            return _run(scenarios, executor, bar)
-        finally:
-            if own:
-                executor.shutdown(wait=True, cancel_futures=True)
-
-
-def batch_simulator():
-    """The library's batch simulator ``simulate_many`` if it has one, else None."""
-    import formation_lib
-
-    batch = getattr(formation_lib, "simulate_many", None)
-    if batch is None:
-        try:
-            from ..batch import simulate_many as batch
-        except ImportError:
-            return None
-    return batch
-
-
-def _run(scenarios, executor, bar) -> list[RunSummary]:
-    out: list[RunSummary] = []
-    for summary in executor.map(simulate_summary, scenarios):
-        out.append(summary)
-        bar.update(1)
-    return out
+        return simulate_many(
+            scenarios,
+            executor=executor,
+            progress=lambda done, total: bar.update(done - bar.n),
+            warn=False,
+            reduce=summarize,
+        )

@@ -1,6 +1,6 @@
 """Every study's figures and tables from one call (``python -m formation_lib.studies figures``).
 
-Figures go through :func:`formation_lib.figures.save_figure` (no time stamps: the same code
+Figures go through :func:`formation_lib.view.figures.save_figure` (no time stamps: the same code
 and library versions give the same bytes); tables are written atomically as CSV (every run)
 and Markdown (the summary). The time-per-call column of the methods table is a measurement
 of this machine and varies from run to run; it appears in no figure.
@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..figures import save_figure
 from ..logs import _atomic_write
 from ..parameters import Scenario
+from ..view.figures import save_figure
 from . import methods, montecarlo, robots, robustness
 
 #: environment variable that selects the short sizes (set by the test harness)

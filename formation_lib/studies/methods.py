@@ -25,8 +25,8 @@ import numpy as np
 import pandas as pd
 
 from .. import _validate as check
-from ..detection import convex_hull
 from ..enclosing import METHODS, get_method
+from ..hull import convex_hull
 from ..parameters import Scenario
 from ..sensing import cast_rays
 from ..simulation import simulate
@@ -242,7 +242,7 @@ def plot_snapshot(
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon
 
-    from ..plotting import draw_ellipse
+    from ..view.plotting import draw_ellipse
 
     keys = [k for k in comparison.data if k[0] == body and k[1] == source]
     if not keys:

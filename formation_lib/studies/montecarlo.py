@@ -194,7 +194,7 @@ def plot_error_distribution(result: MonteCarloResult, ax=None):
     """Box plot of the steady-state error per mode (log scale), with every run as a dot."""
     import matplotlib.pyplot as plt
 
-    from ..plotting import MODE_TITLES
+    from ..view.plotting import MODE_TITLES
 
     if ax is None:
         fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")

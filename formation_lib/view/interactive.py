@@ -2,7 +2,7 @@
 
 :class:`FormationExplorer` builds its figure once, the trajectory (Figs. 7, 9, 11) beside
 the distance and orientation errors (Figs. 8, 10, 12), drawn by the same
-:class:`~formation_lib.plotting.TrajectoryPlot` and :class:`~formation_lib.plotting.ErrorsPlot`
+:class:`~formation_lib.view.plotting.TrajectoryPlot` and :class:`~formation_lib.view.plotting.ErrorsPlot`
 that ``make figures`` uses. :meth:`FormationExplorer.update` runs
 :func:`formation_lib.simulate` with the changed parameters and moves the existing artists to
 the new result (no new figure), then renders the figure to a PNG for the ``Image`` widget of
@@ -12,8 +12,8 @@ took (:attr:`FormationExplorer.timings`).
 The figure is a plain Agg :class:`~matplotlib.figure.Figure`, not a pyplot figure: it is
 shown only through the widget (or :meth:`FormationExplorer.png`), works the same in
 JupyterLab and in Voila, and needs no interactive matplotlib backend. It is redrawn by
-:class:`~formation_lib.rendering.BlitRenderer`, which draws only the data while the axes'
-limits stand, and :func:`~formation_lib.rendering.hold_limits` keeps them standing through
+:class:`~formation_lib.view.rendering.BlitRenderer`, which draws only the data while the axes'
+limits stand, and :func:`~formation_lib.view.rendering.hold_limits` keeps them standing through
 small changes.
 """
 
@@ -29,13 +29,13 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from . import _validate as check
-from . import scenarios
+from .. import _validate as check
+from .. import scenarios
+from ..parameters import MODES, ControllerParams, Formation, Scenario, default_initial_poses
+from ..simulation import SimResult, simulate
 from .animation import FormationAnimation
-from .parameters import MODES, ControllerParams, Formation, Scenario, default_initial_poses
 from .plotting import ErrorsPlot, TrajectoryPlot
 from .rendering import BlitRenderer, hold_limits
-from .simulation import SimResult, simulate
 
 #: Slider ranges ``(min, max, step)``. D_i stays above the leader's half diagonal plus a
 #: robot's radius (0.157 m) so that no node lies inside the leader's body; sigma and K_p span

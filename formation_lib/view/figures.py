@@ -13,11 +13,11 @@ from pathlib import Path
 
 import matplotlib
 
-from . import scenarios
-from .logs import write_log
-from .parameters import MODES
+from .. import scenarios
+from ..logs import write_log
+from ..parameters import MODES
+from ..simulation import SimResult, simulate
 from .plotting import plot_errors, plot_trajectory
-from .simulation import SimResult, simulate
 
 #: Paper figure number -> (mode, kind).
 PAPER_FIGURES = {

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import wrap_angle
-from .sensing import cast_rays
+from ..kinematics import wrap_angle
+from ..sensing import cast_rays
 
 
 def to_leader_frame(points, leader) -> np.ndarray:

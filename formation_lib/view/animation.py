@@ -15,10 +15,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Ellipse as EllipsePatch
 
-from . import _validate as check
+from .. import _validate as check
+from ..sensing import cast_rays
 from .leader_frame import leader_frame_view
 from .plotting import LEADER_COLOR, draw_formation, robot_color, update_formation
-from .sensing import cast_rays
 
 _SHARED_COLOR = "tab:red"  # the pooled ellipse of the cooperative mode, as in Figs. 9 and 11
 

@@ -26,7 +26,7 @@ import numpy as np
 from matplotlib.patches import Circle, Polygon
 from matplotlib.patches import Ellipse as EllipsePatch
 
-from .leader import square_corners
+from ..leader import square_corners
 
 ROBOT_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 LEADER_COLOR = "0.15"
@@ -412,8 +412,8 @@ def plot_convergence(result, ax=None, t1: float = 3.0):
     -------
     matplotlib Figure
     """
-    from .derivation import approach_function
-    from .virtual_structure import secondary_target_velocity
+    from ..derivation import approach_function
+    from ..virtual_structure import secondary_target_velocity
 
     fig, ax = _axes(ax, (6.4, 4.0))
     sc = result.scenario
@@ -556,7 +556,7 @@ def plot_heuristic_steps(steps, axes=None, side: float | None = None):
     Parameters
     ----------
     steps : HeuristicSteps
-        From :func:`formation_lib.heuristic_steps.heuristic_steps`.
+        From :func:`formation_lib.view.heuristic_steps.heuristic_steps`.
     axes : three matplotlib Axes, optional
     side : float, optional
         Draw the leader's square of this side [m] at the origin (points in its frame).

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validate as check
-from .ellipse import EPS, Ellipse, ellipse_from_pair, farthest_pair, semi_axes_through
+from .. import _validate as check
+from ..ellipse import Ellipse, ellipse_from_pair, farthest_pair, semi_axes_through
+from ..parameters import EPS
 
 
 @dataclass(frozen=True)

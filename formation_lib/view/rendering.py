@@ -42,7 +42,7 @@ class BlitRenderer:
     background is drawn again (with any axes it overlaps). A legend is drawn once too and its
     pixels pasted over the data afterwards; this needs an opaque, square legend
     (``framealpha=1``, ``fancybox=False``), as the explorer of
-    :mod:`formation_lib.interactive` asks for.
+    :mod:`formation_lib.view.interactive` asks for.
 
     Attributes
     ----------

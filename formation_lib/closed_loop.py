@@ -1,0 +1,239 @@
+"""The closed loop of sections II-V, sample by sample: sensing, detection, control, motion.
+
+At every sample ``k`` (period ``dt``) each follower
+
+1. casts its beams against the leader's body and turns the hits into common-frame points
+   (not in ``exact`` mode), :func:`formation_lib.sensing.sense`;
+2. updates its estimate of the leader's position: the true position (``exact``), the centre
+   of the enclosing ellipse of its own points (``separate``) or of everybody's points pooled
+   (``cooperative``), :mod:`formation_lib.detection`; until ``n_data >= 3``, its initial guess
+   carried along with the leader's known motion;
+3. places its secondary target with eq. (1) in its local frame, from that estimate and the
+   leader's orientation; the target's speed and heading (eq. 1 differentiated,
+   :mod:`formation_lib.virtual_structure`) follow from the leader's known commands alone and
+   are computed for the whole run beforehand;
+4. applies eqs. (14)-(19) for ``(v, omega)`` (:mod:`formation_lib.controller`), held over
+   the sample (the exact arc of eq. 2, :mod:`formation_lib.kinematics`).
+
+Then the leader moves, and every store of points is carried with the leader's known motion.
+
+The loop is one kernel, compiled or interpreted from the same source
+(:mod:`formation_lib.jit`). Its parameters come in one named record, :class:`LoopParams`,
+built once from a :class:`~formation_lib.parameters.Scenario` by :func:`loop_params`, and it
+writes every logged quantity into one preallocated :class:`Log`, whose fields are listed
+once, in :data:`LOG_FIELDS`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from typing import NamedTuple
+
+import numpy as np
+
+from .controller import setpoint, speed, turn_rate
+from .detection import carry_estimate, store_add, store_carry, store_ellipse
+from .enclosing import HULL_INVARIANT
+from .jit import kernel
+from .kinematics import arc, local_point, wrap
+from .parameters import METHODS, Scenario
+from .sensing import half_sides, sense
+from .virtual_structure import node_position
+
+#: Every quantity the loop logs per sample and robot: name, the columns of its components in
+#: a tidy frame, dtype and meaning. The single list behind :class:`Log`, the allocation, the
+#: :class:`~formation_lib.simulation.SimResult` attributes and its frame.
+LOG_FIELDS = (
+    ("pose", ("x", "y", "theta"), float, "the followers' world poses [m, m, rad]"),
+    ("target", ("target_x", "target_y"), float, "the true secondary targets, eq. (1) at the true leader [m]"),
+    ("estimate", ("estimate_x", "estimate_y"), float, "each robot's estimate of the leader's position [m]"),
+    ("d_S", ("d_S",), float, "distance error, robot to its true secondary target [m]"),
+    ("e_theta", ("e_theta",), float, "orientation error, heading minus its node's heading, wrapped [rad]"),
+    ("theta_tilde", ("theta_tilde",), float, "heading error to the set-point, eq. (18) [rad]"),
+    ("v", ("v",), float, "linear velocity command, eq. (16) [m/s]"),
+    ("omega", ("omega",), float, "angular velocity command, eq. (17) [rad/s]"),
+    (
+        "ellipse",
+        ("ellipse_h", "ellipse_k", "ellipse_a", "ellipse_b", "ellipse_angle"),
+        float,
+        "(h, k, a, b, angle) of the ellipse the robot uses; NaN before its first detection",
+    ),
+    ("n_points", ("n_points",), np.int64, "range points n_data behind that ellipse"),
+    ("saturated", ("saturated",), np.bool_, "whether the set-point's arcsin argument was clipped, eq. (14)"),
+)
+
+#: The logged arrays of one run, each of shape (T, N) or (T, N, components).
+Log = namedtuple("Log", [name for name, *_ in LOG_FIELDS])
+
+
+def new_log(samples: int, robots: int) -> Log:
+    """An unfilled :class:`Log` for ``samples`` samples of ``robots`` robots."""
+    shape = (samples, robots)
+    return Log(*(np.empty(shape + ((len(c),) if len(c) > 1 else ()), dtype=d) for _, c, d, _ in LOG_FIELDS))
+
+
+class LoopParams(NamedTuple):
+    """Everything the loop needs of a scenario, in plain numbers and arrays, with units."""
+
+    dt: float  # [s] sample time
+    radius: float  # [m] R_R, the robots' body radius
+    v_max: float  # [m/s] eq. (16)
+    sigma: float  # [m] eq. (16)
+    k_p: float  # [1/s] eq. (17)
+    D: np.ndarray  # (N,) [m] node distances, eq. (1)
+    phi: np.ndarray  # (N,) [rad] node angles, eq. (1)
+    directions: np.ndarray  # (m,) [rad] beam directions from the heading
+    max_range: float  # [m] from the rim
+    noisy: bool  # whether readings carry noise or outliers
+    noise_std: float  # [m]
+    outlier_prob: float  # [-] per beam and sample
+    half_length: float  # [m] half the leader's body along its heading
+    half_width: float  # [m] and across it
+    sensing: bool  # False in exact mode: the controllers get the true leader position
+    pooled: bool  # cooperative mode: one store for all robots; else one store per robot
+    current: bool  # memory="current": only the latest sample's points are kept
+    keep_all: bool  # the enclosing method needs every point, not only the hull
+    min_points: int  # n_data before the first detection
+    eps: float  # [m] threshold of section IV-A
+    method: int  # enclosing method code, parameters.METHODS
+
+
+def loop_params(scenario: Scenario) -> LoopParams:
+    """The :class:`LoopParams` of ``scenario``; the detection mode is decoded here, once."""
+    sc = scenario
+    method = METHODS.index(sc.detection.method)
+    return LoopParams(
+        dt=float(sc.dt),
+        radius=float(sc.robot.radius),
+        v_max=float(sc.robot.v_max),
+        sigma=float(sc.controller.sigma),
+        k_p=float(sc.controller.k_p),
+        D=np.asarray(sc.formation.D, dtype=float),
+        phi=np.ascontiguousarray(sc.formation.phi, dtype=float),
+        directions=np.ascontiguousarray(sc.sensors.directions, dtype=float),
+        max_range=float(sc.sensors.max_range),
+        noisy=not sc.sensors.noiseless,
+        noise_std=float(sc.sensors.noise_std),
+        outlier_prob=float(sc.sensors.outlier_prob),
+        **dict(zip(("half_length", "half_width"), half_sides(sc.leader.side))),
+        sensing=sc.mode != "exact",
+        pooled=sc.mode == "cooperative",
+        current=sc.detection.memory == "current",
+        keep_all=not HULL_INVARIANT[method],
+        min_points=int(sc.detection.min_points),
+        eps=float(sc.detection.eps),
+        method=method,
+    )
+
+
+@kernel
+def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0, guess, rng, log):
+    """Run the loop over the leader's samples, writing ``log``.
+
+    Parameters
+    ----------
+    p : LoopParams
+    leader_pose : (T, 3) the leader's true poses; ``leader_v``, ``leader_omega`` (T,) its
+        commands, held from each sample to the next
+    node_v, node_beta : (T, N) the nodes' speeds and headings relative to the leader's, from
+        its commands (:func:`formation_lib.virtual_structure.node_track`)
+    pose0 : (N, 3) the followers' initial poses
+    guess : (stores, 2) each store's initial estimate of the leader's position
+    rng : numpy.random.Generator, the source of range noise and outliers
+    log : Log, filled in place
+    """
+    T = leader_pose.shape[0]
+    N = pose0.shape[0]
+    M = p.directions.shape[0]
+    S = guess.shape[0]
+
+    pose = pose0.copy()
+    est = guess.copy()
+    ell = np.full((S, 5), np.nan)
+    sp_prev = np.full(N, np.nan)
+    w_prev = np.zeros(N)
+    sp = np.empty(N)
+    vcmd = np.empty(N)
+    wcmd = np.empty(N)
+
+    hx = np.empty((S, 64))  # the stores, see detection.store_add
+    hy = np.empty((S, 64))
+    hn = np.zeros(S, dtype=np.int64)
+    hs = np.zeros(S, dtype=np.int64)
+    npts = np.zeros(S, dtype=np.int64)
+    ws = np.empty((6, 64 + N * M))
+    ranges = np.empty((N, M))
+    hits = np.empty((N, M, 2))
+    px = np.empty(N * M)
+    py = np.empty(N * M)
+    ebuf = np.empty(5)
+
+    for k in range(T):
+        lx, ly, lth = leader_pose[k, 0], leader_pose[k, 1], leader_pose[k, 2]
+        if p.sensing:
+            sense(
+                pose, p.radius, p.directions, p.max_range, leader_pose[k], p.half_length, p.half_width,
+                p.noisy, rng, p.noise_std, p.outlier_prob, ranges, hits,
+            )  # fmt: skip
+            for st in range(S):
+                m = 0
+                for i in range(N):
+                    if p.pooled or i == st:
+                        for j in range(M):
+                            if not math.isnan(ranges[i, j]):
+                                px[m], py[m] = hits[i, j, 0], hits[i, j, 1]
+                                m += 1
+                hx, hy, ws, due = store_add(
+                    st, hx, hy, hn, hs, npts, px, py, m, p.current, p.keep_all, p.min_points, ws
+                )
+                if due:
+                    store_ellipse(st, hx, hy, hn, p.method, p.eps, ebuf, ws)
+                    for q in range(5):
+                        ell[st, q] = ebuf[q]
+                    est[st, 0], est[st, 1] = ebuf[0], ebuf[1]
+
+        for i in range(N):
+            st = 0 if p.pooled else i
+            ex, ey = (est[st, 0], est[st, 1]) if p.sensing else (lx, ly)
+            rx, ry, th = pose[i, 0], pose[i, 1], pose[i, 2]
+            # the leader and the node in the robot's local frame (theta_i = 0)
+            relx, rely = local_point(ex, ey, rx, ry, th)
+            rel_heading = wrap(lth - th)
+            tx, ty = node_position(relx, rely, rel_heading, p.D[i], p.phi[i])
+            vs, beta = node_v[k, i], node_beta[k, i]
+            theta_s = rel_heading + beta
+            v = speed(math.hypot(tx, ty), vs, p.v_max, p.sigma)
+            spi, sat = setpoint(tx, ty, vs, theta_s, v)
+            w = turn_rate(spi, sp_prev[i], w_prev[i], p.dt, p.k_p)
+            sp[i], vcmd[i], wcmd[i] = spi, v, w
+
+            gx, gy = node_position(lx, ly, lth, p.D[i], p.phi[i])  # the true node, for the log
+            log.pose[k, i, 0], log.pose[k, i, 1], log.pose[k, i, 2] = rx, ry, th
+            log.target[k, i, 0], log.target[k, i, 1] = gx, gy
+            log.estimate[k, i, 0], log.estimate[k, i, 1] = ex, ey
+            log.d_S[k, i] = math.hypot(gx - rx, gy - ry)
+            log.e_theta[k, i] = wrap(th - (lth + beta))
+            log.theta_tilde[k, i] = spi
+            log.v[k, i] = v
+            log.omega[k, i] = w
+            for q in range(5):
+                log.ellipse[k, i, q] = ell[st, q] if p.sensing else np.nan
+            log.n_points[k, i] = npts[st] if p.sensing else 0
+            log.saturated[k, i] = sat
+        if k == T - 1:
+            break
+
+        for i in range(N):
+            dx, dy, dth = arc(pose[i, 2], vcmd[i], wcmd[i], p.dt)
+            pose[i, 0] = pose[i, 0] + dx
+            pose[i, 1] = pose[i, 1] + dy
+            pose[i, 2] = wrap(pose[i, 2] + dth)
+            sp_prev[i] = sp[i]
+            w_prev[i] = wcmd[i]
+        if p.sensing:
+            # the data and the estimates ride on the leader's known motion
+            dx, dy, dth = arc(lth, leader_v[k], leader_omega[k], p.dt)
+            for st in range(S):
+                store_carry(st, hx, hy, hn, est[st, 0], est[st, 1], dx, dy, dth)
+                carry_estimate(est[st], ell[st], dx, dy, dth)
