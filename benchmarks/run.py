@@ -1,4 +1,4 @@
-"""Benchmark of formation-lab: the figures P1-P6 of the performance issue, and a peer.
+"""Benchmark of formation-lab: the figures P1-P6 and F of the performance issues, and a peer.
 
 Run ``python benchmarks/run.py`` (``make bench``); it prints a table and writes
 ``benchmarks/results.json``. Every figure is the median of at least five runs, with the
@@ -6,54 +6,44 @@ minimum and maximum beside it, and every ratio is taken between figures measured
 run, on the same machine, one after the other (the machine may be shared: the load average
 is recorded). ``--quick`` takes fewer runs, for trying the script out.
 
+The baseline: the version before the model was written once (commit ``BASELINE``, its two
+copies of the loop), extracted from git into ``.bench/`` and measured in the same run by
+``benchmarks/baseline.py`` (P1 and P3), so each table row can be read against it.
+
 What is measured
 ----------------
 P1  Wall time of ``formation_lib.simulate`` for the paper's scenario (30 s, 3001 samples,
-    2 robots) in each mode: the fast engine (the default) and the reference loop, and their
-    ratio ("what the compiled engine bought"). Goal: cooperative <= 50 ms.
+    2 robots) in each mode: compiled (the default), interpreted (``FORMATION_LAB_JIT=0``, in
+    a process of its own), and the baseline's compiled engine. Goal: cooperative no slower
+    than the baseline (aim: <= 3 ms).
 P2  Detection cost per sample late in the run over its cost in the first 100 samples after
-    the first detection, replaying the cooperative run's range points into the fast
-    engine's point store (the same code as in the loop, tested to give the run's
-    estimates). The reference store (NumPy, also a hull) and a store without the hull
-    reduction (all points, all pairs) are measured alike. Goal: <= 1.5.
-P3  The heuristic on 10^4 points: all pairs (``formation_lib.heuristic_ellipse``) over hull
-    plus rotating calipers (``formation_lib.engine.heuristic_ellipse``), on the stored points
-    of a cooperative run, on uniform random points and, as the worst case for a hull, on
-    points on a circle (every point is a hull vertex). Goal: >= 100x.
+    the first detection, replaying the cooperative run's range points through the library's
+    own store, ``formation_lib.PointStore`` (the loop's kernels, called from Python once a
+    sample: the call's overhead is included). Goal: <= 1.5.
+P3  ``formation_lib.heuristic_ellipse`` (hull, then rotating calipers) at 10^4 points, on the
+    stored points of a cooperative run, uniform random points and points on a circle (every
+    point a hull vertex), against the all-pairs oracle of ``tests/oracle.py`` and the
+    baseline's public (all-pairs) function; and at 10^6 points. Goals: <= 10 ms at 10^4,
+    <= 2 s at 10^6.
 P4  Monte Carlo throughput: the paper's cooperative scenario with the studies' random
-    initial conditions (``formation_lib.studies.montecarlo``), full 30 s runs, through
-    ``formation_lib.simulate_many`` on all cores with full results back: its default
-    (threads, for the fast engine), a process pool (started inside the timing), a process
-    pool returning reduced results, and one process. Each also as CPU time per run, which
-    says what idle cores would give on a shared machine. Goal: >= 200 runs/s.
+    initial conditions, full 30 s runs, through ``formation_lib.simulate_many`` with full
+    results back: its default (threads), a process pool (started inside the timing), a
+    process pool returning reduced results, and one process; each also as CPU time per run.
 P5  Slider round trip of notebook 05_interactive: ``FormationExplorer.update`` (simulate and
     redraw, PNG bytes ready) after a change of sigma. Goal: <= 150 ms.
 P6  Cold start: a new Python process that imports formation_lib and simulates the paper's
-    cooperative scenario, wall time of the whole process: with the compiled kernels in the
-    disk cache, and the first run ever on a machine (an empty numba cache: compiling).
-    Goal: <= 3 s.
-Peer IR-SIM 2.12 (optional: ``pip install ir-sim==2.12.0`` into this environment or another,
-    passed with ``--peer-python``): the same world and run, headless; its time per run and
-    per step, and its ratio to our P1 cooperative run.
-
-What each choice buys (the figures are in results.json)
--------------------------------------------------------
-* The closed loop compiled with numba (formation_lib/_fast.py) instead of NumPy calls on
-  arrays of two robots: the "reference loop" rows of P1, two orders of magnitude; the
-  compiler's price is P6's first run on a machine, paid once (on-disk cache).
-* The point store reduced to its convex hull: P2's "all points kept" row, whose cost grows
-  with the square of the points, against a cost that follows the hull's size (bounded by
-  the leader's shape) and not the run's length.
-* The hull rebuilt by merging its two sorted chains with the new points (linear) and the
-  farthest pair by rotating calipers with a tie filter (instead of all pairs): P3.
-* Threads for the fast engine's Monte Carlo runs, since its loop releases the GIL: P4's
-  "processes" row pays about 5 ms of CPU a run to pickle and move each 1 MB result.
+    cooperative scenario: with the compiled kernels in the disk cache, the first run ever on
+    a machine (an empty numba cache: compiling), and interpreted. Goal: <= 3 s.
+F   ``make figures`` (the paper's figures and every study, into a temporary folder), and
+    every notebook run top to bottom headless (nbclient, full length). Goals: <= 90 s and
+    <= 30 s a notebook.
+Peer IR-SIM 2.12 (optional: ``make peer``, passed with ``--peer-python``): the same world and
+    run, headless; its time per run and per step, and its ratio to our P1 cooperative run.
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import os
 import platform
@@ -69,11 +59,21 @@ from pathlib import Path
 import numpy as np
 
 import formation_lib as fl
-from formation_lib import engine, scenarios
-from formation_lib.detection import PointStore
+from formation_lib import PointStore, scenarios
+from formation_lib.hull import convex_hull
+from formation_lib.kinematics import arc_displacement
+from formation_lib.leader import leader_trajectory
+from formation_lib.sensing import cast_rays
 
 HERE = Path(__file__).resolve().parent
-GOALS = {"P1": 0.050, "P2": 1.5, "P3": 100.0, "P4": 200.0, "P5": 0.150, "P6": 3.0}
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT / "tests"))
+from baseline import point_sets  # noqa: E402
+from oracle import heuristic_all_pairs  # noqa: E402
+
+#: The version before the model was written once: its compiled engine and its NumPy loop.
+BASELINE = "3dc3058"
+GOALS = {"P2": 1.5, "P3": 0.010, "P3_1e6": 2.0, "P5": 0.150, "P6": 3.0, "F": 90.0, "F_nb": 30.0}
 
 
 def stats(samples) -> dict:
@@ -101,153 +101,160 @@ def ratio(a: dict, b: dict) -> float:
 # --------------------------------------------------------------------------- P1
 
 
+INTERPRETED = """
+import json, statistics, time, formation_lib as fl
+from formation_lib import scenarios
+out = {}
+for mode in ("exact", "separate", "cooperative"):
+    sc = scenarios.paper(mode)
+    fl.simulate(sc, warn=False)
+    ts = []
+    for _ in range(REPS):
+        t0 = time.perf_counter(); fl.simulate(sc, warn=False); ts.append(time.perf_counter() - t0)
+    out[mode] = {"median": statistics.median(ts), "min": min(ts), "max": max(ts), "n": len(ts)}
+print(json.dumps(out))
+"""
+
+
 def p1(reps):
     out = {}
     for mode in ("exact", "separate", "cooperative"):
         sc = scenarios.paper(mode)
-        fast = timed(lambda sc=sc: fl.simulate(sc), max(reps, 9))
-        ref = timed(lambda sc=sc: fl.simulate(sc, engine="reference"), reps, warmup=0)
-        out[mode] = {"fast": fast, "reference": ref, "speedup": ratio(ref, fast)}
+        out[mode] = {"compiled": timed(lambda sc=sc: fl.simulate(sc), max(reps, 9))}
+    done = subprocess.run(
+        [sys.executable, "-c", INTERPRETED.replace("REPS", str(reps))],
+        env={**os.environ, "FORMATION_LAB_JIT": "0"},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    for mode, t in json.loads(done.stdout).items():
+        out[mode]["interpreted"] = t
+        out[mode]["interpreted_ratio"] = ratio(t, out[mode]["compiled"])
     return out
+
+
+def baseline(reps):
+    """P1 and P3 of the BASELINE commit, measured now by benchmarks/baseline.py."""
+    folder = ROOT / ".bench" / f"baseline-{BASELINE}"
+    try:
+        if not (folder / "formation_lib").is_dir():
+            folder.mkdir(parents=True, exist_ok=True)
+            archive = subprocess.run(
+                ["git", "-C", str(ROOT), "archive", BASELINE, "formation_lib"],
+                capture_output=True,
+                check=True,
+            )
+            subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+    except (OSError, subprocess.CalledProcessError) as exc:
+        return {"skipped": f"commit {BASELINE} cannot be extracted from git ({exc})"}
+    env = {**os.environ, "PYTHONPATH": str(folder), "NUMBA_CACHE_DIR": str(folder / "cache")}
+    env.pop("FORMATION_LAB_JIT", None)
+    done = subprocess.run(
+        [sys.executable, str(HERE / "baseline.py"), str(reps)], env=env, capture_output=True, text=True
+    )
+    if done.returncode != 0:
+        return {"skipped": "the baseline failed: " + done.stderr.strip().splitlines()[-1]}
+    return {"commit": BASELINE, **json.loads(done.stdout.strip().splitlines()[-1])}
 
 
 # --------------------------------------------------------------------------- P2
 
 
-def _all_points_store(result, upto):
-    """The run's stored points without any reduction, after sample ``upto``, carried."""
+def recorded(result):
+    """The run's range points per sample (T, N m, 2), NaN = miss, and the leader's carry (T, 3)."""
     sc = result.scenario
-    hits = engine.recorded_hits(result)
-    carry = engine.carry_of(engine.leader_trajectory(sc), sc.dt)
-    pts = np.empty((0, 2))
-    for k in range(upto + 1):
-        new = hits[k][np.isfinite(hits[k]).all(axis=1)]
-        pts = np.vstack([pts, new])
-        if k == upto:
-            break
-        c, s = np.cos(carry[k, 2]), np.sin(carry[k, 2])
-        rel = pts - result.estimate[k, 0]
-        pts = np.column_stack([c * rel[:, 0] - s * rel[:, 1], s * rel[:, 0] + c * rel[:, 1]])
-        pts = pts + result.estimate[k, 0] + carry[k, :2]
-    return pts
+    hits = np.empty((len(result.t), sc.n_robots * len(sc.sensors.directions), 2))
+    for k in range(len(result.t)):
+        h, _ = cast_rays(
+            result.pose[k], sc.robot.radius, sc.sensors.directions, sc.sensors.max_range,
+            result.leader[k], sc.leader.side,
+        )  # fmt: skip
+        hits[k] = h.reshape(-1, 2)
+    lead = leader_trajectory(sc.leader.profile, sc.leader.start_pose, sc.dt, sc.steps)
+    carry = np.column_stack(arc_displacement(lead.pose[:, 2], lead.v, lead.omega, sc.dt))
+    return hits, carry
 
 
-def _time_store_window(make_state, feed, reps):
-    """Per-sample time of feeding a window, each repeat from a fresh copy of the state."""
+class Replay:
+    """The pooled detection of a run, replayed sample by sample through a PointStore."""
+
+    def __init__(self, guess):
+        self.store, self.estimate = PointStore(), np.array(guess, dtype=float)
+
+    def feed(self, hits, carry):
+        for k in range(len(hits)):
+            if self.store.add(hits[k]):
+                self.estimate = np.array(self.store.ellipse().center)
+            self.store.carry(self.estimate, carry[k, :2], float(carry[k, 2]))
+            self.estimate = self.estimate + carry[k, :2]
+        return len(hits)
+
+
+def _window(make, start, sl, hits, carry, reps):
+    """Per-sample time of feeding window ``sl``, each repeat from a fresh replay up to ``start``."""
     out = []
     for _ in range(reps + 1):
-        state = make_state()
+        rep = make()
+        rep.feed(hits[:start], carry[:start])
         t0 = time.perf_counter()
-        n = feed(state)
+        n = rep.feed(hits[sl], carry[sl])
         out.append((time.perf_counter() - t0) / n)
-    return stats(out[1:])
+    return stats(out[1:]), rep
 
 
 def p2(reps):
-    sc = scenarios.paper("cooperative")
-    r = fl.simulate(sc)
-    hits = engine.recorded_hits(r)
-    carry = engine.carry_of(engine.leader_trajectory(sc), sc.dt)
-    T = len(r.t)
-    k0 = int(np.argmax(np.isfinite(r.ellipse[:, 0, 0])))  # first detection
-    first, last = slice(k0, k0 + 100), slice(T - 100, T)
-    guess = r.estimate[0, 0]
-
-    def fast_state(upto):
-        rep = engine.DetectionReplay(sc, guess)
-        rep.run(hits[:upto], carry[:upto])
-        return rep
-
-    start_state, end_state = fast_state(first.start), fast_state(last.start)
-    fast = {}
-    for name, sl, st in (("first", first, start_state), ("end", last, end_state)):
-        fast[name] = _time_store_window(
-            lambda st=st: st.copy(), lambda s, sl=sl: len(s.run(hits[sl], carry[sl])), max(reps, 20)
-        )
-    fast["hull_size_end"] = end_state.hull_size
-    # The same store at the end of a run twice as long: the cost follows the hull, not time.
-    r60 = fl.simulate(scenarios.paper("cooperative", duration=60.0))
-    h60 = engine.recorded_hits(r60)
-    c60 = engine.carry_of(engine.leader_trajectory(r60.scenario), sc.dt)
-    T60 = len(r60.t)
-    st60 = engine.DetectionReplay(sc, guess)
-    st60.run(h60[: T60 - 100], c60[: T60 - 100])
-    fast["end_60s"] = _time_store_window(
-        lambda: st60.copy(), lambda s: len(s.run(h60[T60 - 100 :], c60[T60 - 100 :])), max(reps, 20)
-    )
-    fast["hull_size_end_60s"] = st60.hull_size
-    fast["points_end_60s"] = int(r60.n_points[-1, 0])
-
-    def ref_state(upto):
-        store, est = PointStore(), guess.copy()
-        for k in range(upto):
-            if store.add(hits[k]) and store.ready:
-                est = np.array(store.ellipse().center)
-            store.carry(est, carry[k, :2], float(carry[k, 2]))
-            est = est + carry[k, :2]
-        return store, est
-
-    def ref_feed(state, sl):
-        store, est = state
-        for k in range(sl.start, sl.stop):
-            if store.add(hits[k]) and store.ready:
-                est = np.array(store.ellipse().center)
-            store.carry(est, carry[k, :2], float(carry[k, 2]))
-            est = est + carry[k, :2]
-        return sl.stop - sl.start
-
-    ref = {}
-    for name, sl in (("first", first), ("end", last)):
-        base = ref_state(sl.start)
-        ref[name] = _time_store_window(
-            lambda base=base: copy.deepcopy(base), lambda s, sl=sl: ref_feed(s, sl), reps
-        )
-
-    # Without the hull: every stored point, all pairs, at one sample of each window.
-    naive = {}
-    for name, k in (("first", first.start + 50), ("end", T - 1)):
-        pts = _all_points_store(r, k)
-        naive[name] = timed(lambda pts=pts: fl.heuristic_ellipse(pts), reps, warmup=0)
-        naive[name + "_points"] = len(pts)
-    return {
-        "window_first": [first.start, first.stop],
-        "window_end": [last.start, last.stop],
-        "fast": {
-            **fast,
-            "ratio": ratio(fast["end"], fast["first"]),
-            "ratio_60s": ratio(fast["end_60s"], fast["first"]),
-        },
-        "reference": {**ref, "ratio": ratio(ref["end"], ref["first"])},
-        "all_points_pairwise": {**naive, "ratio": ratio(naive["end"], naive["first"])},
-    }
+    out = {}
+    for duration in (30.0, 60.0):
+        r = fl.simulate(scenarios.paper("cooperative", duration=duration))
+        hits, carry = recorded(r)
+        T = len(r.t)
+        k0 = int(np.argmax(np.isfinite(r.ellipse[:, 0, 0])))  # first detection
+        make = lambda r=r: Replay(r.estimate[0, 0])  # noqa: E731
+        first, _ = _window(make, k0, slice(k0, k0 + 100), hits, carry, reps)
+        end, rep = _window(make, T - 100, slice(T - 100, T), hits, carry, reps)
+        out[f"{duration:g} s"] = {
+            "first": first,
+            "end": end,
+            "ratio": ratio(end, first),
+            "hull_size_end": len(rep.store.points),
+            "points_end": int(r.n_points[-1, 0]),
+        }
+    return out
 
 
 # --------------------------------------------------------------------------- P3
 
 
+def stored_points(n):
+    """``n`` range points of a long cooperative run, each carried in the leader's frame."""
+    r = fl.simulate(scenarios.paper("cooperative", duration=60.0))
+    hits, _ = recorded(r)
+    pts = []
+    for k in range(len(r.t)):
+        h = hits[k][np.isfinite(hits[k]).all(axis=1)] - r.leader[k, :2]
+        c, s = np.cos(r.leader[k, 2]), np.sin(r.leader[k, 2])
+        pts.append(np.column_stack([c * h[:, 0] + s * h[:, 1], -s * h[:, 0] + c * h[:, 1]]))
+    return np.vstack(pts)[:n]
+
+
 def p3(reps):
-    rng = np.random.default_rng(3)
-    long_run = fl.simulate(scenarios.paper("cooperative", duration=60.0))
-    k = int(np.searchsorted(long_run.n_points[:, 0], 10_000))
-    stored = _all_points_store(long_run, k)[:10_000]
-    th = rng.uniform(0.0, 2.0 * np.pi, 10_000)
-    sets = {
-        "stored points of a cooperative run": stored,
-        "uniform in a square": rng.uniform(-0.1, 0.1, (10_000, 2)),
-        "on a circle (worst case: all on the hull)": 0.1 * np.column_stack([np.cos(th), np.sin(th)]),
-    }
-    out = {}
+    sets = {"stored points of a cooperative run": stored_points(10_000), **point_sets(10_000)}
+    out = {"1e4": {}, "1e6": {}}
     for name, pts in sets.items():
-        pair = timed(lambda pts=pts: fl.heuristic_ellipse(pts), reps, warmup=0)
-        fast = timed(lambda pts=pts: engine.heuristic_ellipse(pts), max(reps, 9))
-        same = fl.heuristic_ellipse(pts).center == engine.heuristic_ellipse(pts).center
-        hull = len(engine._fast().convex_hull(np.ascontiguousarray(pts)))
-        out[name] = {
-            "pairwise": pair,
-            "fast": fast,
-            "ratio": ratio(pair, fast),
-            "same_pair": same,
-            "hull": hull,
+        lib = timed(lambda pts=pts: fl.heuristic_ellipse(pts), max(reps, 9))
+        pairs = timed(lambda pts=pts: heuristic_all_pairs(pts), min(reps, 3), warmup=0)
+        out["1e4"][name] = {
+            "library": lib,
+            "all_pairs": pairs,
+            "ratio": ratio(pairs, lib),
+            "same": fl.heuristic_ellipse(pts) == heuristic_all_pairs(pts),
+            "hull": len(convex_hull(pts)),
+        }
+    for name, pts in point_sets(1_000_000).items():
+        out["1e6"][name] = {
+            "library": timed(lambda pts=pts: fl.heuristic_ellipse(pts), reps),
+            "hull": len(convex_hull(pts)),
         }
     return out
 
@@ -357,29 +364,51 @@ def p6(reps, first_reps):
     for _ in range(first_reps):
         with tempfile.TemporaryDirectory() as cache:
             first.append(_process({**os.environ, "NUMBA_CACHE_DIR": cache}))
-    bare = "import sys; sys.exit(0)"
+    interpreted = stats([_process({**os.environ, "FORMATION_LAB_JIT": "0"}) for _ in range(reps)])
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", bare], check=True)
-    python = time.perf_counter() - t0
-    ref = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        subprocess.run(
-            [
-                sys.executable,
-                "-c",
-                COLD.replace("scenarios.paper())", "scenarios.paper(), engine='reference')"),
-            ],
-            check=True,
-            capture_output=True,
-        )
-        ref.append(time.perf_counter() - t0)
+    subprocess.run([sys.executable, "-c", "import sys; sys.exit(0)"], check=True)
     return {
         "cached": cached,
         "first_ever": stats(first),
-        "reference_engine": stats(ref),
-        "bare_python": python,
+        "interpreted": interpreted,
+        "bare_python": time.perf_counter() - t0,
     }
+
+
+# --------------------------------------------------------------------------- F
+
+
+def f_figures():
+    """``make figures`` into a temporary folder: the paper's figures, then every study."""
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        for module in ("formation_lib", "formation_lib.studies"):
+            subprocess.run(
+                [sys.executable, "-m", module, "figures", "--out", tmp, "--data", tmp],
+                check=True,
+                capture_output=True,
+            )
+        return time.perf_counter() - t0
+
+
+def f_notebooks():
+    """Each notebook run top to bottom in a fresh kernel, full length [s]."""
+    import nbformat
+    from nbclient import NotebookClient
+
+    out = {}
+    short = os.environ.pop("FORMATION_LAB_SHORT", None)  # full length; the kernel inherits the environment
+    try:
+        for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
+            nb = nbformat.read(path, as_version=4)
+            t0 = time.perf_counter()
+            meta = {"metadata": {"path": str(path.parent)}}
+            NotebookClient(nb, timeout=600, kernel_name="python3", resources=meta).execute()
+            out[path.stem] = time.perf_counter() - t0
+    finally:
+        if short is not None:
+            os.environ["FORMATION_LAB_SHORT"] = short
+    return out
 
 
 # --------------------------------------------------------------------------- peer
@@ -395,7 +424,7 @@ def peer(reps, python, ours):
             return {"skipped": "IR-SIM is not installed here: pip install ir-sim==2.12.0, or --peer-python"}
     sc = scenarios.paper("cooperative")
     r = fl.simulate(sc)
-    lead = engine.leader_trajectory(sc)
+    lead = leader_trajectory(sc.leader.profile, sc.leader.start_pose, sc.dt, sc.steps)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "commands.npz"
         np.savez(
@@ -424,8 +453,8 @@ def peer(reps, python, ours):
         "version": data["version"],
         "run": run,
         "ms_per_step": 1e3 * run["median"] / data["steps"],
-        "ratio_to_fast": run["median"] / ours["fast"]["median"],
-        "ratio_to_reference": run["median"] / ours["reference"]["median"],
+        "ratio_to_compiled": run["median"] / ours["compiled"]["median"],
+        "ratio_to_interpreted": run["median"] / ours["interpreted"]["median"],
     }
 
 
@@ -435,60 +464,61 @@ def peer(reps, python, ours):
 def table(res) -> str:
     """The Markdown table of the README."""
 
-    def ms(s):
-        return f"{1e3 * s['median']:.1f} ms ({1e3 * s['min']:.1f}-{1e3 * s['max']:.1f})"
+    def ms(s, digits=1):
+        return f"{1e3 * s['median']:.{digits}f} ms ({1e3 * s['min']:.{digits}f}-{1e3 * s['max']:.{digits}f})"
 
     def met(ok):
         return "met" if ok else "**missed**"
 
     rows = ["| figure | what | measured: median (min-max) | goal | |", "| --- | --- | --- | --- | --- |"]
-    P1 = res["P1"]
+    P1, base = res["P1"], res["baseline"]
     for mode in ("exact", "separate", "cooperative"):
         f = P1[mode]
-        goal = "≤ 50 ms" if mode == "cooperative" else ""
-        ok = met(f["fast"]["median"] <= GOALS["P1"]) if mode == "cooperative" else ""
-        rows.append(f"| P1 | one paper run, {mode} | {ms(f['fast'])} | {goal} | {ok} |")
+        if "skipped" in base:
+            was, goal, ok = f"baseline: {base['skipped']}", "", ""
+        else:
+            b = base["P1"][mode]
+            was = f"baseline {BASELINE} {ms(b)}: {ratio(b, f['compiled']):.2f}× as long"
+            goal = "≤ baseline (aim ≤ 3 ms)" if mode == "cooperative" else ""
+            ok = met(f["compiled"]["median"] <= b["median"]) if mode == "cooperative" else ""
+        rows.append(f"| P1 | one paper run, {mode}, compiled | {ms(f['compiled'])}; {was} | {goal} | {ok} |")
     for mode in ("exact", "separate", "cooperative"):
         f = P1[mode]
-        speed = f"fast engine {f['speedup']:.0f}× faster"
-        rows.append(f"| P1 | reference loop, {mode} | {ms(f['reference'])}: {speed} | | |")
-    P2 = res["P2"]
-    f = P2["fast"]
-    rows.append(
-        f"| P2 | detection per sample, end ÷ first 100 | {f['ratio']:.2f} "
-        f"({1e6 * f['end']['median']:.2f} µs ÷ {1e6 * f['first']['median']:.2f} µs; hull of "
-        f"{f['hull_size_end']} vertices) | ≤ 1.5 | {met(f['ratio'] <= GOALS['P2'])} |"
-    )
-    rows.append(
-        f"| P2 | same, end of a 60 s run ({f['points_end_60s']} points, hull {f['hull_size_end_60s']}) "
-        f"÷ first 100 | {f['ratio_60s']:.2f} ({1e6 * f['end_60s']['median']:.2f} µs) | ≤ 1.5 | "
-        f"{met(f['ratio_60s'] <= GOALS['P2'])} |"
-    )
-    g = P2["reference"]
-    rows.append(
-        f"| P2 | same, reference store (NumPy hull) | {g['ratio']:.2f} "
-        f"({1e6 * g['end']['median']:.0f} µs ÷ {1e6 * g['first']['median']:.0f} µs) | | |"
-    )
-    h = P2["all_points_pairwise"]
-    rows.append(
-        f"| P2 | same, all points kept, all pairs | {h['ratio']:.0f} "
-        f"({ms(h['end'])} at {h['end_points']} points ÷ {ms(h['first'])} at {h['first_points']}) | | |"
-    )
-    for name, v in res["P3"].items():
         rows.append(
-            f"| P3 | heuristic at 10⁴ points, {name} (hull {v['hull']}) | {v['ratio']:.0f}× "
-            f"({ms(v['pairwise'])} ÷ {ms(v['fast'])}) | ≥ 100× | {met(v['ratio'] >= GOALS['P3'])} |"
+            f"| P1 | one paper run, {mode}, interpreted | {ms(f['interpreted'], 0)}: "
+            f"{f['interpreted_ratio']:.0f}× the compiled time | | |"
+        )
+    for name, f in res["P2"].items():
+        rows.append(
+            f"| P2 | detection per sample through PointStore, last 100 ÷ first 100 samples, {name} run "
+            f"({f['points_end']} points, hull {f['hull_size_end']}) | {f['ratio']:.2f} "
+            f"({1e6 * f['end']['median']:.1f} µs ÷ {1e6 * f['first']['median']:.1f} µs) | ≤ 1.5 | "
+            f"{met(f['ratio'] <= GOALS['P2'])} |"
+        )
+    for name, v in res["P3"]["1e4"].items():
+        was = ""
+        if "skipped" not in base and name in base["P3"]:
+            was = f"; baseline's public (all pairs) {ms(base['P3'][name]['public'], 0)}"
+        rows.append(
+            f"| P3 | heuristic_ellipse at 10⁴ points, {name} (hull {v['hull']}) | {ms(v['library'], 2)}; "
+            f"all-pairs oracle {ms(v['all_pairs'], 0)}, {v['ratio']:.0f}× slower, "
+            f"same ellipse: {v['same']}{was} "
+            f"| ≤ 10 ms | {met(v['library']['median'] <= GOALS['P3'])} |"
+        )
+    for name, v in res["P3"]["1e6"].items():
+        rows.append(
+            f"| P3 | heuristic_ellipse at 10⁶ points, {name} (hull {v['hull']}) | {ms(v['library'], 0)} "
+            "| ≤ 2 s | "
+            f"{met(v['library']['median'] <= GOALS['P3_1e6'])} |"
         )
     P4 = res["P4"]
     for name in ("default: threads", "processes", "processes, reduced", "one process"):
         v = P4[name]
-        first = name.startswith("default")
-        goal, ok = ("≥ 200 runs/s", met(v["runs_per_s"] >= GOALS["P4"])) if first else ("", "")
         rate = f"{v['runs_per_s']:.0f} runs/s ({v['min']:.0f}-{v['max']:.0f}); "
         rate += f"CPU {1e3 * v['cpu_per_run_s']:.1f} ms a run"
         if name != "one process":
             rate += f": {v['idle_cores_runs_per_s']:.0f} runs/s on {P4['cores']} idle cores"
-        rows.append(f"| P4 | Monte Carlo, {P4['runs']} runs, {name} | {rate} | {goal} | {ok} |")
+        rows.append(f"| P4 | Monte Carlo, {P4['runs']} runs, {name} | {rate} | | |")
     P5 = res["P5"]
     rows.append(
         f"| P5 | slider round trip: {P5['what']} | {ms(P5['round_trip'])} | ≤ 150 ms | "
@@ -497,27 +527,31 @@ def table(res) -> str:
     if "simulate" in P5:
         rows.append(f"| P5 | of which simulate / draw | {ms(P5['simulate'])} / {ms(P5['draw'])} | | |")
     P6 = res["P6"]
-    s = P6["cached"]
-    rows.append(
-        f"| P6 | cold start, kernels cached | {s['median']:.2f} s ({s['min']:.2f}-{s['max']:.2f}) | ≤ 3 s | "
-        f"{met(s['median'] <= GOALS['P6'])} |"
-    )
-    s = P6["first_ever"]
-    rows.append(
-        f"| P6 | cold start, first ever (compiling) | {s['median']:.1f} s ({s['min']:.1f}-{s['max']:.1f}) "
-        f"| ≤ 3 s | {met(s['median'] <= GOALS['P6'])} |"
-    )
-    s = P6["reference_engine"]
-    rows.append(f"| P6 | cold start, reference engine (no numba) | {s['median']:.2f} s | | |")
+    for key, what in (
+        ("cached", "kernels cached"),
+        ("first_ever", "first ever (compiling)"),
+        ("interpreted", "interpreted"),
+    ):
+        s = P6[key]
+        rows.append(
+            f"| P6 | cold start, {what} | {s['median']:.2f} s ({s['min']:.2f}-{s['max']:.2f}) | ≤ 3 s | "
+            f"{met(s['median'] <= GOALS['P6'])} |"
+        )
+    t = res["F"]["figures"]
+    rows.append(f"| F | make figures (paper and all studies) | {t:.0f} s | ≤ 90 s | {met(t <= GOALS['F'])} |")
+    for name, t in res["F"]["notebooks"].items():
+        rows.append(
+            f"| F | notebook {name}, headless, full length | {t:.1f} s | ≤ 30 s | {met(t <= GOALS['F_nb'])} |"
+        )
     pe = res["peer"]
     if "skipped" in pe:
         rows.append(f"| peer | IR-SIM | {pe['skipped']} | | |")
     else:
         rows.append(
             f"| peer | IR-SIM {pe['version']}, same world and run, headless | "
-            f"{pe['run']['median']:.2f} s a run, {pe['ms_per_step']:.2f} ms a step: our fast engine "
-            f"{pe['ratio_to_fast']:.0f}× faster; our reference loop takes "
-            f"{1 / pe['ratio_to_reference']:.1f}× its time | | |"
+            f"{pe['run']['median']:.2f} s a run, {pe['ms_per_step']:.2f} ms a step: our compiled loop "
+            f"{pe['ratio_to_compiled']:.0f}× faster; our interpreted loop takes "
+            f"{1 / pe['ratio_to_interpreted']:.1f}× its time | | |"
         )
     return "\n".join(rows)
 
@@ -542,11 +576,13 @@ def main(argv=None):
     }
     steps = [
         ("P1", lambda: p1(reps)),
+        ("baseline", lambda: baseline(reps)),
         ("P2", lambda: p2(reps)),
         ("P3", lambda: p3(reps)),
         ("P4", lambda: p4(reps, 100 if args.quick else 400)),
         ("P5", lambda: p5(reps)),
         ("P6", lambda: p6(reps, 1 if args.quick else reps)),
+        ("F", lambda: {"figures": f_figures(), "notebooks": f_notebooks()}),
         ("peer", lambda: peer(reps, args.peer_python, res["P1"]["cooperative"])),
     ]
     for name, fn in steps:
