@@ -26,12 +26,12 @@ test: $(STAMP) lint  ## the whole suite
 	$(PY) -m pytest
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check formation_lib tests
-	$(VENV)/bin/ruff format --check formation_lib tests
+	$(VENV)/bin/ruff check formation_lib tests benchmarks
+	$(VENV)/bin/ruff format --check formation_lib tests benchmarks
 
 format: $(STAMP)
-	$(VENV)/bin/ruff format formation_lib tests
-	$(VENV)/bin/ruff check --fix formation_lib tests
+	$(VENV)/bin/ruff format formation_lib tests benchmarks
+	$(VENV)/bin/ruff check --fix formation_lib tests benchmarks
 
 lab: $(STAMP)  ## JupyterLab on notebooks/ with the project's environment as kernel
 	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
@@ -40,7 +40,7 @@ app: $(STAMP)  ## notebooks/05_interactive.ipynb alone as a web app (Voila)
 	$(VENV)/bin/voila notebooks/05_interactive.ipynb
 
 PEER := .venv-peer/bin/python
-bench: $(STAMP)  ## performance figures P1-P6 and the IR-SIM peer into benchmarks/results.json (not part of test)
+bench: $(STAMP)  ## performance figures P1-P6, F and the IR-SIM peer into benchmarks/results.json (not part of test)
 	$(PY) benchmarks/run.py $(if $(wildcard $(PEER)),--peer-python $(PEER))
 
 peer:  ## IR-SIM 2.12, the benchmark's optional peer, in an environment of its own

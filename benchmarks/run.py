@@ -116,11 +116,21 @@ print(json.dumps(out))
 """
 
 
+def baseline_model(mode: str):
+    """The paper's scenario as the baseline version simulated it: the ideal unicycle, and every
+    robot's initial guess the leader's true start (its defaults then)."""
+    sc = scenarios.paper(mode, robot=fl.RobotParams(drive="unicycle"))
+    return sc.replace(initial_guess=(sc.leader.start_pose[:2],) * sc.n_robots)
+
+
 def p1(reps):
     out = {}
     for mode in ("exact", "separate", "cooperative"):
-        sc = scenarios.paper(mode)
-        out[mode] = {"compiled": timed(lambda sc=sc: fl.simulate(sc), max(reps, 9))}
+        sc, same = scenarios.paper(mode), baseline_model(mode)
+        out[mode] = {
+            "compiled": timed(lambda sc=sc: fl.simulate(sc), max(reps, 9)),
+            "baseline_model": timed(lambda sc=same: fl.simulate(sc), max(reps, 9)),
+        }
     done = subprocess.run(
         [sys.executable, "-c", INTERPRETED.replace("REPS", str(reps))],
         env={**os.environ, "FORMATION_LAB_JIT": "0"},
@@ -478,10 +488,15 @@ def table(res) -> str:
             was, goal, ok = f"baseline: {base['skipped']}", "", ""
         else:
             b = base["P1"][mode]
-            was = f"baseline {BASELINE} {ms(b)}: {ratio(b, f['compiled']):.2f}× as long"
+            was = f"baseline {BASELINE} {ms(b)}: {ratio(b, f['baseline_model']):.2f}× as long"
             goal = "≤ baseline (aim ≤ 3 ms)" if mode == "cooperative" else ""
-            ok = met(f["compiled"]["median"] <= b["median"]) if mode == "cooperative" else ""
-        rows.append(f"| P1 | one paper run, {mode}, compiled | {ms(f['compiled'])}; {was} | {goal} | {ok} |")
+            ok = met(f["baseline_model"]["median"] <= b["median"]) if mode == "cooperative" else ""
+        rows.append(
+            f"| P1 | one paper run, {mode}, compiled, the baseline's model (unicycle, true guess) | "
+            f"{ms(f['baseline_model'])}; {was} | {goal} | {ok} |"
+        )
+        today = "today's defaults (two wheels, a guess)"
+        rows.append(f"| P1 | one paper run, {mode}, compiled, {today} | {ms(f['compiled'])} | | |")
     for mode in ("exact", "separate", "cooperative"):
         f = P1[mode]
         rows.append(

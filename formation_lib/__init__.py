@@ -21,7 +21,14 @@ from .parameters import (
     Scenario,
     SensorParams,
 )
-from .simulation import FeasibilityWarning, SimResult, check_feasibility, simulate
+from .simulation import (
+    CollisionWarning,
+    FeasibilityWarning,
+    InformationWarning,
+    SimResult,
+    check_feasibility,
+    simulate,
+)
 
 __version__ = "0.1.0"
 
@@ -29,7 +36,9 @@ __all__ = [
     "ControllerParams",
     "DetectionParams",
     "Ellipse",
+    "CollisionWarning",
     "FeasibilityWarning",
+    "InformationWarning",
     "COMPILED",
     "PointStore",
     "Formation",

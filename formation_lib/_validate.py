@@ -28,7 +28,8 @@ def is_real(value) -> bool:
 
 
 def _describe(value) -> str:
-    text = repr(value)
+    text = " ".join(repr(value).split())  # one line, whatever the value's repr
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
     if len(text) > 60:
         text = text[:57] + "..."
     return f"{text} ({type(value).__name__})" if not is_real(value) else text
@@ -38,7 +39,12 @@ def finite(name: str, value) -> float:
     """Return ``value`` as a float, or raise if it is not a finite real number."""
     if not is_real(value):
         raise ValueError(f"{name} must be a finite number, got {_describe(value)}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an integer beyond any float
+        raise ValueError(
+            f"{name} must be a finite number, got an integer of {len(str(abs(value)))} digits"
+        ) from None
     if not math.isfinite(x):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     return x
@@ -68,13 +74,14 @@ def in_range(name: str, value, low: float, high: float) -> float:
     return x
 
 
-def integer(name: str, value, minimum: int | None = None) -> int:
-    """Return ``value`` as an int, or raise unless it is an integer (not a bool) >= ``minimum``."""
+def integer(name: str, value, minimum: int | None = None, maximum: int | None = None) -> int:
+    """Return ``value`` as an int, or raise unless it is an integer (not a bool) in [minimum, maximum]."""
+    bound = "" if minimum is None else f" >= {minimum}"
+    bound += "" if maximum is None else f"{' and' if bound else ''} <= {maximum:,}"
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
-        bound = "" if minimum is None else f" >= {minimum}"
         raise ValueError(f"{name} must be an integer{bound}, got {_describe(value)}")
-    if minimum is not None and value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
+        raise ValueError(f"{name} must be an integer{bound}, got {_describe(int(value))}")
     return int(value)
 
 
@@ -151,6 +158,8 @@ def real_array(
     what : str
         How to describe the expected shape in the message, e.g. ``"(n, 2)"``.
     """
+    if isinstance(value, np.ma.MaskedArray | np.matrix):
+        raise ValueError(f"{name} must be a plain array of numbers, got a {type(value).__name__}")
     if isinstance(value, np.ndarray) and value.dtype.kind in _REAL_KINDS:  # the common case, fast
         arr = value if value.dtype == np.float64 else value.astype(float)
     elif type(value) is float or type(value) is np.float64:  # a plain number
@@ -202,19 +211,31 @@ def numbers_tuple(name: str, value, min_length: int = 1) -> tuple[float, ...]:
     """A scalar or a flat sequence of finite numbers as a tuple of floats."""
     if is_real(value):
         items = (value,)
-    elif isinstance(value, list | tuple | np.ndarray):
-        items = tuple(np.asarray(value).ravel()) if isinstance(value, np.ndarray) else tuple(value)
+    elif isinstance(value, np.ndarray) and value.ndim == 1:
+        items = tuple(value)
+    elif isinstance(value, list | tuple) and not any(isinstance(x, list | tuple | np.ndarray) for x in value):
+        items = tuple(value)
     else:
-        raise ValueError(f"{name} must be a number or a sequence of numbers, got {_describe(value)}")
+        raise ValueError(f"{name} must be a number or a flat sequence of numbers, got {_describe(value)}")
     out = tuple(finite(name, x) for x in items)
     if len(out) < min_length:
         raise ValueError(f"{name} must hold at least {min_length} number(s), got {len(out)}")
     return out
 
 
+#: [m] largest coordinate a point set may have: the squares of larger ones (distances, the
+#: ellipse's b_i) overflow a float.
+MAX_COORDINATE = 1e150
+
+
 def points_array(name: str, points, min_points: int = 0) -> np.ndarray:
-    """Return ``points`` as a float array of shape (n, 2) with finite entries."""
+    """Return ``points`` as a float array of shape (n, 2) with finite entries below ``MAX_COORDINATE``."""
     p = real_array(name, points, shape=(None, 2), what="(n, 2)")
     if p.shape[0] < min_points:
         raise ValueError(f"{name} needs at least {min_points} points, got {p.shape[0]}")
+    if p.size and np.abs(p).max() > MAX_COORDINATE:
+        raise ValueError(
+            f"{name} must have coordinates of magnitude at most {MAX_COORDINATE:g} (their squares overflow), "
+            f"got {np.abs(p).max():g}"
+        )
     return p

@@ -11,6 +11,8 @@ import sys
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from . import scenarios
 from .parameters import MODES, ControllerParams
 
@@ -22,8 +24,13 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(_fail(message))
 
 
+def clean(text) -> str:
+    """``text`` on one line with every control character escaped (terminal-safe)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+
+
 def _fail(message: str) -> int:
-    print(f"{PROG}: error: {message}", file=sys.stderr)
+    print(f"{PROG}: error: {clean(message)}", file=sys.stderr)
     return 2
 
 
@@ -35,13 +42,13 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--data", default="data", help="folder for the logs (default: data)")
     s = sub.add_parser("simulate", help="simulate one scenario and write its log")
     s.add_argument("--mode", required=True, help=f"detection mode: {', '.join(MODES)}")
-    s.add_argument("--out", required=True, help="log file, FILE.csv (a FILE.json is written beside it)")
+    s.add_argument("--out", required=True, help="log file, FILE.csv (one file: a header line, then the CSV)")
     s.add_argument("--duration", type=float, help="simulated time [s] (default: the paper scenario's)")
     s.add_argument("--sigma", type=float, help="sigma of eq. (16) [m]")
     s.add_argument("--kp", type=float, help="K_p of eq. (17) [1/s]")
     s.add_argument("--seed", type=int, default=0, help="seed recorded with the run")
     w = sub.add_parser("show", help="check a log and print what it holds")
-    w.add_argument("log", help="log file, FILE.csv (with its FILE.json beside it)")
+    w.add_argument("log", help="log file, FILE.csv")
     return p
 
 
@@ -51,11 +58,13 @@ def _show(args) -> int:
     log = load_log(args.log)
     sc, meta = log.scenario, log.meta
     print(
-        f"{args.log}: {sc.mode} mode, {sc.duration:g} s at dt = {sc.dt:g} s, {sc.n_robots} robots, "
-        f"seed {sc.seed}, {meta['rows']} rows, library {meta['library_version']}"
+        clean(
+            f"{args.log}: {sc.mode} mode, {sc.duration:g} s at dt = {sc.dt:g} s, {sc.n_robots} robots, "
+            f"seed {sc.seed}, {meta['rows']} rows, library {meta['library_version']}"
+        )
     )
     for key, value in sorted(meta["summary"].items()):
-        print(f"  {key}: {value}")
+        print(clean(f"  {key}: {value}"))
     return 0
 
 
@@ -79,7 +88,14 @@ def _simulate(args) -> int:
         warnings.simplefilter("always")
         result = simulate(scenario)
     for w in caught:
-        print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+        print(f"{PROG}: warning: {clean(w.message)}", file=sys.stderr)
+    finite = np.isfinite(result.pose).all(axis=(1, 2))
+    if not finite.all():
+        k = int(np.argmin(finite))
+        raise ValueError(
+            f"the run diverged: non-finite poses from t = {result.t[k]:.2f} s (check sigma, kp and the"
+            " duration); no log written"
+        )
     write_log(result.to_dataframe(), scenario, out, summary(result))
     ss = ", ".join(f"{e * 1000:.2f}" for e in result.steady_state_error())
     print(f"wrote {out} ({len(result.t)} samples); steady-state error per robot [mm]: {ss}")
@@ -105,6 +121,7 @@ def main(argv=None) -> int:
     except ValueError as exc:
         return _fail(str(exc))
     except OSError as exc:
-        return _fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "))
+        where = repr(str(exc.filename)) if exc.filename else ""
+        return _fail(f"{where}: {exc.strerror or exc}".lstrip(": "))
     except KeyboardInterrupt:
         return _fail("interrupted")

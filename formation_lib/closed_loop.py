@@ -32,12 +32,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .bodies import overlaps
 from .controller import setpoint, speed, turn_rate
 from .detection import carry_estimate, store_add, store_carry, store_ellipse
 from .enclosing import HULL_INVARIANT
 from .jit import kernel
-from .kinematics import arc, local_point, wrap
-from .parameters import METHODS, Scenario
+from .kinematics import arc, local_point, wheel_limits, wrap
+from .parameters import DRIVES, METHODS, SENSOR_MODELS, Scenario
 from .sensing import half_sides, sense
 from .virtual_structure import node_position
 
@@ -51,8 +52,9 @@ LOG_FIELDS = (
     ("d_S", ("d_S",), float, "distance error, robot to its true secondary target [m]"),
     ("e_theta", ("e_theta",), float, "orientation error, heading minus its node's heading, wrapped [rad]"),
     ("theta_tilde", ("theta_tilde",), float, "heading error to the set-point, eq. (18) [rad]"),
-    ("v", ("v",), float, "linear velocity command, eq. (16) [m/s]"),
-    ("omega", ("omega",), float, "angular velocity command, eq. (17) [rad/s]"),
+    ("v", ("v",), float, "linear velocity applied: eq. (16), then the wheel limits [m/s]"),
+    ("omega", ("omega",), float, "angular velocity applied: eq. (17), then the wheel limits [rad/s]"),
+    ("limited", ("limited",), np.bool_, "whether the wheel limits cut the command of eqs. (16)-(17)"),
     (
         "ellipse",
         ("ellipse_h", "ellipse_k", "ellipse_a", "ellipse_b", "ellipse_angle"),
@@ -60,15 +62,54 @@ LOG_FIELDS = (
         "(h, k, a, b, angle) of the ellipse the robot uses; NaN before its first detection",
     ),
     ("n_points", ("n_points",), np.int64, "range points n_data behind that ellipse"),
+    (
+        "source",
+        ("source",),
+        np.int8,
+        "where the leader estimate comes from, SOURCES: truth, guess, detection",
+    ),
+    ("hits", ("hits",), np.int64, "the robot's beams that returned a reading this sample"),
+    (
+        "collision",
+        ("collision",),
+        np.int8,
+        "overlaps of the robot's body: 1 another robot, 2 the leader, 3 both",
+    ),
     ("saturated", ("saturated",), np.bool_, "whether the set-point's arcsin argument was clipped, eq. (14)"),
 )
+
+#: Where a robot's estimate of the leader's position comes from (the logged ``source`` code):
+#: the truth (exact mode only), its initial guess carried with the leader's known motion
+#: (before its first detection), or the enclosing ellipse of range data.
+SOURCES = ("truth", "guess", "detection")
+TRUTH, GUESS, DETECTION = range(3)
 
 #: The logged arrays of one run, each of shape (T, N) or (T, N, components).
 Log = namedtuple("Log", [name for name, *_ in LOG_FIELDS])
 
 
+#: [bytes] most memory the log of one run may take: a sixth of this machine class's 24 GiB.
+MAX_LOG_MEMORY = 4 << 30
+
+
+def log_bytes(samples: int, robots: int) -> int:
+    """Bytes of the :class:`Log` of ``samples`` samples of ``robots`` robots."""
+    return samples * robots * sum(len(c) * np.dtype(d).itemsize for _, c, d, _ in LOG_FIELDS)
+
+
+def check_log_size(samples: int, robots: int) -> None:
+    """Raise unless the log of ``samples`` samples of ``robots`` robots fits in ``MAX_LOG_MEMORY``."""
+    size = log_bytes(samples, robots)
+    if size > MAX_LOG_MEMORY:
+        raise ValueError(
+            f"duration: the run would log {size / 2**30:.1f} GiB ({samples:,} samples of {robots} robots), "
+            f"more than {MAX_LOG_MEMORY / 2**30:g} GiB; shorten it, raise dt or fly fewer robots"
+        )
+
+
 def new_log(samples: int, robots: int) -> Log:
-    """An unfilled :class:`Log` for ``samples`` samples of ``robots`` robots."""
+    """An unfilled :class:`Log` for ``samples`` samples of ``robots`` robots (at most ``MAX_LOG_MEMORY``)."""
+    check_log_size(samples, robots)
     shape = (samples, robots)
     return Log(*(np.empty(shape + ((len(c),) if len(c) > 1 else ()), dtype=d) for _, c, d, _ in LOG_FIELDS))
 
@@ -79,12 +120,16 @@ class LoopParams(NamedTuple):
     dt: float  # [s] sample time
     radius: float  # [m] R_R, the robots' body radius
     v_max: float  # [m/s] eq. (16)
+    drive: int  # parameters.DRIVES code: 0 two wheels with a top speed, 1 the paper's unicycle
+    wheel_base: float  # [m]
+    wheel_speed_max: float  # [m/s]
     sigma: float  # [m] eq. (16)
     k_p: float  # [1/s] eq. (17)
     D: np.ndarray  # (N,) [m] node distances, eq. (1)
     phi: np.ndarray  # (N,) [rad] node angles, eq. (1)
     directions: np.ndarray  # (m,) [rad] beam directions from the heading
     max_range: float  # [m] from the rim
+    sensor_model: int  # parameters.SENSOR_MODELS code
     noisy: bool  # whether readings carry noise or outliers
     noise_std: float  # [m]
     outlier_prob: float  # [-] per beam and sample
@@ -107,13 +152,17 @@ def loop_params(scenario: Scenario) -> LoopParams:
         dt=float(sc.dt),
         radius=float(sc.robot.radius),
         v_max=float(sc.robot.v_max),
+        drive=DRIVES.index(sc.robot.drive),
+        wheel_base=float(sc.robot.wheel_base),
+        wheel_speed_max=float(sc.robot.wheel_speed_max),
         sigma=float(sc.controller.sigma),
         k_p=float(sc.controller.k_p),
         D=np.asarray(sc.formation.D, dtype=float),
         phi=np.ascontiguousarray(sc.formation.phi, dtype=float),
         directions=np.ascontiguousarray(sc.sensors.directions, dtype=float),
         max_range=float(sc.sensors.max_range),
-        noisy=not sc.sensors.noiseless,
+        sensor_model=SENSOR_MODELS.index(sc.sensors.model),
+        noisy=sc.sensors.noise_std > 0.0 or sc.sensors.outlier_prob > 0.0,
         noise_std=float(sc.sensors.noise_std),
         outlier_prob=float(sc.sensors.outlier_prob),
         **dict(zip(("half_length", "half_width"), half_sides(sc.leader.side))),
@@ -168,14 +217,21 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
     px = np.empty(N * M)
     py = np.empty(N * M)
     ebuf = np.empty(5)
+    seen = np.zeros(N, dtype=np.int64)
+    touching = np.zeros(N, dtype=np.int8)
 
     for k in range(T):
         lx, ly, lth = leader_pose[k, 0], leader_pose[k, 1], leader_pose[k, 2]
+        overlaps(pose, p.radius, leader_pose[k], p.half_length, p.half_width, touching)
         if p.sensing:
             sense(
                 pose, p.radius, p.directions, p.max_range, leader_pose[k], p.half_length, p.half_width,
-                p.noisy, rng, p.noise_std, p.outlier_prob, ranges, hits,
+                p.sensor_model, p.noisy, rng, p.noise_std, p.outlier_prob, ranges, hits,
             )  # fmt: skip
+            for i in range(N):
+                seen[i] = 0
+                for j in range(M):
+                    seen[i] += 0 if math.isnan(ranges[i, j]) else 1
             for st in range(S):
                 m = 0
                 for i in range(N):
@@ -206,6 +262,9 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
             v = speed(math.hypot(tx, ty), vs, p.v_max, p.sigma)
             spi, sat = setpoint(tx, ty, vs, theta_s, v)
             w = turn_rate(spi, sp_prev[i], w_prev[i], p.dt, p.k_p)
+            limited = False
+            if p.drive == 0:
+                v, w, limited = wheel_limits(v, w, p.wheel_base, p.wheel_speed_max)
             sp[i], vcmd[i], wcmd[i] = spi, v, w
 
             gx, gy = node_position(lx, ly, lth, p.D[i], p.phi[i])  # the true node, for the log
@@ -221,6 +280,13 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                 log.ellipse[k, i, q] = ell[st, q] if p.sensing else np.nan
             log.n_points[k, i] = npts[st] if p.sensing else 0
             log.saturated[k, i] = sat
+            log.limited[k, i] = limited
+            if not p.sensing:
+                log.source[k, i] = TRUTH
+            else:
+                log.source[k, i] = GUESS if math.isnan(ell[st, 0]) else DETECTION
+            log.hits[k, i] = seen[i]
+            log.collision[k, i] = touching[i]
         if k == T - 1:
             break
 

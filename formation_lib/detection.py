@@ -35,7 +35,7 @@ from .ellipse import Ellipse, as_ellipse
 from .enclosing import HULL_INVARIANT, enclose
 from .hull import monotone_chain, sorted_union
 from .jit import kernel
-from .parameters import EPS, MEMORIES, METHODS
+from .parameters import EPS, MAX_MIN_POINTS, MEMORIES, METHODS
 
 _CAPACITY = 64  # points a new store has room for; it grows by doubling
 
@@ -188,7 +188,7 @@ class PointStore:
         self, memory: str = "sequential", eps: float = EPS, method: str = "heuristic", min_points: int = 3
     ):
         self.memory = check.choice("memory", memory, MEMORIES)
-        self.min_points = check.integer("min_points", min_points, minimum=3)
+        self.min_points = check.integer("min_points", min_points, minimum=3, maximum=MAX_MIN_POINTS)
         self.eps = check.positive("eps", eps)
         self.method = check.choice("method", method, METHODS)
         self._code = METHODS.index(method)

@@ -250,11 +250,14 @@ def choose_pair(x, y, n, ii, jj):
 
 
 @kernel
-def candidate_pairs(qx, qy, n, ws, m, windowed, mode, thr, ii, jj):
+def candidate_pairs(x, y, qx, qy, n, ws, m, windowed, mode, thr, ii, jj):
     """Go through the candidate pairs (i < j) of :func:`hull_farthest_pair`.
 
     ``mode`` 0: the largest squared distance; 1: the number of pairs at ``thr`` or more and
-    the last of them; 2: those pairs into ``ii, jj``. Without windows, the pairs of the m
+    the last of them; 2: those pairs into ``ii, jj``; 3: of those pairs, the longest in the
+    original coordinates ``x, y`` (ties to the lexicographic order of (smaller point, larger
+    point)), smaller point first: what :func:`choose_pair` picks among more than
+    ``_MAX_TIED`` candidates, found without storing them. Without windows, the pairs of the m
     selected vertices ``ws[2]``; with them, each selected vertex i against the vertices
     whose angle about the centre (``ws[3]``, increasing along the polygon) lies in its
     window (start ``ws[4]``, length ``ws[5]``, or everything if the length is negative).
@@ -267,21 +270,22 @@ def candidate_pairs(qx, qy, n, ws, m, windowed, mode, thr, ii, jj):
     for a in range(m):
         i = int(sel[a])
         if windowed and wl[a] >= 0.0:
-            k0 = np.searchsorted(phi[:n], lo[a]) - 2
-            steps = n
+            # the window's vertices are a run of the (angle-sorted) polygon: find its ends once,
+            # with the slack and two vertices more on either side
+            k0 = np.searchsorted(phi[:n], lo[a] - _WINDOW_SLACK)
+            end = lo[a] + wl[a] + _WINDOW_SLACK
+            if end < two_pi:
+                span = np.searchsorted(phi[:n], end, side="right") - k0
+            else:
+                span = n - k0 + np.searchsorted(phi[:n], end - two_pi, side="right")
+            k0 -= 2
+            steps = min(span + 4, n)
         else:
             k0 = 0
             steps = n if windowed else m
         for t in range(steps):
             if windowed:
-                k = (k0 + t) % n
-                if wl[a] >= 0.0:
-                    d = (phi[k] - lo[a]) % two_pi
-                    if d > wl[a] + _WINDOW_SLACK and d < two_pi - _WINDOW_SLACK:
-                        if t > 2:
-                            break
-                        continue
-                j = k
+                j = (k0 + t) % n
             else:
                 j = int(sel[t])
             if j <= i:
@@ -294,8 +298,22 @@ def candidate_pairs(qx, qy, n, ws, m, windowed, mode, thr, ii, jj):
             elif d2 >= thr:
                 if mode == 2:
                     ii[count], jj[count] = i, j
+                if mode == 3:
+                    lo_, hi_ = (j, i) if lex_less(x[j], y[j], x[i], y[i]) else (i, j)
+                    d = math.hypot(x[j] - x[i], y[j] - y[i])
+                    if count == 0 or d > best:
+                        better = True
+                    elif d < best:
+                        better = False
+                    elif x[lo_] == x[bi] and y[lo_] == y[bi]:
+                        better = lex_less(x[hi_], y[hi_], x[bj], y[bj])
+                    else:
+                        better = lex_less(x[lo_], y[lo_], x[bi], y[bi])
+                    if better:
+                        best, bi, bj = d, lo_, hi_
+                else:
+                    bi, bj = i, j
                 count += 1
-                bi, bj = i, j
     return best, count, bi, bj
 
 
@@ -385,12 +403,15 @@ def hull_farthest_pair(x, y, n, ws):
                     wl[m] = -1.0  # every vertex
             m += 1
     none = np.empty(0, dtype=np.int64)  # modes 0 and 1 store no pairs
-    best, _, _, _ = candidate_pairs(qx, qy, n, ws, m, windowed, 0, 0.0, none, none)
-    _, count, bi, bj = candidate_pairs(qx, qy, n, ws, m, windowed, 1, best * keep, none, none)
+    best, _, _, _ = candidate_pairs(x, y, qx, qy, n, ws, m, windowed, 0, 0.0, none, none)
+    _, count, bi, bj = candidate_pairs(x, y, qx, qy, n, ws, m, windowed, 1, best * keep, none, none)
+    if count > _MAX_TIED:  # the tie rule without its chirality step: no need to store the pairs
+        _, _, bi, bj = candidate_pairs(x, y, qx, qy, n, ws, m, windowed, 3, best * keep, none, none)
+        return bi, bj
     if count > 1:
         ii = np.empty(count, dtype=np.int64)
         jj = np.empty(count, dtype=np.int64)
-        candidate_pairs(qx, qy, n, ws, m, windowed, 2, best * keep, ii, jj)
+        candidate_pairs(x, y, qx, qy, n, ws, m, windowed, 2, best * keep, ii, jj)
         return choose_pair(x, y, n, ii, jj)
     if lex_less(x[bj], y[bj], x[bi], y[bi]):
         bi, bj = bj, bi

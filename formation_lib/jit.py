@@ -15,12 +15,19 @@ decorated with :func:`kernel`. This module alone decides what that decorator doe
 The choice is made once, when the package is imported; :data:`COMPILED` says which, and
 :data:`WHY_INTERPRETED` why not compiled. A user who did not ask for the interpreted model
 gets one :class:`CompileWarning` naming the reason.
+
+The on-disk cache is an optimisation, never a failure: a kernel that cannot be cached (no
+writable cache folder) is compiled anew in each process, and a cache entry that cannot be
+read (corrupted, truncated, of another numba) is compiled again and rewritten; each says so
+once in a :class:`CompileWarning`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import warnings
+from pathlib import Path
 
 #: Environment variable: "0" runs the model interpreted; anything else (or unset) compiles it.
 ENV = "FORMATION_LAB_JIT"
@@ -34,13 +41,114 @@ class CompileWarning(RuntimeWarning):
     """The model runs interpreted although compilation was not turned off."""
 
 
+_told: set[str] = set()
+
+
+def _tell(kind: str, message: str) -> None:
+    if kind not in _told:
+        _told.add(kind)
+        warnings.warn(message, CompileWarning, stacklevel=3)
+
+
+def _guarded(method, kind: str, message: str, damaged=None):
+    def call(*args, **kwargs):
+        try:
+            return method(*args, **kwargs)
+        except Exception as exc:  # a damaged entry is a cache miss, not an error
+            _tell(kind, f"{message} ({type(exc).__name__}: {exc})")
+            if damaged is not None:
+                damaged()
+            return None
+
+    return call
+
+
+def _forget(cache):
+    """Remove a kernel's unreadable cache index, so that the next save writes a fresh one."""
+
+    def remove():
+        index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+        if index:
+            try:
+                os.remove(index)
+            except OSError:
+                pass
+
+    return remove
+
+
+def _compile(numba, fn):
+    """``numba.njit`` with :data:`OPTIONS`, and a cache that cannot fail (see the module notes)."""
+    try:
+        compiled = numba.njit(**OPTIONS)(fn)
+    except RuntimeError as exc:  # numba finds no folder to cache in
+        _tell("uncached", f"compiled kernels cannot be cached here ({exc}); each process compiles them anew")
+        return numba.njit(**{**OPTIONS, "cache": False})(fn)
+    cache = getattr(compiled, "_cache", None)
+    if cache is not None and hasattr(cache, "load_overload") and hasattr(cache, "save_overload"):
+        cache.load_overload = _guarded(
+            cache.load_overload,
+            "load",
+            "a cached compiled kernel could not be read; it is compiled again",
+            _forget(cache),
+        )
+        cache.save_overload = _guarded(
+            cache.save_overload,
+            "save",
+            "a compiled kernel could not be written to the cache; it stays in memory",
+        )
+    return compiled
+
+
+def _package_stamp() -> str:
+    """A hash of every module of the package's model: the stamp of all its cached kernels."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
+def _install_locators(numba) -> None:
+    """Stamp the cache of every kernel of this package with the hash of all its model modules.
+
+    numba stamps a cached function with its own source file only, so a kernel that calls
+    another module's (the loop calls the controller's) would keep running the old callee
+    after that module was edited. Here any edit of any model module invalidates every
+    cached kernel: the code that runs is the code a reader edits.
+    """
+    from numba.core import caching
+
+    stamp = _package_stamp()
+    root = str(Path(__file__).parent) + os.sep
+
+    def ours(base):
+        class Locator(base):
+            def get_source_stamp(self):
+                return stamp
+
+            @classmethod
+            def from_function(cls, py_func, py_file):
+                if not str(py_file).startswith(root):
+                    return None  # another package's function: numba's own rules
+                return super().from_function(py_func, py_file)
+
+        Locator.__name__ = Locator.__qualname__ = f"FormationLab{base.__name__}"
+        return Locator
+
+    bases = (caching.UserProvidedCacheLocator, caching.InTreeCacheLocator, caching.UserWideCacheLocator)
+    mine = [ours(b) for b in bases]
+    caching.CacheImpl._locator_classes = mine + [
+        c for c in caching.CacheImpl._locator_classes if not c.__name__.startswith("FormationLab")
+    ]
+
+
 def _probe(numba):
     """Compile (or load from the cache) a two-line kernel and run it: does numba work here?"""
 
     def twice(x):
         return 2.0 * x
 
-    return numba.njit(**OPTIONS)(twice)(1.5) == 3.0
+    return _compile(numba, twice)(1.5) == 3.0
 
 
 def _decide():
@@ -51,6 +159,7 @@ def _decide():
     except Exception as exc:  # not installed, or an install that fails on import
         return None, f"numba cannot be imported ({type(exc).__name__}: {exc})"
     try:
+        _install_locators(numba)
         if not _probe(numba):
             return None, "numba compiles a probe kernel to a wrong result"
     except Exception as exc:  # no compiler back end, an unusable cache, ...
@@ -73,9 +182,7 @@ if not COMPILED and not WHY_INTERPRETED.startswith(ENV):
 
 def kernel(fn):
     """Compile ``fn`` with numba (see :data:`OPTIONS`), or return it unchanged if interpreted."""
-    if _NUMBA is None:
-        return fn
-    return _NUMBA.njit(**OPTIONS)(fn)
+    return fn if _NUMBA is None else _compile(_NUMBA, fn)
 
 
 def python_function(fn):

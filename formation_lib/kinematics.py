@@ -70,6 +70,25 @@ def world_point(lx, ly, x, y, theta):
     return c * lx - s * ly + x, s * lx + c * ly + y
 
 
+@kernel
+def wheel_limits(v, omega, wheel_base, wheel_speed_max):
+    """The commands a differential-drive robot executes for ``(v, omega)``, and whether they changed.
+
+    Each wheel runs at ``v -/+ omega b/2`` (``b`` the wheel base) and is clipped to
+    ``+/- wheel_speed_max`` on its own; the robot then drives at the mean of the wheel speeds
+    and turns at their difference over ``b``.
+    """
+    half = 0.5 * wheel_base
+    left = v - omega * half
+    right = v + omega * half
+    top = wheel_speed_max
+    cl = min(max(left, -top), top)
+    cr = min(max(right, -top), top)
+    if cl == left and cr == right:
+        return v, omega, False
+    return 0.5 * (cl + cr), (cr - cl) / wheel_base, True
+
+
 _arc = np.vectorize(arc, otypes=[float, float, float])
 _local = np.vectorize(local_point, otypes=[float, float])
 _world = np.vectorize(world_point, otypes=[float, float])

@@ -1,12 +1,16 @@
-"""Run logs: a CSV of the tidy frame and a JSON side file with every parameter.
+"""Run logs: one file, a header line with every parameter, then the CSV of the tidy frame.
 
-``write_log`` writes ``NAME.csv`` and ``NAME.json`` atomically: both are written in full to
-temporary files in the same folder and flushed to disk, and only then renamed over the
-targets, so an interrupted run never leaves a half-written log and leaves an earlier log of
-the same name as it was. The JSON holds the scenario, the library version, the seed, the
-column types, a SHA-256 of the CSV and a SHA-256 of its own contents, which ``load_log``
-checks: a truncated or edited log is reported with the file and the problem. Nothing
-time-dependent is written, so the same scenario gives byte-identical logs.
+``write_log`` writes ``NAME.csv`` in one step (:func:`formation_lib.files.atomic_write`): the
+whole file goes to a temporary file, which is flushed and renamed over the target, so at
+every instant either the earlier log or the new one is there, whole. The file's first line is
+``#formation-lab-log`` and a JSON object: the scenario, the library version, the seed, the
+column types, a SHA-256 of the CSV below it and a SHA-256 of the object itself, which
+``load_log`` checks, so a truncated or edited log is reported with the file and the problem.
+The rest is the frame as CSV (``pandas.read_csv(path, skiprows=1)`` reads it too). Nothing
+time-dependent is written: the same scenario gives byte-identical logs.
+
+Limits: a log holds at most ``MAX_LOG_BYTES``, its header at most ``MAX_HEADER_BYTES``; a
+column is a number or a flag (``COLUMN_TYPES``) and has a unique, non-empty name.
 """
 
 from __future__ import annotations
@@ -14,20 +18,26 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import os
-import tempfile
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
 from . import _validate as check
+from .files import atomic_write, read_bounded
 from .parameters import Scenario
 
 FORMAT = "formation-lab log"
-FORMAT_VERSION = 2  # 2: the side file carries a checksum of its own contents
+#: 3: one file (header line + CSV); 2 and 1 were a CSV with a JSON side file.
+FORMAT_VERSION = 3
+HEADER = b"#formation-lab-log "
+MAX_LOG_BYTES = 1 << 30  # [bytes] 1 GiB: a 3000 s run of 50 robots; larger runs: reduce them first
+MAX_HEADER_BYTES = 1 << 20  # [bytes] the parameters and summary of any run fit many times over
+#: The column types a log holds: what ``SimResult.to_dataframe`` produces and a CSV keeps exactly.
+COLUMN_TYPES = ("float64", "int64", "int32", "int16", "int8", "bool")
 
-#: Side-file fields and the JSON types they must have.
+#: Header fields and the JSON types they must have.
 _FIELDS = {
     "format_version": int,
     "library_version": str,
@@ -43,18 +53,18 @@ _FIELDS = {
 
 @dataclass(frozen=True)
 class Log:
-    """A log read back: the frame, the scenario that made it and the side file's contents."""
+    """A log read back: the frame, the scenario that made it and the header's contents."""
 
     frame: pd.DataFrame
     scenario: Scenario
     meta: dict
 
 
-def _paths(path) -> tuple[Path, Path]:
+def _path(path) -> Path:
     p = Path(check.path("path", path))
     if p.suffix.lower() != ".csv":
         raise ValueError(f"log path must end in .csv, got {str(p)!r}")
-    return p, p.with_suffix(".json")
+    return p
 
 
 def _meta_digest(meta: dict) -> str:
@@ -62,52 +72,42 @@ def _meta_digest(meta: dict) -> str:
     return hashlib.sha256(json.dumps(body, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
-def _write_temporary(path: Path, data: bytes) -> str:
-    """``data`` into a new temporary file beside ``path``, flushed to disk; its name."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return tmp
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
-    _atomic_write_all([(Path(path), data)])
-
-
-def _atomic_write_all(files: list[tuple[Path, bytes]]) -> None:
-    """Write every ``(path, data)``: all temporary files first, then all renames."""
-    temps: list[str] = []
-    try:
-        for path, data in files:
-            temps.append(_write_temporary(path, data))
-        for (path, _), tmp in zip(files, temps):
-            os.replace(tmp, path)
-    except BaseException:
-        for tmp in temps:
-            Path(tmp).unlink(missing_ok=True)
-        raise
+def _check_frame(frame: pd.DataFrame) -> None:
+    check.instance("frame", frame, pd.DataFrame)
+    names = list(frame.columns)
+    if not names:
+        raise ValueError("frame must have at least one column")
+    if not all(isinstance(c, str) for c in names):
+        raise ValueError("frame column names must be strings")
+    bad = [c for c in names if c == "" or c != c.strip() or any(not ch.isprintable() for ch in c)]
+    if bad:
+        raise ValueError(
+            f"frame column names must be non-empty printable text without outer spaces, got {bad[0]!r}"
+        )
+    if len(set(names)) != len(names):
+        twice = sorted({c for c in names if names.count(c) > 1})
+        raise ValueError(f"frame column names must be unique, got {twice} more than once")
+    for name, kind in frame.dtypes.items():
+        if str(kind) not in COLUMN_TYPES:
+            raise ValueError(
+                f"frame column {name!r} has type {kind}; a log holds {', '.join(COLUMN_TYPES)} columns"
+            )
 
 
 def write_log(frame: pd.DataFrame, scenario: Scenario, path, summary: dict | None = None) -> Path:
-    """Write ``frame`` as ``path`` (.csv) and its side file (.json), atomically.
+    """Write ``frame`` and its parameters as the log ``path`` (.csv), in one step.
 
     Parameters
     ----------
     frame : DataFrame
-        Usually ``SimResult.to_dataframe()``; column names must be strings.
+        Usually ``SimResult.to_dataframe()``; columns of ``COLUMN_TYPES`` with unique names.
     scenario : Scenario
         The parameters that produced it.
     path : str or Path
         Target CSV path; its folder must exist.
     summary : dict, optional
-        Extra JSON-ready figures to record (steady-state errors, t_c, ...).
+        Extra JSON-ready figures to record (steady-state errors, t_c, ...); finite numbers
+        (a NaN or inf is refused: JSON has none).
 
     Returns
     -------
@@ -116,15 +116,13 @@ def write_log(frame: pd.DataFrame, scenario: Scenario, path, summary: dict | Non
     """
     from . import __version__
 
-    check.instance("frame", frame, pd.DataFrame)
+    _check_frame(frame)
     check.instance("scenario", scenario, Scenario)
-    if not all(isinstance(c, str) for c in frame.columns):
-        raise ValueError("frame column names must be strings")
     if summary is not None and not isinstance(summary, dict):
         raise ValueError(f"summary must be a dict, got {type(summary).__name__}")
-    csv_path, json_path = _paths(path)
-    if not csv_path.parent.is_dir():
-        raise ValueError(f"log folder does not exist: {str(csv_path.parent)!r}")
+    target = _path(path)
+    if not target.parent.is_dir():
+        raise ValueError(f"log folder does not exist: {str(target.parent)!r}")
     buf = io.StringIO()
     frame.to_csv(buf, index=False, lineterminator="\n")
     data = buf.getvalue().encode()
@@ -141,94 +139,122 @@ def write_log(frame: pd.DataFrame, scenario: Scenario, path, summary: dict | Non
     }
     try:
         meta["meta_sha256"] = _meta_digest(meta)
+        header = json.dumps(meta, sort_keys=True, separators=(",", ":"), allow_nan=False)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"summary must hold JSON-ready values only ({exc})") from None
-    side = (json.dumps(meta, indent=2, sort_keys=True) + "\n").encode()
-    _atomic_write_all([(csv_path, data), (json_path, side)])
-    return csv_path
+        raise ValueError(f"summary must hold JSON-ready, finite values only ({exc})") from None
+    return atomic_write(target, HEADER + header.encode() + b"\n" + data)
 
 
-def _read_side_file(json_path: Path) -> dict:
+def _header(path: Path, line: bytes) -> dict:
+    if not line.startswith(HEADER):
+        if line.startswith(b"t,") or line.startswith(b"t\n"):
+            raise ValueError(
+                f"{path}: a log of an older format (a CSV with a .json side file); write it again with"
+                " this version of the library"
+            )
+        raise ValueError(f"{path}: not a {FORMAT} (its first line is not a {HEADER.decode().strip()} header)")
     try:
-        meta = json.loads(json_path.read_bytes().decode("utf-8"))
-    except OSError as exc:
-        raise ValueError(f"{json_path}: cannot read the side file ({exc.strerror or exc})") from None
+        meta = json.loads(line[len(HEADER) :].decode("utf-8"))
     except UnicodeDecodeError:
-        raise ValueError(f"{json_path}: side file is not UTF-8 text") from None
+        raise ValueError(f"{path}: the header is not UTF-8 text") from None
     except json.JSONDecodeError as exc:
-        raise ValueError(f"{json_path}: side file is not valid JSON ({exc.msg}, line {exc.lineno})") from None
+        raise ValueError(f"{path}: the header is not valid JSON ({exc.msg}, column {exc.colno})") from None
+    except RecursionError:
+        raise ValueError(f"{path}: the header is nested too deeply to be a log's") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise ValueError(f"{json_path}: not a {FORMAT} side file")
-    missing = sorted(set(_FIELDS) - set(meta))
+        raise ValueError(f"{path}: not a {FORMAT} header")
     if "format_version" in meta and meta["format_version"] != FORMAT_VERSION:
         raise ValueError(
-            f"{json_path}: log format version {meta['format_version']!r}, expected {FORMAT_VERSION}"
+            f"{path}: log format version {meta['format_version']!r}, expected {FORMAT_VERSION}"
             " (write the log again with this version of the library)"
         )
+    missing = sorted(set(_FIELDS) - set(meta))
     if missing:
-        raise ValueError(f"{json_path}: side file lacks {missing}")
+        raise ValueError(f"{path}: the header lacks {missing}")
     for key, kind in _FIELDS.items():
         value = meta[key]
         if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
-            raise ValueError(f"{json_path}: {key!r} must be a JSON {kind.__name__}, got {value!r}")
+            raise ValueError(f"{path}: {key!r} must be a JSON {kind.__name__}, got {_short(value)}")
     columns = meta["columns"]
     if not all(isinstance(c, list) and len(c) == 2 and all(isinstance(x, str) for x in c) for c in columns):
-        raise ValueError(f"{json_path}: 'columns' must be a list of [name, type] pairs")
+        raise ValueError(f"{path}: 'columns' must be a list of [name, type] pairs")
+    kinds = sorted({t for _, t in columns} - set(COLUMN_TYPES))
+    if kinds:
+        raise ValueError(f"{path}: column types {kinds} are not among a log's ({', '.join(COLUMN_TYPES)})")
     return meta
 
 
+def _short(value) -> str:
+    text = json.dumps(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def load_log(path) -> Log:
-    """Read a log written by :func:`write_log`, checking it against its side file.
+    """Read a log written by :func:`write_log`, checking it against its header.
 
     Parameters
     ----------
     path : str or Path
-        The CSV path; the side file is the same name with ``.json``.
+        The log file (.csv).
 
     Returns
     -------
     Log
-        The frame (same columns, types and values as written), the scenario and the side
-        file's contents.
+        The frame (same columns, types and values as written), the scenario and the header.
 
     Raises
     ------
     ValueError
-        Naming the file and the problem: missing or unreadable files, a side file that is
-        not a formation-lab log, lacks a field or has one of the wrong type, a CSV whose
-        checksum, row count, columns or types differ from what the side file records, a side
-        file edited after it was written, or parameters that no longer validate.
+        In one line naming the file and the problem: missing, unreadable, not a regular file
+        or larger than ``MAX_LOG_BYTES``; a header that is not a formation-lab log's, lacks a
+        field or has one of the wrong type or an unknown column type; a CSV whose checksum,
+        row count, columns or types differ from what the header records; a header edited
+        after it was written; or parameters that no longer validate.
     """
-    csv_path, json_path = _paths(path)
-    try:
-        data = csv_path.read_bytes()
-    except OSError as exc:
-        raise ValueError(f"{csv_path}: cannot read the log ({exc.strerror or exc})") from None
-    meta = _read_side_file(json_path)
+    p = _path(path)
+    raw = read_bounded(p, MAX_LOG_BYTES, "log")
+    end = raw.find(b"\n", 0, MAX_HEADER_BYTES + len(HEADER) + 1)
+    if end < 0:
+        raise ValueError(f"{p}: no header line within {MAX_HEADER_BYTES:,} bytes (not a log, or truncated)")
+    meta = _header(p, raw[:end])
+    data = raw[end + 1 :]
     if hashlib.sha256(data).hexdigest() != meta["csv_sha256"]:
-        raise ValueError(
-            f"{csv_path}: contents differ from the checksum in its side file (truncated or edited)"
-        )
+        raise ValueError(f"{p}: contents differ from the checksum in its header (truncated or edited)")
+    if _meta_digest(meta) != meta["meta_sha256"]:
+        raise ValueError(f"{p}: the header differs from its own checksum (edited)")
     try:
         scenario = Scenario.from_dict(meta["scenario"])
     except ValueError as exc:
-        raise ValueError(f"{json_path}: invalid scenario: {exc}") from None
-    if _meta_digest(meta) != meta["meta_sha256"]:
-        raise ValueError(f"{json_path}: contents differ from their own checksum (edited)")
+        raise ValueError(f"{p}: invalid scenario: {exc}") from None
+    except RecursionError:
+        raise ValueError(f"{p}: invalid scenario: nested too deeply") from None
     if meta["seed"] != scenario.seed:
-        raise ValueError(f"{json_path}: seed {meta['seed']} differs from the scenario's {scenario.seed}")
+        raise ValueError(f"{p}: seed {meta['seed']} differs from the scenario's {scenario.seed}")
     columns = [tuple(c) for c in meta["columns"]]
     try:
         frame = pd.read_csv(io.BytesIO(data), dtype=dict(columns))
-    except (ValueError, TypeError, pd.errors.ParserError) as exc:
-        raise ValueError(f"{csv_path}: cannot parse the log ({exc})") from None
+    except (ValueError, TypeError, OverflowError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise ValueError(f"{p}: cannot parse the log ({str(exc).splitlines()[0]})") from None
     if list(frame.columns) != [c for c, _ in columns]:
-        raise ValueError(f"{csv_path}: columns {list(frame.columns)} differ from the side file's")
+        raise ValueError(f"{p}: columns {list(frame.columns)[:4]}... differ from the header's")
     if len(frame) != meta["rows"]:
-        raise ValueError(f"{csv_path}: {len(frame)} rows, the side file records {meta['rows']}")
+        raise ValueError(f"{p}: {len(frame)} rows, the header records {meta['rows']}")
     for name, kind in columns:
         if str(frame[name].dtype) != kind:
-            raise ValueError(
-                f"{csv_path}: column {name!r} reads as {frame[name].dtype}, the side file records {kind}"
-            )
+            raise ValueError(f"{p}: column {name!r} reads as {frame[name].dtype}, the header records {kind}")
     return Log(frame=frame, scenario=scenario, meta=meta)
+
+
+def finite_summary(values: dict) -> dict:
+    """``values`` with every NaN or inf number replaced by None (JSON's null)."""
+
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, list | tuple):
+            return [clean(x) for x in v]
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        return v
+
+    return clean(values)

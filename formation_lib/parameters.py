@@ -26,11 +26,23 @@ MEMORIES = ("sequential", "current")
 #: inside the compiled loop.
 METHODS = ("heuristic", "mvee", "pca", "circle", "consensus")
 
+#: Drive models of a follower (:class:`RobotParams`): two wheels with a top speed, or the paper's
+#: unicycle. The position in this tuple is the model's code inside the compiled loop.
+DRIVES = ("differential", "unicycle")
+
+#: Range sensor models (:mod:`formation_lib.sensing`): the paper's ideal beam, and others
+#: beyond the paper. The position in this tuple is the model's code inside the compiled loop.
+SENSOR_MODELS = ("ideal", "khepera3")
+
 #: [m] default threshold eps of section IV-A: points closer than this to the farthest pair's
 #: axis are treated as collinear with it (they lie on the axis, inside the ellipse, to eps).
 #: choice: 1 nm; the threshold only keeps the farthest pair's own points (y' = 0) out of the
 #: b_i, so it stays at the level of rounding and costs nothing else.
 EPS = 1e-9
+
+#: Largest n_data a detector may wait for: more points than any run gathers (a compiled
+#: kernel takes a 64-bit integer).
+MAX_MIN_POINTS = 10**9
 
 #: Most samples a scenario may ask for: 10^6 samples of N robots fill about 20 N arrays of
 #: 8 MB each (a 10^4 s run at the paper's dt); beyond that a typo, not a study, is likely.
@@ -88,19 +100,60 @@ class LeaderProfile:
 
 @dataclass(frozen=True)
 class RobotParams:
-    """A follower: a unicycle with a round body."""
+    """A follower: a round body on two driven wheels (or the paper's ideal unicycle).
+
+    The paper's model is the unicycle of eq. (2), whose commands ``(v, omega)`` are applied as
+    computed. A real robot of this paper's class (the Khepera III) drives two wheels, each
+    with a top speed, so a command a wheel cannot follow is cut at the wheel: with
+    ``drive="differential"`` each wheel's speed ``v -/+ omega b/2`` is clipped to
+    ``+/- wheel_speed_max`` (each motor saturates on its own, as a motor controller does),
+    which bounds the turn rate by ``2 wheel_speed_max / b`` and slows a robot that turns hard.
+    ``drive="unicycle"`` keeps the paper's unbounded model.
+    """
 
     radius: float = 0.065  # [m] R_R, paper section V
     v_max: float = 0.4  # [m/s] maximum linear velocity, paper section V
+    # choice: a real robot's wheels by default; "unicycle" is the paper's ideal, unbounded model.
+    drive: str = "differential"
+    # [m] distance between the wheels. Khepera III: wheels at +/-0.0458 m from the centre in
+    # the Webots robot model (cyberbotics/webots, projects/robots/k-team/khepera3, Khepera3.proto).
+    wheel_base: float = 0.0916
+    # [m/s] top speed of a wheel. Khepera III: 19.1 rad/s (maxVelocity of the wheel motors) times
+    # the wheel radius 0.0212 m in the same model: 0.405 m/s, just above the paper's v_max.
+    wheel_speed_max: float = 0.405
 
     def __post_init__(self):
         check.positive("radius", self.radius)
         check.positive("v_max", self.v_max)
+        check.choice("drive", self.drive, DRIVES)
+        check.positive("wheel_base", self.wheel_base)
+        check.positive("wheel_speed_max", self.wheel_speed_max)
+
+    @property
+    def max_turn_rate(self) -> float:
+        """[rad/s] the largest turn rate the wheels allow (both at top speed, opposite ways); inf
+        for the unicycle."""
+        return 2.0 * self.wheel_speed_max / self.wheel_base if self.drive == "differential" else math.inf
 
 
 @dataclass(frozen=True)
 class SensorParams:
-    """The infrared range sensors on each follower's rim (Fig. 5)."""
+    """The infrared range sensors on each follower's rim (Fig. 5).
+
+    ``model`` says how a reading follows from the exact range along a beam:
+
+    * ``"ideal"``: the paper's beam, the exact range up to ``max_range`` (section V);
+    * ``"khepera3"``: beyond the paper, a real Khepera III infrared sensor
+      (:mod:`formation_lib.infrared`). The exact range becomes a reflected-intensity reading
+      from the sensor's calibration table, with its noise, and the robot infers the range by
+      inverting the table; a reading under ``infrared.THRESHOLD`` reports nothing, so half
+      of the readings pass at 0.117 m and hardly any beyond 0.15 m, and ``max_range`` is
+      only the ray cast's geometric cut-off. ``infrared.khepera3_sensors()`` gives the
+      robot's own nine sensors with the cut-off at the table's end (0.4455 m).
+
+    With either model, ``noise_std`` and ``outlier_prob`` corrupt the ranges afterwards
+    (:func:`formation_lib.sensing.corrupt`).
+    """
 
     # [deg] beam directions from the heading. choice: six beams spread evenly over the front,
     # 30 deg apart from -75 to +75 deg. The paper gives the number of sensors, not their
@@ -114,6 +167,9 @@ class SensorParams:
     # The paper's readings are noiseless and free of outliers (section IV); both default to 0.
     noise_std: float = 0.0  # [m] standard deviation of Gaussian noise on each range
     outlier_prob: float = 0.0  # [-] chance that a beam reports a uniform range in [0, max_range]
+    # How a reading follows from the true range, SENSOR_MODELS: "ideal", the paper's exact beam
+    # (paper), or "khepera3", a real Khepera III's calibrated infrared sensor (see above).
+    model: str = "ideal"
 
     def __post_init__(self):
         dirs = check.numbers_tuple("directions_deg", self.directions_deg, min_length=1)
@@ -121,11 +177,12 @@ class SensorParams:
         check.positive("max_range", self.max_range)
         check.non_negative("noise_std", self.noise_std)
         check.in_range("outlier_prob", self.outlier_prob, 0.0, 1.0)
+        check.choice("model", self.model, SENSOR_MODELS)
 
     @property
     def noiseless(self) -> bool:
         """Whether readings are exact, as in the paper."""
-        return self.noise_std == 0.0 and self.outlier_prob == 0.0
+        return self.noise_std == 0.0 and self.outlier_prob == 0.0 and self.model == "ideal"
 
     @property
     def directions(self) -> np.ndarray:
@@ -225,7 +282,11 @@ class DetectionParams:
         check.choice("memory", self.memory, MEMORIES)
         check.choice("method", self.method, METHODS)
         check.positive("eps", self.eps)
-        object.__setattr__(self, "min_points", check.integer("min_points", self.min_points, minimum=3))
+        object.__setattr__(
+            self,
+            "min_points",
+            check.integer("min_points", self.min_points, minimum=3, maximum=MAX_MIN_POINTS),
+        )
 
 
 # choice: the followers start in a line 0.6 m behind the leader's start, spread evenly over
@@ -235,6 +296,24 @@ class DetectionParams:
 # configuration").
 START_BEHIND = 0.6  # [m]
 START_SPREAD = 0.9  # [m]
+
+# choice: the robots know the leader's position only roughly before they see it, as from a
+# coarse global fix; the paper gives them nothing else until n_data >= 3. Each robot's default
+# guess lies uniformly in a disc of GUESS_RADIUS about the leader's true start, drawn from the
+# scenario's seed (its own stream, GUESS_STREAM, apart from the sensor noise) as an offset in
+# the leader's frame (so that it moves with the world), so a run is reproducible and a robot
+# that never detects does not silently hold the true position.
+GUESS_RADIUS = 0.1  # [m] about the leader's size (side 0.13 m)
+GUESS_STREAM = 1  # second word of the seed of the guesses' generator: default_rng([seed, 1])
+
+
+def default_initial_guess(scenario: Scenario) -> np.ndarray:
+    """Each robot's documented initial guess of the leader's position, (N, 2) [m]: see ``GUESS_RADIUS``."""
+    rng = np.random.default_rng([scenario.seed, GUESS_STREAM])
+    n = scenario.n_robots
+    r = GUESS_RADIUS * np.sqrt(rng.random(n))
+    a = rng.uniform(0.0, 2.0 * math.pi, n) + scenario.leader.start_pose[2]  # in the leader's frame
+    return np.asarray(scenario.leader.start_pose[:2]) + np.column_stack([r * np.cos(a), r * np.sin(a)])
 
 
 def default_initial_poses(formation: Formation, leader: LeaderParams) -> tuple:
@@ -265,11 +344,12 @@ class Scenario:
         :func:`default_initial_poses` (choice).
     initial_guess : tuple of (x, y) or None
         Each robot's guess of the leader's position at t = 0 [m], used (carried with the
-        leader's known motion) until it has n_data >= 3 points. None: the leader's true
-        start, since the robots start from a known configuration (choice).
+        leader's known motion) until it has n_data >= 3 points. None: drawn from ``seed``
+        within ``GUESS_RADIUS`` of the leader's true start (:func:`default_initial_guess`,
+        choice); the result records the guess used.
     seed : int
-        Seed recorded with the run; the paper's model is deterministic, and the studies that
-        add randomness draw it from ``numpy.random.default_rng(seed)``.
+        Seed of the run's randomness: the default initial guesses (``default_rng([seed, 1])``)
+        and sensor noise (``default_rng(seed)``); the paper's model is otherwise deterministic.
     """
 
     mode: str = "cooperative"
@@ -301,12 +381,18 @@ class Scenario:
         samples = duration / dt
         if samples < 1.0 - 1e-9:
             raise ValueError(f"duration must be >= dt, got {self.duration!r} < {self.dt!r}")
-        if abs(samples - round(samples)) > 1e-6 * max(1.0, samples):
+        if abs(samples - round(samples)) > 1e-6:
             raise ValueError(
                 f"duration must be a whole number of samples dt = {self.dt!r} s, got {self.duration!r} s"
             )
         if samples > MAX_STEPS:
             raise ValueError(f"duration / dt must be at most {MAX_STEPS:,} samples, got {samples:,.0f}")
+        stable = 2.0 / dt  # [1/s] the sampled heading error shrinks by (1 - K_p dt) a sample
+        if self.controller.k_p >= stable:
+            raise ValueError(
+                f"k_p * dt must be < 2 for the sampled heading loop of eq. (17) to be stable: k_p must be "
+                f"< {stable:g} 1/s at dt = {dt:g} s, got {self.controller.k_p:g}"
+            )
         n = self.formation.n_robots
         if self.initial_poses is None:
             object.__setattr__(self, "initial_poses", default_initial_poses(self.formation, self.leader))
@@ -314,7 +400,7 @@ class Scenario:
         object.__setattr__(self, "initial_poses", poses)
         if self.initial_guess is not None:
             object.__setattr__(self, "initial_guess", _rows("initial_guess", self.initial_guess, 2, n))
-        object.__setattr__(self, "seed", check.integer("seed", self.seed, minimum=0))
+        object.__setattr__(self, "seed", check.integer("seed", self.seed, minimum=0, maximum=2**63 - 1))
 
     @property
     def steps(self) -> int:

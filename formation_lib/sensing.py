@@ -7,7 +7,10 @@ readings are noiseless and free of outliers. A hit becomes a point in the common
 frame through the robot's own pose, the paper's "general frame such as GPS system".
 
 Beyond the paper (its future work), readings can carry Gaussian range noise and outliers,
-drawn from an explicit ``numpy.random.Generator``; see :func:`corrupt`.
+drawn from an explicit ``numpy.random.Generator``; see :func:`corrupt`. And instead of the
+ideal beam, a follower can carry a real Khepera III's infrared sensors (sensor model
+``"khepera3"``): each exact range becomes a noisy intensity reading that the robot inverts
+to a range, :func:`formation_lib.infrared.measure`.
 
 The kernels (:func:`beam_range`, :func:`corrupt`, :func:`sense`) are what the closed loop
 runs; :func:`cast_rays` and :func:`corrupt_ranges` validate their input and call them.
@@ -20,8 +23,10 @@ import math
 import numpy as np
 
 from . import _validate as check
+from .infrared import KHEPERA3, measure
 from .jit import kernel
 from .kinematics import local_point
+from .parameters import SENSOR_MODELS
 
 _PARALLEL = 1e-15  # a beam direction component below this is parallel to the body's side
 
@@ -100,6 +105,7 @@ def sense(
     leader,
     half_x,
     half_y,
+    model,
     noisy,
     rng,
     noise_std,
@@ -110,8 +116,12 @@ def sense(
     """Every robot's beams against the leader's body: ``ranges`` (N, m) and hits ``points`` (N, m, 2).
 
     Sensor ``j`` of robot ``i`` sits on the rim (radius R_R) at ``directions[j]`` from the
-    heading and looks outwards; a hit is a world point, NaN where the beam sees nothing. With
-    ``noisy`` the readings are corrupted by :func:`corrupt` from ``rng``.
+    heading and looks outwards; a hit is a world point, NaN where the beam sees nothing.
+    ``model`` is the sensor model's code (:data:`formation_lib.parameters.SENSOR_MODELS`; 0:
+    the paper's exact beam, which draws nothing). With the Khepera III's code the exact ranges
+    pass through :func:`formation_lib.infrared.measure` (one draw from ``rng`` per beam, in row
+    order); with ``noisy`` the readings are then corrupted by :func:`corrupt` from the same
+    ``rng``.
     """
     N, M = ranges.shape
     reach = radius + max_range + half_x + half_y  # no beam of a robot farther away can touch
@@ -140,6 +150,8 @@ def sense(
                     half_y,
                     max_range,
                 )
+    if model == KHEPERA3:
+        measure(ranges, rng)
     if noisy:
         corrupt(ranges, rng, max_range, noise_std, outlier_prob)
     for i in range(N):
@@ -157,7 +169,9 @@ def half_sides(side) -> tuple[float, float]:
     return float(hx), float(hy)
 
 
-def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noise=None):
+def cast_rays(
+    robot_poses, radius, directions, max_range, leader_pose, side, noise=None, *, model="ideal", rng=None
+):
     """Cast every robot's beams against the leader's square (:func:`sense`).
 
     Parameters
@@ -176,14 +190,22 @@ def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noi
         Side of the square [m], or ``(length, width)`` of a rectangular body, length along the
         leader's heading (used by the enclosing-methods study for an elongated leader).
     noise : tuple (rng, noise_std, outlier_prob), optional
-        Corrupt the exact ranges with :func:`corrupt`; None: noiseless, as in the paper.
+        Corrupt the ranges with :func:`corrupt`; None: noiseless, as in the paper.
+    model : str
+        Sensor model, one of :data:`~formation_lib.parameters.SENSOR_MODELS`: ``"ideal"``, the
+        paper's exact beam, or ``"khepera3"``, the Khepera III's infrared sensor
+        (:mod:`formation_lib.infrared`), whose ``max_range`` is the ray's geometric cut-off.
+    rng : numpy.random.Generator, optional
+        Source of the ``"khepera3"`` model's noise; if ``noise`` is given too, it must be the
+        same generator, which then draws the model's noise first, as in the closed loop.
 
     Returns
     -------
     points : ndarray, shape (N, m, 2)
         World coordinates of the hits; NaN where a beam sees nothing.
     ranges : ndarray, shape (N, m)
-        Range from the rim [m]; NaN where a beam sees nothing.
+        Range from the rim [m] (for ``"khepera3"``, the range the robot infers); NaN where a
+        beam sees nothing.
     """
     poses = check.real_array("robot_poses", robot_poses, shape=(None, 3), what="(N, 3)")
     radius = check.non_negative("radius", radius)
@@ -193,12 +215,21 @@ def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noi
     hx, hy = half_sides(side)
     if noise is not None and (not isinstance(noise, tuple) or len(noise) != 3):
         raise ValueError("noise must be None or a tuple (rng, noise_std, outlier_prob)")
+    code = SENSOR_MODELS.index(check.choice("model", model, SENSOR_MODELS))
+    if rng is not None:
+        check.instance("rng", rng, np.random.Generator)
     if noise is None:
-        rng, std, prob = np.random.default_rng(0), 0.0, 0.0
+        std, prob = 0.0, 0.0
     else:
+        if rng is not None and noise[0] is not rng:
+            raise ValueError("rng and noise[0] must be the same generator (one stream draws both)")
         rng = check.instance("rng", noise[0], np.random.Generator)
         std = check.non_negative("noise_std", noise[1])
         prob = check.in_range("outlier_prob", noise[2], 0.0, 1.0)
+    if rng is None:
+        if code == KHEPERA3:
+            raise ValueError("model 'khepera3' needs rng, the numpy.random.Generator of its noise")
+        rng = np.random.default_rng(0)  # drawn from by nothing
     n, m = len(poses), len(directions)
     ranges, points = np.empty((n, m)), np.empty((n, m, 2))
     sense(
@@ -209,6 +240,7 @@ def cast_rays(robot_poses, radius, directions, max_range, leader_pose, side, noi
         leader_pose,
         hx,
         hy,
+        code,
         noise is not None,
         rng,
         std,

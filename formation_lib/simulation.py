@@ -14,14 +14,25 @@ import numpy as np
 import pandas as pd
 
 from . import _validate as check
-from .closed_loop import LOG_FIELDS, Log, closed_loop, loop_params, new_log
+from .bodies import WITH_LEADER, WITH_ROBOT
+from .claims import STEADY_FRACTION
+from .closed_loop import DETECTION, LOG_FIELDS, Log, check_log_size, closed_loop, loop_params, new_log
 from .leader import LeaderTrajectory, leader_trajectory
-from .parameters import Scenario
+from .parameters import Scenario, default_initial_guess
 from .virtual_structure import node_track
 
 
 class FeasibilityWarning(UserWarning):
     """A secondary target needs more speed than v_max somewhere on the leader's path."""
+
+
+class InformationWarning(UserWarning):
+    """A robot steered by something other than its own detection: it never detected the leader
+    (its estimate is its initial guess), or it lost sight of the leader before the end."""
+
+
+class CollisionWarning(UserWarning):
+    """Bodies overlapped: a follower with another follower or with the leader."""
 
 
 @dataclass(frozen=True)
@@ -93,23 +104,25 @@ def _fields_doc() -> str:
 class SimResult:
     """Everything a run produced, sampled at ``t`` (T+1 samples, N robots).
 
-        Arrays are indexed ``[k]`` or ``[k, i]`` (sample, robot). Positions are world [m],
-        angles [rad]. Quantities that do not exist yet are NaN (the ellipse before detection).
-        The per-robot arrays are the fields of :attr:`log` (:data:`~formation_lib.closed_loop.LOG_FIELDS`)
-        and are read as attributes, ``result.d_S``.
+    Arrays are indexed ``[k]`` or ``[k, i]`` (sample, robot). Positions are world [m], angles
+    [rad]. Quantities that do not exist yet are NaN (the ellipse before detection). The
+    per-robot arrays are the fields of :attr:`log` (``closed_loop.LOG_FIELDS``) and are read
+    as attributes, ``result.d_S``.
 
-        Attributes
-        ----------
-        scenario : Scenario
-        t : (T+1,) sample times [s]
-        leader : (T+1, 3) the leader's true pose
-        log : Log, the arrays below
-    __FIELDS__
+    Attributes
+    ----------
+    scenario : Scenario
+    t : (T+1,) sample times [s]
+    leader : (T+1, 3) the leader's true pose
+    guess : (N, 2) each robot's initial guess of the leader's position [m], as used
+    log : Log, the arrays below
+    FIELDS
     """
 
     scenario: Scenario
     t: np.ndarray
     leader: np.ndarray
+    guess: np.ndarray
     log: Log
 
     def __getattr__(self, name):
@@ -126,12 +139,35 @@ class SimResult:
         """Distance of each robot's leader estimate from the true leader, (T+1, N) [m]."""
         return np.hypot(*(self.estimate - self.leader[:, None, :2]).transpose(2, 0, 1))
 
-    def steady_state_error(self, fraction: float = 0.1) -> np.ndarray:
+    def steady_state_error(self, fraction: float = STEADY_FRACTION) -> np.ndarray:
         """Mean distance error d_S over the last ``fraction`` of the run, per robot [m]."""
+        return self.d_S[self._window(fraction)].mean(axis=0)
+
+    def _window(self, fraction) -> slice:
+        """The last ``fraction`` of the samples, at least the last one."""
         if not 0.0 < check.finite("fraction", fraction) <= 1.0:
             raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
-        start = int(np.floor(len(self.t) * (1.0 - fraction)))
-        return self.d_S[start:].mean(axis=0)
+        return slice(min(int(np.floor(len(self.t) * (1.0 - fraction))), len(self.t) - 1), None)
+
+    def first_detection(self) -> np.ndarray:
+        """Each robot's first sample whose estimate comes from detection, (N,) [s]; NaN if none."""
+        detected = self.source == DETECTION
+        return np.where(detected.any(axis=0), self.t[np.argmax(detected, axis=0)], np.nan)
+
+    def seen_fraction(self, fraction: float = STEADY_FRACTION) -> np.ndarray:
+        """Fraction of the last ``fraction`` of the run in which each robot's beams returned a
+        reading, (N,) (0 in ``exact`` mode, where no robot reads its sensors)."""
+        return (self.hits[self._window(fraction)] > 0).mean(axis=0)
+
+    def collisions(self) -> pd.DataFrame:
+        """Every overlap of a follower's body: robot, the other body, first and last time [s], samples."""
+        rows = []
+        for i in range(self.collision.shape[1]):
+            for flag, what in ((WITH_ROBOT, "robot"), (WITH_LEADER, "leader")):
+                ks = np.flatnonzero(self.collision[:, i] & flag)
+                if len(ks):
+                    rows.append((i, what, float(self.t[ks[0]]), float(self.t[ks[-1]]), len(ks)))
+        return pd.DataFrame(rows, columns=["robot", "other", "first_t", "last_t", "samples"])
 
     def change_time(self, threshold: float = 5e-4) -> float:
         """t_c: the last abrupt change of the ellipse the robots use [s].
@@ -165,7 +201,7 @@ class SimResult:
         return pd.DataFrame(frame)
 
 
-SimResult.__doc__ = SimResult.__doc__.replace("__FIELDS__", _fields_doc())
+SimResult.__doc__ = SimResult.__doc__.replace("    FIELDS\n", _fields_doc() + "\n")
 
 
 def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
@@ -185,6 +221,7 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
     check.instance("scenario", scenario, Scenario)
     check.flag("warn", warn)
     sc = scenario
+    check_log_size(sc.steps + 1, sc.n_robots)  # before any work
     leader = _leader(sc)
     node_v, node_beta = _node_track(sc, leader)
     if warn:
@@ -193,7 +230,7 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
             warnings.warn(FeasibilityWarning(feas.message(sc.robot.v_max)), stacklevel=2)
     n = sc.n_robots
     if sc.initial_guess is None:
-        guesses = np.tile(leader.pose[0, :2], (n, 1))
+        guesses = default_initial_guess(sc)
     else:
         guesses = np.asarray(sc.initial_guess, dtype=float)
     # Pooling robots share one estimate; their first guess is the mean of their guesses.
@@ -211,7 +248,42 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
         np.random.default_rng(sc.seed),
         log,
     )
-    return SimResult(scenario=sc, t=leader.t, leader=leader.pose, log=log)
+    result = SimResult(scenario=sc, t=leader.t, leader=leader.pose, guess=guesses, log=log)
+    if warn:
+        for category, message in warnings_of(result):
+            warnings.warn(category(message), stacklevel=2)
+    return result
+
+
+def warnings_of(result: SimResult) -> list[tuple[type, str]]:
+    """What a run should warn about, as ``(warning class, one-line message)``.
+
+    :class:`InformationWarning` for a robot that never detected the leader (it steered by its
+    initial guess, carried with the leader's motion) or whose beams saw nothing in the
+    steady-state window; :class:`CollisionWarning` for every overlap of bodies.
+    """
+    out = []
+    if result.scenario.mode != "exact":
+        first, seen = result.first_detection(), result.seen_fraction()
+        off = result.estimate_error[-1]
+        for i in range(result.scenario.n_robots):
+            if np.isnan(first[i]):
+                out.append((InformationWarning, (
+                    f"robot {i + 1} never detected the leader: it steered by its initial guess, "
+                    f"carried with the leader's known motion ({1e3 * off[i]:.1f} mm off at the end)"
+                )))  # fmt: skip
+            elif seen[i] == 0.0:
+                last = np.flatnonzero(result.hits[:, i] > 0)
+                out.append((InformationWarning, (
+                    f"robot {i + 1} saw the leader last at t = {result.t[last[-1]]:.2f} s; its estimate "
+                    f"is then carried from the data it had ({1e3 * off[i]:.1f} mm off at the end)"
+                )))  # fmt: skip
+    for row in result.collisions().itertuples():
+        out.append((CollisionWarning, (
+            f"robot {row.robot + 1} overlaps {'another robot' if row.other == 'robot' else 'the leader'} "
+            f"in {row.samples} samples from t = {row.first_t:.2f} s to {row.last_t:.2f} s"
+        )))  # fmt: skip
+    return out
 
 
 def warm_up() -> None:

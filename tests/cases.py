@@ -41,8 +41,9 @@ for _method in ("mvee", "pca", "circle", "consensus"):
     CASES[f"{_method}, cooperative"] = scenarios.paper(
         "cooperative", duration=3.0, sensors=NOISY, seed=5, detection=DetectionParams(method=_method)
     )
-# Random starts: seeds whose runs are well conditioned (test_random_cases_are_well_conditioned).
-for _seed in (0, 3, 4):
+# Random starts: the first ten seeds, whatever their conditioning (test_one_model.py bounds the
+# agreement of each by its own response to a 1e-15 m shift of the world).
+for _seed in range(10):
     _poses, _guess = random_poses(_seed, 2)
     CASES[f"random start {_seed}"] = scenarios.paper(
         "cooperative", duration=10.0, initial_poses=_poses, initial_guess=_guess, seed=_seed

@@ -8,15 +8,12 @@ a number), arrays of the wrong shape, unknown modes and fields, nested parameter
 wrong type. Each case checks the message.
 """
 
-import json
 import math
-import os
 import subprocess
 import sys
 import warnings
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from formation_lib import (
@@ -32,11 +29,9 @@ from formation_lib import (
     SensorParams,
     check_feasibility,
     heuristic_ellipse,
-    load_log,
     scenarios,
     simulate,
     simulate_many,
-    write_log,
 )
 from formation_lib.cli import main
 from formation_lib.controller import angular_velocity, linear_velocity, setpoint_angle
@@ -89,7 +84,7 @@ PARAMETERS = [
     ),
     case(
         lambda: SensorParams(directions_deg="abc"),
-        r"directions_deg must be a number or a sequence",
+        r"directions_deg must be a number or a flat sequence",
         "beams-str",
     ),
     case(lambda: SensorParams(max_range=0.0), r"max_range must be > 0", "max_range-zero"),
@@ -132,15 +127,19 @@ PARAMETERS = [
         lambda: DetectionParams(memory="forever"), r"memory must be one of 'sequential', 'current'", "memory"
     ),
     case(lambda: DetectionParams(eps=0.0), r"eps must be > 0", "eps-zero"),
-    case(lambda: DetectionParams(min_points=2), r"min_points must be an integer >= 3, got 2", "n_data-2"),
+    case(
+        lambda: DetectionParams(min_points=2),
+        r"min_points must be an integer >= 3 and <= 1,000,000,000, got 2",
+        "n_data-2",
+    ),
     case(
         lambda: DetectionParams(min_points=3.0),
-        r"min_points must be an integer >= 3, got 3\.0",
+        r"min_points must be an integer >= 3 and <= 1,000,000,000, got 3\.0",
         "n_data-float",
     ),
     case(
         lambda: DetectionParams(min_points=True),
-        r"min_points must be an integer >= 3, got True",
+        r"min_points must be an integer >= 3 and <= 1,000,000,000, got True",
         "n_data-bool",
     ),
     case(lambda: DetectionParams(method="magic"), r"method must be one of 'heuristic'", "method-unknown"),
@@ -159,9 +158,13 @@ PARAMETERS = [
     case(lambda: Scenario(duration=0.005), r"duration must be >= dt", "duration-short"),
     case(lambda: Scenario(duration=0.015), r"duration must be a whole number of samples dt", "duration-part"),
     case(lambda: Scenario(duration=1e9), r"duration / dt must be at most 1,000,000 samples", "duration-huge"),
-    case(lambda: Scenario(seed=-1), r"seed must be an integer >= 0, got -1", "seed-negative"),
-    case(lambda: Scenario(seed=1.5), r"seed must be an integer >= 0, got 1\.5", "seed-float"),
-    case(lambda: Scenario(seed=True), r"seed must be an integer >= 0, got True \(bool\)", "seed-bool"),
+    case(lambda: Scenario(seed=-1), r"seed must be an integer >= 0 and <= [0-9,]+, got -1", "seed-negative"),
+    case(lambda: Scenario(seed=1.5), r"seed must be an integer >= 0 and <= [0-9,]+, got 1\.5", "seed-float"),
+    case(
+        lambda: Scenario(seed=True),
+        r"seed must be an integer >= 0 and <= [0-9,]+, got True \(bool\)",
+        "seed-bool",
+    ),
     case(
         lambda: Scenario(robot=ControllerParams()),
         r"robot must be a RobotParams, got ControllerParams",
@@ -344,6 +347,96 @@ FUNCTIONS = [
     case(lambda: simulate("paper"), r"scenario must be a Scenario, got str", "simulate"),
     case(lambda: check_feasibility(None), r"scenario must be a Scenario, got NoneType", "feasibility"),
     case(lambda: simulate_many([Scenario(), "x"]), r"scenarios\[1\] must be a Scenario, got str", "many"),
+    # the classes of bad input found by an adversarial pass (the class, not only the example)
+    case(
+        lambda: SensorParams(directions_deg=[[0.0, 10.0]]),
+        r"directions_deg must be a number or a flat",
+        "2d-dirs",
+    ),
+    case(
+        lambda: SensorParams(directions_deg=np.zeros((2, 2))),
+        r"directions_deg must be a number or a flat",
+        "2d-arr",
+    ),
+    case(
+        lambda: Formation(D=np.full((1, 2), 0.3), phi_deg=(0.0, 1.0)), r"D must be a number or a flat", "2d-D"
+    ),
+    case(
+        lambda: Formation(D=(0.3, 0.3), phi_deg=[[0.0], [1.0]]),
+        r"phi_deg must be a number or a flat",
+        "2d-phi",
+    ),
+    case(
+        lambda: simulate(Scenario(duration=0.1), warn="yes"), r"warn must be True or False, got 'yes'", "warn"
+    ),
+    case(
+        lambda: simulate_many([Scenario(duration=0.1)], progress="yes"),
+        r"progress must be True, False or a",
+        "prog",
+    ),
+    case(
+        lambda: simulate_many([Scenario(duration=0.1)], chunksize=True),
+        r"chunksize must be an integer",
+        "chunk",
+    ),
+    case(
+        lambda: simulate_many([Scenario(duration=0.1)], executor="threads"),
+        r"executor must be a concurrent",
+        "ex",
+    ),
+    case(
+        lambda: simulate_many([Scenario(duration=0.1)], reduce=3),
+        r"reduce must be a callable or None",
+        "reduce",
+    ),
+    case(lambda: Scenario(duration=5000.004), r"duration must be a whole number of samples", "duration-frac"),
+    case(lambda: Scenario(duration=9999.995), r"duration must be a whole number of samples", "duration-half"),
+    case(lambda: Scenario(controller=ControllerParams(k_p=250.0)), r"k_p \* dt must be < 2", "kp-dt"),
+    case(
+        lambda: RobotParams(radius=10**400),
+        r"radius must be a finite number, got an integer of 401",
+        "big-int",
+    ),
+    case(lambda: RobotParams(drive="tracks"), r"drive must be one of 'differential', 'unicycle'", "drive"),
+    case(lambda: RobotParams(wheel_base=0.0), r"wheel_base must be > 0", "wheel-base"),
+    case(
+        lambda: heuristic_ellipse(np.ma.masked_array(TRI)),
+        r"points must be a plain array of numbers",
+        "masked",
+    ),
+    case(
+        lambda: heuristic_ellipse(np.matrix(TRI)),
+        r"points must be a plain array of numbers, got a matrix",
+        "matrix",
+    ),
+    case(
+        lambda: DetectionParams(min_points=2**64),
+        r"min_points must be an integer >= 3 and <= 1,000,000,000",
+        "n64",
+    ),
+    case(
+        lambda: PointStore(min_points=2**64),
+        r"min_points must be an integer >= 3 and <= 1,000,000,000",
+        "s64",
+    ),
+    case(lambda: Scenario(seed=2**64), r"seed must be an integer >= 0 and <= ", "seed64"),
+    case(
+        lambda: heuristic_ellipse(TRI * 1e308),
+        r"points must have coordinates of magnitude at most 1e\+150",
+        "huge",
+    ),
+    case(
+        lambda: get_method("mvee").fit(TRI * 1e200, 1e-9),
+        r"points must have coordinates of magnitude",
+        "fit-huge",
+    ),
+    case(
+        lambda: simulate(
+            Scenario(duration=100.0, formation=Formation(D=(0.3,) * 50, phi_deg=tuple(range(50))), dt=0.0001)
+        ),
+        r"duration: the run would log [\d.]+ GiB",
+        "memory",
+    ),
 ]
 
 
@@ -351,6 +444,13 @@ FUNCTIONS = [
 def test_bad_input_is_named_in_a_value_error(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_valid_edge_cases_are_accepted():
+    assert PointStore(min_points=np.int64(3)).min_points == 3
+    r = simulate(scenarios.paper("exact", duration=0.5))
+    assert np.array_equal(r.steady_state_error(1e-300), r.d_S[-1])  # at least the last sample
+    assert np.isfinite(r.steady_state_error(1.0)).all()
 
 
 def test_messages_are_one_line():
@@ -420,196 +520,6 @@ def test_infeasible_formation_is_reported_before_the_run_with_robot_time_and_exc
         simulate(sc, warn=False)  # asked not to warn
 
 
-# --------------------------------------------------------------------------- logs
-
-
-@pytest.fixture(scope="module")
-def logged_run():
-    sc = scenarios.paper("cooperative", duration=1.0, seed=7)
-    return sc, simulate(sc).to_dataframe()
-
-
-@pytest.fixture
-def log_path(tmp_path, logged_run):
-    sc, frame = logged_run
-    return write_log(frame, sc, tmp_path / "run.csv", {"note": 1.5})
-
-
-def test_a_log_reads_back_into_the_same_frame_and_parameters(log_path, logged_run):
-    sc, frame = logged_run
-    log = load_log(log_path)
-    pd.testing.assert_frame_equal(log.frame, frame, check_exact=True)
-    assert log.scenario == sc and log.meta["summary"] == {"note": 1.5}
-    assert list(log.frame.dtypes.astype(str)) == list(frame.dtypes.astype(str))
-
-
-def edit_side_file(path, change):
-    side = path.with_suffix(".json")
-    meta = json.loads(side.read_text())
-    change(meta)
-    side.write_text(json.dumps(meta))
-
-
-@pytest.mark.parametrize(
-    "damage, match",
-    [
-        (
-            lambda p: p.write_bytes(p.read_bytes()[:-100]),
-            r"run\.csv: contents differ .* \(truncated or edited\)",
-        ),
-        (
-            lambda p: p.write_bytes(p.read_bytes().replace(b"0.", b"1.", 1)),
-            r"run\.csv: .*truncated or edited",
-        ),
-        (lambda p: p.with_suffix(".json").unlink(), r"run\.json: cannot read the side file"),
-        (lambda p: p.unlink(), r"run\.csv: cannot read the log \(No such file"),
-        (lambda p: p.with_suffix(".json").write_text("{"), r"run\.json: side file is not valid JSON"),
-        (lambda p: p.with_suffix(".json").write_bytes(b"\xff\xfe"), r"run\.json: side file is not UTF-8"),
-        (lambda p: p.with_suffix(".json").write_text("[]"), r"run\.json: not a formation-lab log side file"),
-        (lambda p: edit_side_file(p, lambda m: m.pop("rows")), r"run\.json: side file lacks \['rows'\]"),
-        (lambda p: edit_side_file(p, lambda m: m.update(rows="10")), r"run\.json: 'rows' must be a JSON int"),
-        (
-            lambda p: edit_side_file(p, lambda m: m.update(format_version=1)),
-            r"log format version 1, expected 2",
-        ),
-        (
-            lambda p: edit_side_file(p, lambda m: m.update(columns=[1, 2])),
-            r"'columns' must be a list of \[name",
-        ),
-        (
-            lambda p: edit_side_file(p, lambda m: m["scenario"]["controller"].update(sigma=0.07)),
-            r"run\.json: contents differ from their own checksum \(edited\)",
-        ),
-        (
-            lambda p: edit_side_file(p, lambda m: m["scenario"]["controller"].update(sigma=-1.0)),
-            r"run\.json: invalid scenario: sigma must be > 0",
-        ),
-        (
-            lambda p: edit_side_file(p, lambda m: m["scenario"].update(mode="psychic")),
-            r"run\.json: invalid scenario: mode must be one of",
-        ),
-    ],
-    ids=[
-        "truncated",
-        "edited",
-        "no-side-file",
-        "no-log",
-        "bad-json",
-        "not-utf8",
-        "not-a-log",
-        "missing-field",
-        "wrong-type",
-        "old-format",
-        "bad-columns",
-        "edited-parameters",
-        "invalid-parameters",
-        "unknown-mode",
-    ],
-)
-def test_a_damaged_log_is_reported_with_the_file_and_the_problem(log_path, damage, match):
-    damage(log_path)
-    with pytest.raises(ValueError, match=match):
-        load_log(log_path)
-
-
-def rewrite_csv(path, edit):
-    """Change the CSV and put the matching checksums into the side file, as a careful editor would."""
-    import hashlib
-
-    from formation_lib.logs import _meta_digest
-
-    data = edit(path.read_bytes())
-    path.write_bytes(data)
-    side = path.with_suffix(".json")
-    meta = json.loads(side.read_text())
-    meta["csv_sha256"] = hashlib.sha256(data).hexdigest()
-    meta["meta_sha256"] = _meta_digest(meta)
-    side.write_text(json.dumps(meta))
-
-
-def test_a_consistently_edited_log_is_still_checked_for_rows_columns_and_types(log_path):
-    def drop_last_row(data):
-        return data[: data.rstrip(b"\n").rfind(b"\n") + 1]
-
-    rewrite_csv(log_path, drop_last_row)
-    with pytest.raises(ValueError, match=r"run\.csv: \d+ rows, the side file records \d+"):
-        load_log(log_path)
-    rewrite_csv(log_path, lambda d: d.replace(b"t,robot,", b"time,robot,", 1))
-    with pytest.raises(ValueError, match=r"run\.csv: columns \['time', .* differ from the side file's"):
-        load_log(log_path)
-    rewrite_csv(log_path, lambda d: d.replace(b"time,robot,", b"t,robot,", 1))
-    rewrite_csv(log_path, lambda d: d.replace(b"\n0.0,0,", b"\n0.0,zero,", 1))
-    with pytest.raises(ValueError, match=r"run\.csv: cannot parse the log"):
-        load_log(log_path)
-
-
-@pytest.mark.parametrize(
-    "args, match",
-    [
-        (("frame", "scenario"), r"frame must be a DataFrame, got str"),
-        ((pd.DataFrame({"t": [0.0]}), {"mode": "exact"}), r"scenario must be a Scenario, got dict"),
-        ((pd.DataFrame({0: [0.0]}), Scenario()), r"frame column names must be strings"),
-    ],
-)
-def test_write_log_checks_its_arguments(tmp_path, args, match):
-    with pytest.raises(ValueError, match=match):
-        write_log(*args, tmp_path / "x.csv")
-    assert not list(tmp_path.iterdir())
-
-
-def test_write_log_checks_path_and_summary(tmp_path, logged_run):
-    sc, frame = logged_run
-    with pytest.raises(ValueError, match=r"log path must end in \.csv"):
-        write_log(frame, sc, tmp_path / "run.txt")
-    with pytest.raises(ValueError, match=r"path must be a file path \(str or pathlib\.Path\), got 5"):
-        write_log(frame, sc, 5)
-    with pytest.raises(ValueError, match=r"log folder does not exist"):
-        write_log(frame, sc, tmp_path / "missing" / "run.csv")
-    with pytest.raises(ValueError, match=r"summary must hold JSON-ready values only"):
-        write_log(frame, sc, tmp_path / "run.csv", {"when": object()})
-    with pytest.raises(ValueError, match=r"summary must be a dict, got list"):
-        write_log(frame, sc, tmp_path / "run.csv", [1, 2])
-    with pytest.raises(ValueError, match=r"path must be a file path"):
-        load_log(None)
-    assert not list(tmp_path.iterdir())  # nothing written by a refused call
-
-
-@pytest.mark.parametrize("fail_at", [1, 2, 3])
-def test_an_interrupted_write_leaves_the_old_log_intact(tmp_path, logged_run, monkeypatch, fail_at):
-    """An exception in the middle of writing (here the fail_at-th write) leaves no partial
-    file, no temporary file, and the earlier log of the same name as it was."""
-    sc, frame = logged_run
-    path = write_log(frame.iloc[:10], sc, tmp_path / "run.csv")
-    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
-    import formation_lib.logs as logs
-
-    calls = {"n": 0}
-    real_fsync = os.fsync
-
-    def failing_fsync(fd):
-        calls["n"] += 1
-        if calls["n"] == fail_at:
-            raise OSError(28, "No space left on device")
-        real_fsync(fd)
-
-    real_replace = os.replace
-
-    def failing_replace(src, dst):
-        calls["n"] += 1
-        if calls["n"] == fail_at:
-            raise KeyboardInterrupt  # interrupted between writing and renaming
-        real_replace(src, dst)
-
-    monkeypatch.setattr(logs.os, "fsync", failing_fsync)
-    if fail_at == 3:  # both temporary files complete, the first rename is interrupted
-        monkeypatch.setattr(logs.os, "replace", failing_replace)
-    with pytest.raises((OSError, KeyboardInterrupt)):
-        write_log(frame, sc, path)
-    after = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
-    assert after == before  # same files (no temporary ones), same bytes
-    assert len(load_log(path).frame) == 10
-
-
 # --------------------------------------------------------------------------- command line
 
 
@@ -633,6 +543,8 @@ def test_an_interrupted_write_leaves_the_old_log_intact(tmp_path, logged_run, mo
         ([], "the following arguments are required: command"),
         (["show"], "the following arguments are required: log"),
         (["show", "missing.csv"], "missing.csv: cannot read the log (No such file or directory)"),
+        (["simulate", "--mode", "exact", "--out", "x.csv", "--kp", "1e308"], "k_p * dt must be < 2"),
+        (["show", "bad\nname.csv"], "bad\\nname.csv: cannot read the log"),
         (["show", "notes.txt"], "log path must end in .csv"),
     ],
 )
@@ -669,4 +581,5 @@ def test_cli_unreadable_log_in_a_fresh_process(tmp_path):
             text=True,
         )
         assert p.returncode == 2 and "Traceback" not in p.stderr
-        assert len(p.stderr.splitlines()) == 1 and "cannot read the log" in p.stderr
+        assert len(p.stderr.splitlines()) == 1
+        assert "cannot read the log" in p.stderr or "not a regular file" in p.stderr

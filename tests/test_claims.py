@@ -1,13 +1,16 @@
 """The paper's claims (section V), as tests on the simulated runs.
 
 "Steady-state error" is the distance error d_S averaged over the last 10 % of the run, for
-the worse of the robots.
+the worse of the robots. The paper's single runs are checked first; then each claim as a
+distribution over random starts (formation_lib.claims), where it holds and where not.
 """
 
 import numpy as np
+import pytest
 
-from formation_lib import heuristic_ellipse
+from formation_lib import claims, heuristic_ellipse, scenarios, simulate_many
 from formation_lib.sensing import cast_rays
+from formation_lib.studies.montecarlo import random_scenarios
 
 
 def steady(result):
@@ -48,7 +51,8 @@ def test_c3_cooperative_detection_converges(paper_results):
 def test_c3_error_falls_quickly_after_the_abrupt_change(paper_results):
     r = paper_results["cooperative"]
     t_c = r.change_time()
-    assert 1.0 < t_c < r.t[-1] - 5.0
+    turn = r.scenario.leader.profile.keyframes[1][0]  # [s] the leader starts turning
+    assert turn <= t_c <= turn + 0.5  # the abrupt change comes as the turn begins
     k = int(np.searchsorted(r.t, t_c))
     at_change = r.d_S[k - 10 : k].max()  # just before the change
     later = r.d_S[window(r, t_c + 4.0, t_c + 5.0)].max()
@@ -84,3 +88,50 @@ def test_c4_heuristic_encloses_the_range_data_of_a_run(paper_results):
     # the body is a square of side 0.13 m: the points lie on its boundary
     h = 0.5 * sc.leader.side
     assert np.all(np.abs(cloud) <= h + 1e-9)
+
+
+# --------------------------------------------------------------------------- distributions
+
+#: Random starts of the claims' distributions: the Monte Carlo study's initial conditions
+#: (formation_lib.studies.montecarlo.InitialConditions), the same draws in every mode.
+STARTS = 200
+
+
+@pytest.fixture(scope="module")
+def claims_over_starts():
+    base = random_scenarios(STARTS, base=scenarios.paper("cooperative"))
+    errors = {
+        mode: simulate_many([sc.replace(mode=mode) for sc in base], warn=False, reduce=_steady)
+        for mode in ("exact", "separate", "cooperative")
+    }
+    return [
+        claims.evaluate(errors["exact"][k], errors["separate"][k], errors["cooperative"][k])
+        for k in range(STARTS)
+    ]
+
+
+def _steady(result):
+    return result.steady_state_error()
+
+
+def _share(cs, name):
+    return float(np.mean([getattr(c, name) for c in cs]))
+
+
+def test_c1_holds_from_every_start(claims_over_starts):
+    assert _share(claims_over_starts, "c1") == 1.0  # measured: 200 of 200
+    assert max(max(c.exact) for c in claims_over_starts) < 0.002  # [m]; measured: at most 0.6 mm
+
+
+def test_c2_holds_for_the_worse_robot_not_for_both(claims_over_starts):
+    """Separate detection leaves the formation off its nodes: the worse robot is at least twice
+    as far off as with pooled data in 98 % of starts; for every robot, in about 72 % only (the
+    robot that sees the leader's near flank well converges alone too)."""
+    assert _share(claims_over_starts, "c2_worse") >= 0.95
+    assert 0.55 <= _share(claims_over_starts, "c2_both") <= 0.85
+
+
+def test_c3_holds_from_almost_every_start(claims_over_starts):
+    assert _share(claims_over_starts, "c3") >= 0.97  # measured: 199 of 200
+    worst = sorted(max(c.cooperative) for c in claims_over_starts)
+    assert worst[int(0.9 * STARTS)] < 0.002  # [m]; measured: 90 % under 0.9 mm

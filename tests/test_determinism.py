@@ -28,7 +28,7 @@ def run(mode, seed, engine):
 
 def log_bytes(tmp_path, name, sc, result):
     path = write_log(result.to_dataframe(), sc, tmp_path / f"{name}.csv", {"steady": 1.0})
-    return path.read_bytes(), path.with_suffix(".json").read_bytes()
+    return path.read_bytes()
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -39,7 +39,7 @@ def test_same_scenario_and_seed_give_byte_identical_logs(tmp_path, mode, engine)
     assert first == second
     if mode != "exact":  # the seed reaches the sensors: another seed, another log
         other = log_bytes(tmp_path, "c", *run(mode, 12, engine))
-        assert other[0] != first[0]
+        assert other != first
 
 
 def test_a_log_read_back_and_written_again_is_the_same_file(tmp_path):
@@ -47,7 +47,7 @@ def test_a_log_read_back_and_written_again_is_the_same_file(tmp_path):
     first = log_bytes(tmp_path, "a", sc, result)
     log = load_log(tmp_path / "a.csv")
     again = write_log(log.frame, log.scenario, tmp_path / "again.csv", log.meta["summary"])
-    assert (again.read_bytes(), again.with_suffix(".json").read_bytes()) == first
+    assert again.read_bytes() == first
 
 
 def test_fresh_processes_write_the_same_log(tmp_path):
@@ -58,5 +58,5 @@ def test_fresh_processes_write_the_same_log(tmp_path):
         argv = ["simulate", "--mode", "cooperative", "--duration", "2", "--seed", "5", "--out", str(out)]
         p = subprocess.run([sys.executable, "-m", "formation_lib", *argv], capture_output=True, env=env)
         assert p.returncode == 0, p.stderr
-        outs.append((out.read_bytes(), out.with_suffix(".json").read_bytes()))
+        outs.append(out.read_bytes())
     assert outs[0] == outs[1]

@@ -1,6 +1,7 @@
 """The slider explorer of notebook 05, its fast redraw and the animation beside it."""
 
 import io
+import time
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -47,7 +48,12 @@ def test_update_redraws_the_new_run(explorer):
     assert not np.array_equal(path_before, explorer.trajectory.robot_paths[0].get_xydata())
     assert not np.array_equal(error_before, explorer.errors.distance_lines[1].get_ydata())
     assert explorer.png() != png_before
-    assert explorer.timings[-1].simulate > 0.0 and explorer.timings[-1].draw > 0.0
+    t0 = time.perf_counter()
+    explorer.update(sigma=0.13)
+    wall = time.perf_counter() - t0
+    timing = explorer.timings[-1]
+    assert timing.simulate > 0.0 and timing.draw > 0.0
+    assert 0.8 * wall <= timing.total <= wall  # its parts account for the update's time
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,3 @@
-import json
 import subprocess
 import sys
 
@@ -32,27 +31,7 @@ def test_same_scenario_same_bytes(tmp_path, short_run):
     a = write_log(r.to_dataframe(), sc, tmp_path / "a.csv")
     b = write_log(simulate(sc).to_dataframe(), sc, tmp_path / "b.csv")
     assert a.read_bytes() == b.read_bytes()
-    assert a.with_suffix(".json").read_bytes() == b.with_suffix(".json").read_bytes()
-
-
-def test_truncated_or_edited_log_is_reported(tmp_path, short_run):
-    sc, r = short_run
-    path = write_log(r.to_dataframe(), sc, tmp_path / "run.csv")
-    data = path.read_bytes()
-    path.write_bytes(data[: len(data) // 2])
-    with pytest.raises(ValueError, match=r"run\.csv: .*truncated or edited"):
-        load_log(path)
-    path.write_bytes(data)
-    meta = json.loads(path.with_suffix(".json").read_text())
-    meta["scenario"]["controller"]["sigma"] = -1.0
-    path.with_suffix(".json").write_text(json.dumps(meta))
-    with pytest.raises(ValueError, match="sigma must be > 0"):
-        load_log(path)
-    path.with_suffix(".json").write_text("{")
-    with pytest.raises(ValueError, match="not valid JSON"):
-        load_log(path)
-    with pytest.raises(ValueError, match="cannot read"):
-        load_log(tmp_path / "missing.csv")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.csv"]  # one file a log
 
 
 def test_cli_simulate_writes_a_log(tmp_path, capsys):

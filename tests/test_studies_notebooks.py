@@ -3,7 +3,6 @@
 Notebooks 01-05 are run by tests/test_notebooks.py.
 """
 
-import os
 import re
 from pathlib import Path
 
@@ -18,7 +17,13 @@ TIMEOUT = 120  # [s] per cell
 
 def test_every_study_has_a_notebook():
     names = [p.name for p in STUDIES]
-    for stem in ("06_monte_carlo", "07_noise_and_outliers", "08_enclosing_methods", "09_more_robots"):
+    for stem in (
+        "06_monte_carlo",
+        "07_noise_and_outliers",
+        "08_enclosing_methods",
+        "09_more_robots",
+        "10_validity_map",
+    ):
         assert f"{stem}.ipynb" in names
 
 
@@ -34,12 +39,15 @@ def test_notebook_is_committed_clean(path):
 @pytest.mark.parametrize("path", STUDIES, ids=lambda p: p.stem)
 def test_notebook_runs(path, monkeypatch):
     monkeypatch.setenv("FORMATION_LAB_SHORT", "1")
-    monkeypatch.setenv("MPLBACKEND", "Agg")
     book = nbformat.read(path, as_version=4)
     client = NotebookClient(
         book, timeout=TIMEOUT, kernel_name="python3", resources={"metadata": {"path": str(NOTEBOOKS)}}
     )
     client.execute()
-    errors = [o for c in book.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
-    assert not errors
-    assert os.environ["FORMATION_LAB_SHORT"] == "1"
+    outputs = [o for c in book.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert not [
+        o for o in outputs if o.get("name") == "stderr" and "Warning" in o.get("text", "")
+    ]  # no warning
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert images, "the notebook shows its figures"

@@ -6,18 +6,25 @@ import argparse
 import sys
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + message
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
 def main(argv=None) -> int:
     """Entry point; returns the exit status (2 and one line on standard error for a mistake)."""
-    parser = argparse.ArgumentParser(
-        prog="python -m formation_lib.studies", description="The studies beyond the paper."
-    )
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="python -m formation_lib.studies", description="The studies beyond the paper.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     f = sub.add_parser("figures", help="run every study and write its figures and tables")
     f.add_argument("--out", default="figures", help="folder for the figures (default: figures)")
     f.add_argument("--data", default="data", help="folder for the tables (default: data)")
     f.add_argument("--short", action="store_true", help="tiny sizes (as FORMATION_LAB_SHORT=1)")
     f.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
 
     from concurrent.futures import ProcessPoolExecutor
 

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..logs import _atomic_write
+from ..files import atomic_write as _atomic_write
 from ..parameters import Scenario
 from ..view.figures import save_figure
-from . import methods, montecarlo, robots, robustness
+from . import methods, montecarlo, real_sensor, robots, robustness, validity
 
 #: environment variable that selects the short sizes (set by the test harness)
 SHORT_ENV = "FORMATION_LAB_SHORT"
@@ -39,12 +39,23 @@ class StudySizes:
     robots_reps: int = 5  # random initial conditions per N and sensor set-up
     beams: tuple[int, ...] = (3, 6, 12)  # beam counts of the robots study
     ranges: tuple[float, ...] = (0.20, 0.30, 0.40)  # [m] sensor ranges of the robots study
+    validity_starts: int = validity.STARTS  # random starts per cell of the validity map (>= 20)
+    real_sensor_runs: int = 40  # random starts per formation of the real-sensor study (>= 20)
     duration: float = 30.0  # [s] every run: the paper scenario's
 
     @classmethod
     def short(cls) -> StudySizes:
         """Tiny sizes for tests and FORMATION_LAB_SHORT=1: the pipeline, not the answer."""
-        return cls(mc_runs=3, noise_reps=1, robots_reps=1, beams=(6,), ranges=(0.30,), duration=6.0)
+        return cls(
+            mc_runs=3,
+            noise_reps=1,
+            robots_reps=1,
+            beams=(6,),
+            ranges=(0.30,),
+            validity_starts=2,
+            real_sensor_runs=2,
+            duration=6.0,
+        )
 
 
 def markdown_table(frame: pd.DataFrame, digits: int = 3) -> str:
@@ -82,7 +93,7 @@ def make_study_figures(
     progress: Callable[[str], None] | None = None,
     bars: bool = False,
 ) -> list[Path]:
-    """Run the four studies and write their figures (and tables if ``data_dir``).
+    """Run the six studies and write their figures (and tables if ``data_dir``).
 
     Parameters
     ----------
@@ -176,4 +187,17 @@ def make_study_figures(
     figure(robots.plot_sensor_knobs(rob), "study_robots_sensors")
     table(rob.runs, "study_robots.csv")
     table(robots.robots_table(rob, "estimate_error"), "study_robots.md")
+
+    say(f"validity map: {sizes.validity_starts} starts per cell")
+    val = validity.validity_study(starts=sizes.validity_starts, base=base, executor=executor, progress=bars)
+    figure(validity.plot_validity(val), "study_validity")
+    table(val.cells, "study_validity.csv")
+    table(validity.validity_table(val), "study_validity.md")
+
+    say(f"a real infrared sensor: {sizes.real_sensor_runs} starts per formation")
+    real = real_sensor.real_sensor_study(sizes.real_sensor_runs, base=base, executor=executor, progress=bars)
+    figure(real_sensor.plot_real_sensor(real), "study_real_sensor")
+    figure(real_sensor.plot_response(real_sensor.sensor_response()), "study_real_sensor_response")
+    table(real.runs, "study_real_sensor.csv")
+    table(real_sensor.summary_table(real).set_index("D_RR"), "study_real_sensor.md")
     return written

@@ -6,15 +6,16 @@ metadata, each atomically, so the same code and library versions give the same b
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
 
 from .. import scenarios
-from ..logs import write_log
+from ..files import atomic_write
+from ..logs import finite_summary, write_log
 from ..parameters import MODES
 from ..simulation import SimResult, simulate
 from .plotting import plot_errors, plot_trajectory
@@ -35,13 +36,22 @@ _METADATA = {
 }
 
 
-def run_paper_scenarios(progress: Callable[[str], None] | None = None) -> dict[str, SimResult]:
-    """Simulate the paper's scenario in every mode."""
+#: The drives the paper's figures are drawn for, and the suffix of their files: the default
+#: (two wheels with the Khepera III's top speed: what a robot of the paper's class can do) and
+#: the paper's own unbounded unicycle (``fig07_unicycle.png``, ...).
+DRIVE_SUFFIXES = {"differential": "", "unicycle": "_unicycle"}
+
+
+def run_paper_scenarios(
+    progress: Callable[[str], None] | None = None, drive: str = "differential"
+) -> dict[str, SimResult]:
+    """Simulate the paper's scenario in every mode, with the followers' ``drive``."""
     results = {}
     for mode in MODES:
         if progress:
-            progress(f"simulating the {mode} scenario")
-        results[mode] = simulate(scenarios.paper(mode))
+            progress(f"simulating the {mode} scenario ({drive} drive)")
+        sc = scenarios.paper(mode)
+        results[mode] = simulate(sc.replace(robot=replace(sc.robot, drive=drive)))
     return results
 
 
@@ -62,17 +72,10 @@ def save_figure(fig, stem, formats=(".png", ".pdf"), dpi: int = 150) -> list[Pat
     stem = Path(stem)
     paths = []
     for ext in formats:
-        target = stem.with_suffix(ext)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=ext)
-        os.close(fd)
-        try:
-            with matplotlib.rc_context({"svg.hashsalt": "formation-lab", "pdf.compression": 6}):
-                fig.savefig(tmp, dpi=dpi, metadata=_METADATA[ext])
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        paths.append(target)
+        buf = io.BytesIO()
+        with matplotlib.rc_context({"svg.hashsalt": "formation-lab", "pdf.compression": 6}):
+            fig.savefig(buf, format=ext[1:], dpi=dpi, metadata=_METADATA[ext])
+        paths.append(atomic_write(stem.with_suffix(ext), buf.getvalue()))
     return paths
 
 
@@ -95,23 +98,26 @@ def claims_table(results: dict[str, SimResult]) -> str:
 
 
 def summary(result: SimResult) -> dict:
-    """JSON-ready headline figures of a run."""
-    t_c = result.change_time()
-    return {
-        "steady_state_error_m": [float(e) for e in result.steady_state_error()],
-        "t_c_s": None if t_c != t_c else t_c,
-    }
+    """JSON-ready headline figures of a run (None where a figure is NaN: no t_c, or a diverged run)."""
+    return finite_summary(
+        {
+            "steady_state_error_m": [float(e) for e in result.steady_state_error()],
+            "t_c_s": result.change_time(),
+        }
+    )
 
 
 def make_paper_figures(out_dir, data_dir=None, progress: Callable[[str], None] | None = None) -> list[Path]:
-    """Simulate the three scenarios, write their logs and Figs. 7-12.
+    """Simulate the three scenarios for both drives, write their logs and Figs. 7-12.
 
     Parameters
     ----------
     out_dir : path
-        Folder for ``fig07.png`` ... ``fig12.pdf`` (created if absent).
+        Folder for ``fig07.png`` ... ``fig12.pdf`` and their unicycle versions
+        ``fig07_unicycle.png`` ... (created if absent; see ``DRIVE_SUFFIXES``).
     data_dir : path, optional
-        Folder for the logs ``paper_<mode>.csv``/``.json`` and ``claims.md``; no logs if None.
+        Folder for the logs ``paper_<mode>[_unicycle].csv``/``.json`` and ``claims[_unicycle].md``;
+        no logs if None.
     progress : callable, optional
         Called with a line of text before each stage.
 
@@ -124,22 +130,22 @@ def make_paper_figures(out_dir, data_dir=None, progress: Callable[[str], None] |
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    results = run_paper_scenarios(progress)
     written = []
-    if data_dir is not None:
-        data = Path(data_dir)
-        data.mkdir(parents=True, exist_ok=True)
-        for mode, r in results.items():
+    for drive, suffix in DRIVE_SUFFIXES.items():
+        results = run_paper_scenarios(progress, drive)
+        if data_dir is not None:
+            data = Path(data_dir)
+            data.mkdir(parents=True, exist_ok=True)
+            for mode, r in results.items():
+                if progress:
+                    progress(f"writing the {mode} log ({drive} drive)")
+                log = data / f"paper_{mode}{suffix}.csv"
+                written.append(write_log(r.to_dataframe(), r.scenario, log, summary(r)))
+            written.append(atomic_write(data / f"claims{suffix}.md", claims_table(results).encode()))
+        for number, (mode, _) in PAPER_FIGURES.items():
             if progress:
-                progress(f"writing the {mode} log")
-            written.append(write_log(r.to_dataframe(), r.scenario, data / f"paper_{mode}.csv", summary(r)))
-        table = data / "claims.md"
-        table.write_text(claims_table(results))
-        written.append(table)
-    for number, (mode, _) in PAPER_FIGURES.items():
-        if progress:
-            progress(f"drawing Fig. {number}")
-        fig = paper_figure(number, results[mode])
-        written += save_figure(fig, out / f"fig{number:02d}")
-        plt.close(fig)
+                progress(f"drawing Fig. {number} ({drive} drive)")
+            fig = paper_figure(number, results[mode])
+            written += save_figure(fig, out / f"fig{number:02d}{suffix}")
+            plt.close(fig)
     return written

@@ -393,5 +393,15 @@ class FormationExplorer:
             f"update {t.total:.3f} s: simulation {t.simulate:.3f} s, drawing {t.draw:.3f} s",
             f"steady-state d_S per robot [mm]: {err}",
         ]
+        touching = r.collisions()
+        if len(touching):
+            what = "; ".join(
+                f"robot {row.robot + 1} with {'a robot' if row.other == 'robot' else 'the leader'} "
+                f"from {row.first_t:.2f} s"
+                for row in touching.itertuples()
+            )
+            lines.append(f"<span style='color:#c00'><b>bodies overlap</b> (red x on the plot): {what}</span>")
+        else:
+            lines.append("bodies: no overlap")
         lines += [f"<span style='color:#b60'>warning: {m}</span>" for m in self.warnings]
         self.status.value = "<br>".join(lines)

@@ -181,12 +181,21 @@ class TrajectoryPlot:
             draw_formation(ax, result, int(k), alpha=0.9) for k in _snapshot_indices(result, snapshots)
         ]
         self._ellipse_artists = self._draw_ellipses(result)
+        self.overlaps = ax.plot([], [], "x", color="red", ms=6, mew=1.6, zorder=5)[0]
+        self._show_overlaps(result)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         self.title = ax.set_title(f"Formation navigation, {MODE_TITLES[sc.mode]}")
         ax.grid(True, lw=0.3, alpha=0.6)
         self._legend()
+
+    def _show_overlaps(self, result):
+        """Mark where a robot's body overlapped another body (every 10th such sample)."""
+        ks, robots = np.nonzero(result.collision)
+        xy = result.pose[ks[::10], robots[::10], :2]
+        self.overlaps.set_data(xy[:, 0], xy[:, 1])
+        self.overlaps.set_label("bodies overlap" if len(ks) else "_overlaps")
 
     def _legend(self):
         # A new legend only when its entries change (the ellipses' with the mode).
@@ -256,6 +265,7 @@ class TrajectoryPlot:
         for artist in self._ellipse_artists:
             artist.remove()
         self._ellipse_artists = self._draw_ellipses(result, limits=False)
+        self._show_overlaps(result)
         self._fit_data_limits()
         self.title.set_text(f"Formation navigation, {MODE_TITLES[result.scenario.mode]}")
         self._legend()
@@ -272,7 +282,7 @@ class ErrorsPlot:
     mark_change : bool, optional
         Mark t_c, the last abrupt change of the ellipse; default: in the detection modes.
     legend : dict, optional
-        Options for the distance plot's legend, over ``fontsize=8``.
+        Options for the distance plot's legend, over ``fontsize=8, loc="upper right"``.
 
     Attributes
     ----------
@@ -307,7 +317,9 @@ class ErrorsPlot:
         self._change_artists = self._draw_change(result)
         for ax in axes:
             ax.grid(True, lw=0.3, alpha=0.6)
-        ax_d.legend(**{"fontsize": 8, **(legend or {})})
+        ax_d.legend(
+            **{"fontsize": 8, "loc": "upper right", **(legend or {})}
+        )  # fixed: a moving legend leaves a stale frame in the fast redraw
         self.title = ax_d.set_title(f"Distance and orientation error, {MODE_TITLES[sc.mode]}")
 
     def _draw_change(self, result) -> list:

@@ -1,0 +1,59 @@
+"""The compile switch (formation_lib.jit): a damaged or impossible cache is never an error."""
+
+import os
+import subprocess
+import sys
+
+PROBE = (
+    "import warnings; warnings.simplefilter('always');"
+    "import numpy as np, formation_lib as f;"
+    "p = np.random.default_rng(0).random((200, 2));"
+    "print(f.COMPILED, f.heuristic_ellipse(p))"
+)
+
+
+def run(code, **env):
+    full = {k: v for k, v in os.environ.items() if k not in ("FORMATION_LAB_JIT", "NUMBA_CACHE_DIR")}
+    full.update(env)
+    return subprocess.run([sys.executable, "-c", code], env=full, capture_output=True, text=True, timeout=600)
+
+
+def test_a_corrupted_cache_is_compiled_again_with_one_warning(tmp_path):
+    cache = tmp_path / "cache"
+    first = run(PROBE, NUMBA_CACHE_DIR=str(cache))
+    assert first.returncode == 0, first.stderr
+    assert first.stdout.startswith("True ") and "CompileWarning" not in first.stderr
+    entries = [p for p in cache.rglob("*") if p.suffix in (".nbi", ".nbc")]
+    assert entries  # the kernels were cached there
+    for p in entries:
+        p.write_bytes(b"\x80\x04not a pickle")
+    damaged = run(PROBE, NUMBA_CACHE_DIR=str(cache))
+    assert damaged.returncode == 0, damaged.stderr
+    assert damaged.stdout == first.stdout  # the same answer, compiled
+    assert damaged.stderr.count("CompileWarning: a cached compiled kernel could not be read") == 1
+    again = run(PROBE, NUMBA_CACHE_DIR=str(cache))  # the entries were written anew
+    assert again.returncode == 0 and again.stdout == first.stdout and "CompileWarning" not in again.stderr
+
+
+def test_no_cache_folder_compiles_without_caching_and_says_so():
+    code = (  # every cache folder refuses to be created or written, as on a read-only install
+        "import numba.core.caching as c\n"
+        "def refuse(self): raise OSError(30, 'Read-only file system')\n"
+        "c._CacheLocator.ensure_cache_path = refuse\n" + PROBE
+    )
+    p = run(code)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("True ")
+    assert p.stderr.count("CompileWarning: compiled kernels cannot be cached here") == 1
+
+
+def test_numba_that_fails_on_import_runs_interpreted_and_says_so():
+    code = (
+        "import sys, types; bad = types.ModuleType('numba');"
+        "bad.__getattr__ = lambda name: (_ for _ in ()).throw(OSError('broken install'));"
+        "sys.modules['numba'] = bad\n" + PROBE
+    )
+    p = run(code)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("False ")
+    assert "CompileWarning: formation_lib runs interpreted" in p.stderr
