@@ -58,9 +58,12 @@ HEURISTIC, MVEE, PCA, CIRCLE, CONSENSUS = (
 HULL_INVARIANT = (True, True, False, True, False)
 
 #: [-] relative tolerance of Khachiyan's algorithm: stop when every point's normalised
-#: Mahalanobis distance is within (1 + MVEE_TOL) of d + 1 = 3, i.e. the ellipse's area is
-#: within about 1e-7 of the minimum; the result is then scaled to enclose every point exactly.
-MVEE_TOL = 1e-7
+#: Mahalanobis distance is within (1 + MVEE_TOL) of d + 1 = 3; the result is then scaled to
+#: enclose every point exactly. choice: 1e-10, where the ellipse of a set and that of its hull
+#: (different starting weights) agree to 4e-9 of the axis in the centre and 2e-10 in area
+#: over 2000 random sets (at 1e-7 the centres differed by 1.4e-6, and a test holding them to
+#: 1e-7 failed on one set in eight); it costs no measurable time on the leader's hulls.
+MVEE_TOL = 1e-10
 MVEE_MAX_ITER = 20_000  # safeguard; the away steps converge linearly, in a few hundred at most
 
 #: [-] semi-axes of the PCA ellipse in standard deviations. choice: 2, so that a uniformly
@@ -124,21 +127,22 @@ def mvee_fit(x, y, n, tol, out):
         sxx += dx * dx
         sxy += dx * dy
         syy += dy * dy
-    mean = 0.5 * (sxx + syy)
-    r = math.hypot(0.5 * (sxx - syy), sxy)
-    s0 = math.sqrt(max(mean + r, 0.0))
-    s1 = math.sqrt(max(mean - r, 0.0))
-    if s0 <= 1e-12 * big:  # all points coincide
+    # Degenerate sets, measured along the principal axis rather than by the scatter's small
+    # eigenvalue, which cancellation leaves at about 1e-8 of the large one for a line.
+    ang = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    ex, ey = math.cos(ang), math.sin(ang)
+    lo = np.inf
+    hi = -np.inf
+    off = 0.0
+    for q in range(n):
+        dx, dy = x[q] - cx, y[q] - cy
+        t = dx * ex + dy * ey
+        lo, hi = min(lo, t), max(hi, t)
+        off = max(off, abs(-dx * ey + dy * ex))
+    if hi - lo <= 1e-12 * big:  # all points coincide
         out[0], out[1], out[2], out[3], out[4] = cx, cy, 0.0, 0.0, 0.0
         return
-    if s1 <= 1e-9 * s0:  # collinear: the segment itself
-        ang = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
-        ex, ey = math.cos(ang), math.sin(ang)
-        lo = np.inf
-        hi = -np.inf
-        for q in range(n):
-            t = (x[q] - cx) * ex + (y[q] - cy) * ey
-            lo, hi = min(lo, t), max(hi, t)
+    if off <= 1e-9 * (hi - lo):  # collinear: the segment itself
         mid = 0.5 * (lo + hi)
         out[0], out[1], out[2], out[3] = cx + mid * ex, cy + mid * ey, 0.5 * (hi - lo), 0.0
         out[4] = (ang + 0.5 * np.pi) % np.pi - 0.5 * np.pi
@@ -359,7 +363,7 @@ class EnclosingMethod:
         """The ellipse of ``points`` (n, 2), n >= 1, by this method (:func:`enclose`)."""
         p = check.points_array("points", points, min_points=1)
         eps = check.positive("eps", eps)
-        if self.code == HEURISTIC:
+        if self.hull_invariant:  # the same ellipse from fewer points, none repeated
             p = hull_of(np.ascontiguousarray(p))
         x, y = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
         out = np.empty(5)

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -15,7 +15,6 @@ from formation_lib.enclosing import (
     pca_ellipse,
     smallest_enclosing_circle,
 )
-from formation_lib.hull import convex_hull
 
 ENCLOSING = ("heuristic", "mvee", "circle")  # the methods that promise to enclose every point
 
@@ -42,15 +41,58 @@ def test_mvee_is_the_smallest_enclosing_ellipse(points):
         assert area <= get_method(name).fit(points, 1e-9).area * (1 + 1e-5), name
 
 
-@settings(max_examples=40, deadline=None)
-@given(clouds)
-def test_hull_invariant_methods_depend_on_the_hull_only(points):
-    hull = convex_hull(points)
-    for name, method in METHODS.items():
-        if method.hull_invariant:
-            a, b = method.fit(points, 1e-9), method.fit(hull, 1e-9)
-            assert np.allclose(a.center, b.center, atol=1e-7), name
-            assert np.isclose(a.area, b.area, rtol=1e-5, atol=1e-12), name
+def cross(u, v):
+    return u[0] * v[1] - u[1] * v[0]
+
+
+triangles = arrays(float, (3, 2), elements=st.floats(-1.0, 1.0, allow_nan=False, width=32)).filter(
+    lambda t: abs(cross(t[1] - t[0], t[2] - t[0])) > 1e-3  # not (nearly) degenerate
+)
+small_clouds = arrays(
+    float, st.tuples(st.integers(3, 12), st.just(2)), elements=st.floats(-1.0, 1.0, allow_nan=False, width=32)
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(triangles, st.integers(0, 30), st.integers(0, 2**32 - 1))
+@example(np.array([[0.75, 0.078125], [0.0, 0.0], [0.0, 1.0]]), 30, 0)  # a corner repeated 30 times
+def test_mvee_of_a_triangle_is_its_steiner_ellipse(tri, extra, seed):
+    """An independent answer: the MVEE of a triangle (and of any points inside it, repeated or
+    not) is its Steiner circumellipse, centred at the centroid, of area 4 pi / (3 sqrt 3) times
+    the triangle's. Found by the dev profile: corners repeated many times, where the MVEE's
+    centre once strayed by 2e-4."""
+    rng = np.random.default_rng(seed)
+    w = rng.dirichlet(np.ones(3), extra)
+    points = np.vstack([tri, w @ tri, tri[rng.integers(0, 3, extra)]])
+    e = mvee(points)
+    area = 0.5 * abs(cross(tri[1] - tri[0], tri[2] - tri[0]))
+    assert np.allclose(e.center, tri.mean(axis=0), atol=1e-7)
+    assert np.isclose(e.area, 4 * np.pi / (3 * np.sqrt(3)) * area, rtol=1e-6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(small_clouds)
+def test_smallest_circle_is_the_smallest_of_all_pair_and_triple_circles(points):
+    """An independent answer: the smallest circle through two or three of the points that
+    contains them all (every pair and triple tried)."""
+    c = smallest_enclosing_circle(points)
+    best = np.inf
+    n = len(points)
+    for i in range(n):
+        for j in range(i + 1, n):
+            for k in [None, *range(j + 1, n)]:
+                if k is None:
+                    centre = 0.5 * (points[i] + points[j])
+                else:
+                    u, v = points[j] - points[i], points[k] - points[i]
+                    d = 2 * cross(u, v)
+                    if abs(d) < 1e-12:
+                        continue
+                    uu, vv = u @ u, v @ v
+                    centre = points[i] + np.array([v[1] * uu - u[1] * vv, u[0] * vv - v[0] * uu]) / d
+                r = np.hypot(*(points - centre).T).max()
+                best = min(best, r)
+    assert c.a <= best * (1 + 1e-9) + 1e-12 and c.a >= best * (1 - 1e-9) - 1e-12
 
 
 def test_methods_that_use_interior_points_are_flagged():

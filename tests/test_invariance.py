@@ -29,7 +29,16 @@ import pytest
 from hypothesis import Phase, example, given, settings
 from hypothesis import strategies as st
 
-from formation_lib import LeaderParams, LeaderProfile, scenarios, simulate
+from formation_lib import (
+    DetectionParams,
+    Formation,
+    LeaderParams,
+    LeaderProfile,
+    SensorParams,
+    scenarios,
+    simulate,
+)
+from formation_lib.parameters import default_initial_guess
 
 TOL = 1e-9  # [m] and [rad]
 DURATION = 4.0  # [s]
@@ -127,3 +136,44 @@ def test_the_runs_reach_the_cases_that_matter():
         assert np.isfinite(r.ellipse[-1, :, 0]).all()
     r = base_run("exact", "turning", "default")
     assert abs(r.leader[-1, 2]) > 0.1  # [rad] the leader has begun its turn
+
+
+#: Cases beyond the 4 s window, each with the bound it meets (measured over five random
+#: motions, translations within 1 m: cooperative 30 s 2.4e-13 m, noise 2.4e-13 m, N = 3
+#: 2.3e-13 m, current memory 1.9e-9 m, separate 30 s 3.6e-6 m: there the separate loop
+#: amplifies rounding, its estimates jump with the farthest pair of a robot's own data).
+WIDER = {
+    "cooperative, 30 s": (dict(mode="cooperative"), 1e-9),
+    "noise, 10 s": (
+        dict(mode="cooperative", duration=10.0, sensors=SensorParams(noise_std=0.003), seed=2),
+        1e-9,
+    ),
+    "N = 3, 10 s": (
+        dict(
+            mode="cooperative",
+            duration=10.0,
+            formation=Formation(D=(0.325,) * 3, phi_deg=(-120.0, 120.0, 180.0)),
+        ),
+        1e-9,
+    ),
+    "current memory, 10 s": (
+        dict(mode="cooperative", duration=10.0, detection=DetectionParams(memory="current")),
+        1e-7,
+    ),
+    "separate, 30 s": (dict(mode="separate"), 1e-4),
+}
+
+
+@pytest.mark.parametrize("case", list(WIDER))
+def test_wider_cases_meet_their_stated_bounds(case):
+    changes, bound = WIDER[case]
+    mode = changes.pop("mode")
+    sc = scenarios.paper(mode, **changes)
+    sc = sc.replace(initial_guess=tuple(map(tuple, default_initial_guess(sc))))
+    a = simulate(sc, warn=False)
+    for angle, tx, ty in ((2.1, 0.7, -0.4), (-1.3, -0.9, 0.8)):
+        b = simulate(moved(sc, angle, tx, ty), warn=False)
+        assert np.abs(a.d_S - b.d_S).max() <= bound, case  # [m]
+        assert np.abs((a.e_theta - b.e_theta + np.pi) % (2 * np.pi) - np.pi).max() <= 100 * bound, (
+            case
+        )  # [rad]
