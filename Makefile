@@ -9,7 +9,14 @@ STAMP := $(VENV)/.installed
 
 .PHONY: figures studies test lint format lab app bench peer freeze clean
 
+# The interpreter the project supports (pyproject.toml's requires-python), checked in one line
+# before anything is created; a .venv made by another Python is rebuilt.
+NEED := 3.11
+CHECK = import sys; v = "%d.%d" % sys.version_info[:2]; sys.exit(0 if v == "$(NEED)" else
+
 $(STAMP): requirements.txt pyproject.toml
+	@$(PYTHON) -c '$(CHECK) f"make: {sys.executable} is Python {v}; formation-lab needs Python $(NEED): make PYTHON=/path/to/python$(NEED)")' 2>&1 || { test -n "$(PYTHON)" || echo "make: no python3 found; formation-lab needs Python $(NEED)"; exit 1; }
+	@if test -x $(PY) && ! $(PY) -c '$(CHECK) 1)' 2>/dev/null; then echo "rebuilding $(VENV): it was made by another Python"; rm -rf $(VENV); fi
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
 	$(PY) -c "import formation_lib.simulation as s; s.warm_up()"  # compile the model once (cached)
