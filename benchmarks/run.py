@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import platform
 import statistics
@@ -73,7 +74,16 @@ from oracle import heuristic_all_pairs  # noqa: E402
 
 #: The version before the model was written once: its compiled engine and its NumPy loop.
 BASELINE = "3dc3058"
-GOALS = {"P2": 1.5, "P3": 0.010, "P3_1e6": 2.0, "P5": 0.150, "P6": 3.0, "F": 90.0, "F_nb": 30.0}
+GOALS = {
+    "P4_cluster": 0.9,
+    "P2": 1.5,
+    "P3": 0.010,
+    "P3_1e6": 2.0,
+    "P5": 0.150,
+    "P6": 3.0,
+    "F": 90.0,
+    "F_nb": 30.0,
+}
 
 
 def stats(samples) -> dict:
@@ -312,6 +322,75 @@ def p4(reps, n_runs):
     return out
 
 
+def _rate(t: dict, count: int) -> dict:
+    """Runs per second from the wall times ``t`` of ``count`` runs (median, and from max / min)."""
+    return {"runs_per_s": count / t["median"], "min": count / t["max"], "max": count / t["min"], "n": t["n"]}
+
+
+def p4_cluster(reps, n_runs):
+    """P4 on Dask: one thread, local threads and a LocalCluster of one worker process per core.
+
+    The same runs (the paper's cooperative scenario from the studies' random starts, full
+    30 s), reduced where they ran to a RunSummary, in the default tasks of simulate_many
+    (at least formation_lib.batch.TASK_SECONDS of estimated work each); the cluster also with
+    one run a task, the chunking a plain ``Executor.map`` gives.
+    """
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        return {"skipped": "dask[distributed] is not installed (pip install 'formation-lab[cluster]')"}
+    from formation_lib.batch import plan_chunks, run_cost
+    from formation_lib.studies import SerialExecutor, summarize
+    from formation_lib.studies.montecarlo import random_scenarios
+
+    runs = random_scenarios(n_runs, base=scenarios.paper("cooperative"))
+    cores = os.cpu_count() or 1
+    first = [runs[i] for i in plan_chunks(runs)[0]]
+    task = timed(
+        lambda: fl.simulate_many(first, executor=SerialExecutor(), warn=False, reduce=summarize), reps
+    )
+    out = {
+        "runs": n_runs,
+        "cores": cores,
+        "tasks": len(plan_chunks(runs)),
+        "task_runs": len(first),
+        "task_estimated_s": sum(run_cost(sc) for sc in first),
+        "task_measured": task,
+    }
+
+    with (
+        LocalCluster(
+            n_workers=cores,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,  # a worker's last heartbeat as the cluster closes
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        ways = {
+            "one thread": {"executor": SerialExecutor()},
+            "local threads": {"executor": None},
+            "LocalCluster": {"executor": client.get_executor()},
+            "LocalCluster, one run a task": {"executor": client.get_executor(), "chunksize": 1},
+        }
+        times = {name: [] for name in ways}
+        # the ways take turns in every repeat, so that a load that comes and goes on a shared
+        # machine falls on each alike; the first round warms the workers up, untimed
+        for rep in range(reps + 1):
+            for name, kw in ways.items():
+                t0 = time.perf_counter()
+                fl.simulate_many(runs, warn=False, reduce=summarize, **kw)
+                if rep:
+                    times[name].append(time.perf_counter() - t0)
+    for name, t in times.items():
+        out[name] = _rate(stats(t), n_runs)
+    out["cluster_over_threads"] = out["LocalCluster"]["runs_per_s"] / out["local threads"]["runs_per_s"]
+    out["threads_over_one"] = out["local threads"]["runs_per_s"] / out["one thread"]["runs_per_s"]
+    return out
+
+
 # --------------------------------------------------------------------------- P5
 
 
@@ -534,6 +613,30 @@ def table(res) -> str:
         if name != "one process":
             rate += f": {v['idle_cores_runs_per_s']:.0f} runs/s on {P4['cores']} idle cores"
         rows.append(f"| P4 | Monte Carlo, {P4['runs']} runs, {name} | {rate} | | |")
+    P4c = res["P4 cluster"]
+    if "skipped" in P4c:
+        rows.append(f"| P4 | Monte Carlo on Dask | {P4c['skipped']} | | |")
+    else:
+        t = P4c["task_measured"]
+        rows.append(
+            f"| P4 | default task of simulate_many: {P4c['task_runs']} paper runs, "
+            f"{P4c['tasks']} tasks for {P4c['runs']} runs | "
+            f"{1e3 * P4c['task_estimated_s']:.0f} ms estimated, "
+            f"{ms(t, 0)} measured | ≥ 100 ms estimated | {met(P4c['task_estimated_s'] >= 0.1)} |"
+        )
+        for name in ("one thread", "local threads", "LocalCluster", "LocalCluster, one run a task"):
+            v = P4c[name]
+            where = f"{P4c['cores']} worker processes" if name.startswith("LocalCluster") else "this process"
+            rows.append(
+                f"| P4 | Monte Carlo, {P4c['runs']} runs reduced, {name} ({where}) | "
+                f"{v['runs_per_s']:.0f} runs/s ({v['min']:.0f}-{v['max']:.0f}) | | |"
+            )
+        ok = P4c["cluster_over_threads"] >= GOALS["P4_cluster"]
+        rows.append(
+            f"| P4 | LocalCluster ÷ local threads, same cores; threads ÷ one thread | "
+            f"{P4c['cluster_over_threads']:.2f}×; {P4c['threads_over_one']:.2f}× | "
+            f"cluster ≥ {GOALS['P4_cluster']} × threads | {met(ok)} |"
+        )
     P5 = res["P5"]
     rows.append(
         f"| P5 | slider round trip: {P5['what']} | {ms(P5['round_trip'])} | ≤ 150 ms | "
@@ -595,6 +698,7 @@ def main(argv=None):
         ("P2", lambda: p2(reps)),
         ("P3", lambda: p3(reps)),
         ("P4", lambda: p4(reps, 100 if args.quick else 400)),
+        ("P4 cluster", lambda: p4_cluster(reps, 100 if args.quick else 400)),
         ("P5", lambda: p5(reps)),
         ("P6", lambda: p6(reps, 1 if args.quick else reps)),
         ("F", lambda: {"figures": f_figures(), "notebooks": f_notebooks()}),

@@ -18,13 +18,17 @@ for instance Dask's::
 The workers need ``formation_lib`` installed (the same version, for the same numbers).
 
 The runs go through the library's batch simulator (:func:`formation_lib.simulate_many`),
-reduced where they ran.
+reduced where they ran, in tasks of at least 0.1 s of work each
+(:data:`formation_lib.batch.TASK_SECONDS`), so a scheduler's cost per task stays small. With
+``store=`` they go through the resumable sweep (:func:`formation_lib.studies.sweep.sweep`):
+each finished batch of summaries is committed to a folder, and a rerun computes only the
+batches it lacks.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor, Future
 from dataclasses import dataclass
 
@@ -60,6 +64,16 @@ class RunSummary:
     estimate_error: tuple[float, ...]
     first_detection: float
     saturated: bool
+
+    @classmethod
+    def from_columns(cls, row: Mapping, n_robots: int) -> RunSummary:
+        """The summary of one row of a sweep's table (:func:`formation_lib.studies.sweep.columns`)."""
+        return cls(
+            steady_state_error=tuple(float(row[f"steady_state_error_{i}"]) for i in range(1, n_robots + 1)),
+            estimate_error=tuple(float(row[f"estimate_error_{i}"]) for i in range(1, n_robots + 1)),
+            first_detection=float(row["first_detection"]),
+            saturated=bool(row["saturated"]),
+        )
 
     @property
     def worst_error(self) -> float:
@@ -102,6 +116,7 @@ def run_summaries(
     executor: Executor | None = None,
     progress: bool = False,
     desc: str = "runs",
+    store=None,
 ) -> list[RunSummary]:
     """Simulate every scenario and return their summaries, in order.
 
@@ -116,10 +131,15 @@ def run_summaries(
         Show a ``tqdm`` progress bar (a widget in Jupyter).
     desc : str
         Label of the progress bar.
+    store : str or os.PathLike, optional
+        A folder: run through the resumable sweep (:func:`formation_lib.studies.sweep.sweep`),
+        which commits each finished batch of summaries there and, rerun with the same
+        scenarios and code, computes only the batches it lacks. Default: nothing stored.
 
     Returns
     -------
     list of RunSummary
+        The same values, bit for bit, with or without a store, on any executor.
     """
     from tqdm.auto import tqdm
 
@@ -131,6 +151,12 @@ def run_summaries(
         return []
     if executor is not None and not isinstance(executor, Executor):
         raise ValueError(f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
+    if store is not None:
+        from .sweep import sweep
+
+        done = sweep(scenarios, store, executor, reduce=summarize, progress=progress, desc=desc)
+        rows = done.table.to_dict("records")
+        return [RunSummary.from_columns(row, sc.n_robots) for row, sc in zip(rows, scenarios)]
     with tqdm(total=len(scenarios), desc=desc, disable=not progress, leave=False) as bar:
         return simulate_many(
             scenarios,

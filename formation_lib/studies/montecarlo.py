@@ -124,6 +124,7 @@ def monte_carlo(
     distribution: InitialConditions | None = None,
     executor: Executor | None = None,
     progress: bool = False,
+    store=None,
 ) -> MonteCarloResult:
     """Simulate ``n_runs`` random initial conditions in every mode.
 
@@ -143,12 +144,15 @@ def monte_carlo(
         (default: local processes).
     progress : bool
         Show a progress bar.
+    store : path, optional
+        A folder to keep each finished batch in (:func:`formation_lib.studies.sweep.sweep`): an
+        interrupted sweep, run again, computes only the missing batches. None: nothing kept.
     """
     modes = tuple(check.choice("modes", m, MODES) for m in modes)
     dist = InitialConditions() if distribution is None else distribution
     drawn = random_scenarios(n_runs, base, seed, dist)
     todo = [sc.replace(mode=m) for m in modes for sc in drawn]
-    summaries = run_summaries(todo, executor, progress, desc="Monte Carlo")
+    summaries = run_summaries(todo, executor, progress, desc="Monte Carlo", store=store)
     rows = [
         {
             "run": k % n_runs,

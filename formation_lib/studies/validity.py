@@ -293,6 +293,7 @@ def validity_study(
     distribution: InitialConditions | None = None,
     executor: Executor | None = None,
     progress: bool = False,
+    store=None,
 ) -> ValidityStudy:
     """Run every cell of ``slices`` from ``starts`` random starts in the three modes.
 
@@ -317,6 +318,9 @@ def validity_study(
         Where the runs go, see :func:`~formation_lib.studies.batch.run_summaries`.
     progress : bool
         Show a progress bar.
+    store : path, optional
+        A folder to keep each finished batch in (:func:`formation_lib.studies.sweep.sweep`): an
+        interrupted sweep, run again, computes only the missing batches. None: nothing kept.
 
     Returns
     -------
@@ -340,7 +344,7 @@ def validity_study(
             for k, sc in enumerate(runs):
                 index.setdefault(_shared(sc, base.sensors), len(index))
                 plan.append(((s.name, p, k, mode), index[_shared(sc, base.sensors)]))
-    summaries = run_summaries(list(index), executor, progress, desc="validity map")
+    summaries = run_summaries(list(index), executor, progress, desc="validity map", store=store)
     errors = {key: summaries[i].steady_state_error for key, i in plan}
     run_rows, cell_rows = [], []
     for s, p in cells:

@@ -1,0 +1,466 @@
+"""Resumable sweeps: many runs on any executor, each finished batch committed to a store on disk.
+
+A sweep of 10^5 runs outlives a notebook's kernel, a laptop's lid or a cluster job's wall
+time. :func:`sweep` cuts the runs into batches of consecutive runs and writes each batch,
+once all its runs are done, as one Parquet file of the store folder, written whole or not at
+all (:func:`formation_lib.files.atomic_write`: one commit per batch). Rerun with the same
+scenarios and the same code, it computes only the batches the store lacks, so a sweep may be
+interrupted at any moment (Ctrl-C, a killed process, a lost cluster) and loses at most the
+batches in flight.
+
+The store::
+
+    store/
+        manifest.json          what the store holds: written once, before any batch
+        batch-000000.parquet   runs 0 .. batch_size - 1
+        batch-000001.parquet   runs batch_size .. 2 batch_size - 1
+        ...
+
+The manifest records a hash of the scenarios (of their ``to_dict()``, in order), a hash of
+the code (every model module of the package, :func:`formation_lib.jit._package_stamp`, and
+the source of the module that defines ``reduce``), the ``reduce`` used and the batch size. A
+store made by other scenarios, another code version, another ``reduce`` or another batch
+size is refused in one line naming it: its batches would not be these runs' results.
+
+A batch file holds one row per run: ``run`` (the run's index in the sweep) and the value of
+``reduce`` for that run as flat columns (:func:`columns`): a dataclass's or mapping's fields,
+a tuple field (one value per robot) as ``name_1``, ``name_2``, ... Parquet stores floats
+exactly, so a table read back is bit for bit the values computed.
+
+The batches are written by the calling process, not by the workers, so the store needs no
+file system shared with a cluster; the tasks inside a batch are those of
+:func:`formation_lib.simulate_many` (at least :data:`formation_lib.batch.TASK_SECONDS` of
+work each), and all the tasks of the missing batches are submitted at once, in order, so
+the workers never wait for a batch to be written.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import json
+import math
+import numbers
+import queue
+from collections.abc import Callable, Iterable, Mapping
+from concurrent.futures import Executor
+from dataclasses import asdict, dataclass, fields, is_dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import _validate as check
+from ..batch import _check_scenarios, _local_executor, _run_chunk, plan_chunks, run_cost
+from ..files import TEMP_SUFFIX, atomic_write, clean_stale_temporaries, read_bounded
+from ..jit import _package_stamp
+from ..parameters import Scenario
+from .batch import summarize
+
+#: [s] default batch: about this much work of one core (:func:`formation_lib.batch.run_cost`),
+#: about 200 of the paper's 30 s runs. choice: a batch file costs a few ms to write, under
+#: 1 % of its runs, and an interruption loses at most the batches in flight.
+BATCH_SECONDS = 2.0
+#: Name of the manifest in a store.
+MANIFEST = "manifest.json"
+#: Format of the store; a store of another format is refused.
+FORMAT = 1
+_MANIFEST_LIMIT = 1 << 20  # [bytes] a manifest is a few hundred bytes
+
+
+def batch_name(index: int) -> str:
+    """The file name of batch ``index`` in a store."""
+    return f"batch-{index:06d}.parquet"
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What a sweep holds, and what this call of :func:`sweep` computed.
+
+    Attributes
+    ----------
+    table : DataFrame
+        One row per run, in the order of the scenarios: ``run`` (its index) and the columns
+        of ``reduce`` (:func:`columns`).
+    store : Path
+        The store folder.
+    batch_size : int
+        Runs per batch (the last batch may hold fewer).
+    batches : int
+        Batches of the sweep.
+    computed : tuple of int
+        The batches this call simulated and wrote, in the order they were written; the
+        others were in the store already.
+    """
+
+    table: pd.DataFrame
+    store: Path
+    batch_size: int
+    batches: int
+    computed: tuple[int, ...]
+
+    @property
+    def skipped(self) -> int:
+        """Batches found in the store, not simulated again."""
+        return self.batches - len(self.computed)
+
+
+def _scalar(value) -> bool:
+    return isinstance(value, bool | np.bool_ | numbers.Real | str) and not isinstance(value, np.ndarray)
+
+
+def _plain(value):
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def columns(value) -> dict:
+    """The flat columns of one run's reduced value: ``{name: scalar}``.
+
+    A dataclass or a mapping gives one column per field; a field holding a sequence (one
+    value per robot, as the tuples of :class:`~formation_lib.studies.RunSummary`) gives one
+    column per entry, ``name_1``, ``name_2``, ... (robots are numbered from 1); a bare
+    scalar is the column ``value``. Scalars are bools, numbers and strings.
+
+    Raises
+    ------
+    ValueError
+        For anything else (nested structures, arrays of more than one dimension), or a
+        column named ``run`` or twice.
+    """
+    if is_dataclass(value) and not isinstance(value, type):
+        items = [(f.name, getattr(value, f.name)) for f in fields(value)]
+    elif isinstance(value, Mapping):
+        items = list(value.items())
+    else:
+        items = [("value", value)]
+    out: dict = {}
+
+    def put(name, v):
+        if name == "run" or name in out:
+            raise ValueError(f"reduce's value gives the column {name!r} twice (or names it 'run', the index)")
+        out[name] = _plain(v)
+
+    for name, v in items:
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"reduce's value must have text field names, got {name!r}")
+        if _scalar(v):
+            put(name, v)
+        elif isinstance(v, list | tuple | np.ndarray) and np.ndim(v) == 1 and all(_scalar(x) for x in v):
+            for i, x in enumerate(v, start=1):
+                put(f"{name}_{i}", x)
+        else:
+            raise ValueError(
+                f"reduce's value must hold scalars or flat sequences of them; "
+                f"{name!r} is a {type(v).__name__}"
+            )
+    return out
+
+
+_JSON = {"sort_keys": True, "separators": (",", ":")}
+
+
+def _scenario_json(sc: Scenario, memo: dict) -> str:
+    """``json.dumps(sc.to_dict(), **_JSON)``, with each nested parameter object dumped once.
+
+    The scenarios of a sweep share their parameter objects (``replace`` keeps them), and
+    ``asdict`` of the nested ones is most of the cost: here each distinct object (frozen, so
+    its id stands for its value while ``memo`` holds it) is dumped once.
+    """
+    parts = []
+    for name in sorted(f.name for f in fields(sc)):
+        value = getattr(sc, name)
+        if is_dataclass(value):
+            held = memo.get(id(value))
+            if held is None:  # the memo holds the object too, so that its id is not reused
+                held = memo[id(value)] = (value, json.dumps(asdict(value), **_JSON))
+            text = held[1]
+        else:
+            try:
+                text = json.dumps(value, **_JSON)
+            except TypeError:  # a container of parameter objects: the plain way
+                return json.dumps(sc.to_dict(), **_JSON)
+        parts.append(json.dumps(name) + ":" + text)
+    return "{" + ",".join(parts) + "}"
+
+
+def scenarios_hash(runs: Iterable[Scenario]) -> str:
+    """SHA-256 of the scenarios' ``to_dict()`` as JSON (sorted keys), one line each, in order."""
+    digest, memo = hashlib.sha256(), {}
+    for sc in runs:
+        digest.update(_scenario_json(sc, memo).encode() + b"\n")
+    return digest.hexdigest()
+
+
+def _reduce_name(reduce) -> str:
+    module = getattr(reduce, "__module__", None) or type(reduce).__module__
+    name = getattr(reduce, "__qualname__", None) or type(reduce).__qualname__
+    return f"{module}.{name}"
+
+
+def code_hash(reduce: Callable) -> str:
+    """SHA-256 of the model's sources (every module of the package) and of ``reduce``'s module."""
+    digest = hashlib.sha256(_package_stamp().encode())
+    digest.update(_reduce_name(reduce).encode())
+    try:
+        source = inspect.getsourcefile(reduce if inspect.isroutine(reduce) else type(reduce))
+    except TypeError:  # a builtin: no source to change
+        source = None
+    if source:
+        try:
+            digest.update(Path(source).read_bytes())
+        except OSError:
+            pass
+    return digest.hexdigest()
+
+
+def _batch_size(value) -> int | None:
+    if value is None:
+        return None
+    return check.integer("batch_size", value, minimum=1)
+
+
+def _folder(store) -> Path:
+    check.path("store", store)
+    path = Path(store)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"store {str(path)!r} is a file, not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"store {str(path)!r} cannot be made ({exc.strerror or exc})") from None
+    return path
+
+
+def _read_manifest(path: Path) -> dict:
+    try:
+        data = json.loads(read_bounded(path, _MANIFEST_LIMIT, "sweep manifest"))
+    except ValueError as exc:  # json.JSONDecodeError, UnicodeDecodeError and read_bounded's
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f"{path}: damaged sweep manifest ({text})") from None
+    keys = {"format", "runs", "batch_size", "scenarios", "code", "reduce"}
+    if not isinstance(data, dict) or not keys <= set(data):
+        raise ValueError(f"{path}: damaged sweep manifest (it must record {', '.join(sorted(keys))})")
+    for key in ("runs", "batch_size"):
+        if type(data[key]) is not int or data[key] < 1:
+            raise ValueError(f"{path}: damaged sweep manifest ({key} must be a positive integer)")
+    return data
+
+
+def _open_store(store, runs, reduce, batch_size) -> tuple[Path, int]:
+    """The store folder and its batch size; the manifest is written if new, checked if not."""
+    path = _folder(store)
+    clean_stale_temporaries(path)
+    manifest = {
+        "format": FORMAT,
+        "runs": len(runs),
+        "scenarios": scenarios_hash(runs),
+        "code": code_hash(reduce),
+        "reduce": _reduce_name(reduce),
+    }
+    where = path / MANIFEST
+    if not where.exists():
+        if any(not p.name.endswith(TEMP_SUFFIX) for p in path.iterdir()):
+            raise ValueError(f"store {str(path)!r} is not empty and holds no {MANIFEST}: not a sweep's store")
+        if batch_size is None:
+            mean = sum(run_cost(sc) for sc in runs) / len(runs)
+            batch_size = max(1, min(len(runs), math.ceil(BATCH_SECONDS / mean)))
+        manifest["batch_size"] = batch_size
+        atomic_write(where, (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode())
+        return path, batch_size
+    old = _read_manifest(where)
+    if old["format"] != FORMAT:
+        raise ValueError(f"store {str(path)!r} is of format {old['format']!r}, this code reads {FORMAT}")
+    if old["runs"] != manifest["runs"] or old["scenarios"] != manifest["scenarios"]:
+        raise ValueError(
+            f"store {str(path)!r} holds a sweep of other scenarios ({old['runs']} runs, hash "
+            f"{str(old['scenarios'])[:12]}; these: {len(runs)} runs, {manifest['scenarios'][:12]}): "
+            "use another store"
+        )
+    if old["reduce"] != manifest["reduce"] or old["code"] != manifest["code"]:
+        raise ValueError(
+            f"store {str(path)!r} was made by another code version (model sources or reduce "
+            f"{old['reduce']!r} changed since): use another store"
+        )
+    if batch_size is not None and batch_size != old["batch_size"]:
+        raise ValueError(
+            f"store {str(path)!r} holds batches of {old['batch_size']} runs, not {batch_size}: "
+            "pass that batch_size or none"
+        )
+    return path, old["batch_size"]
+
+
+def _parquet():
+    """pyarrow and its Parquet module, or an ImportError that says how to install them."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError as exc:
+        raise ImportError(
+            f"a sweep's store is Parquet, which needs pyarrow ({exc}): pip install 'formation-lab[cluster]'"
+        ) from None
+    return pa, pq
+
+
+def _write_batch(path: Path, frame: pd.DataFrame) -> None:
+    pa, pq = _parquet()
+    sink = pa.BufferOutputStream()
+    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), sink)
+    atomic_write(path, sink.getvalue().to_pybytes())
+
+
+def _read_batch(path: Path, runs: range) -> pd.DataFrame:
+    _, pq = _parquet()
+    try:
+        frame = pq.read_table(path).to_pandas()
+    except Exception as exc:  # pyarrow's errors: a file not written by a sweep
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f"{path}: damaged batch ({text}); remove it to compute it again") from None
+    if "run" not in frame or not np.array_equal(frame["run"].to_numpy(), np.arange(runs.start, runs.stop)):
+        raise ValueError(f"{path}: damaged batch (it must hold runs {runs.start}-{runs.stop - 1} in order)")
+    return frame
+
+
+def _batch_frame(rows: range, values: list) -> pd.DataFrame:
+    records = [{"run": i} | columns(v) for i, v in zip(rows, values)]
+    return pd.DataFrame.from_records(records)
+
+
+def sweep(
+    scenarios: Iterable[Scenario],
+    store,
+    executor: Executor | None = None,
+    *,
+    reduce: Callable = summarize,
+    batch_size: int | None = None,
+    progress: bool = False,
+    desc: str = "runs",
+    on_batch: Callable[[int], None] | None = None,
+) -> SweepResult:
+    """Simulate every scenario, committing each finished batch to ``store``; resumable.
+
+    Parameters
+    ----------
+    scenarios : iterable of Scenario
+        The runs, at least one; the same list (by value, in order) resumes a store.
+    store : str or os.PathLike
+        The store folder (made if missing): empty, or the store of this sweep.
+    executor : concurrent.futures.Executor, optional
+        Where the runs go: any Executor, a Dask client's ``get_executor()`` included; used,
+        not shut down. None: that of :func:`formation_lib.simulate_many`, one thread per
+        core (a single task runs in this process).
+    reduce : callable
+        Applied to each run where it was simulated; its value must flatten to columns
+        (:func:`columns`). Default :func:`~formation_lib.studies.summarize`, a
+        :class:`~formation_lib.studies.RunSummary` per run. A module-level function, for a
+        process pool or a cluster.
+    batch_size : int, optional
+        Runs per batch. Default: a new store takes about :data:`BATCH_SECONDS` of one core's
+        work per batch; an existing store keeps its own.
+    progress : bool
+        Show a ``tqdm`` progress bar (a widget in Jupyter), counting runs; the stored ones
+        count from the start.
+    desc : str
+        Label of the progress bar.
+    on_batch : callable, optional
+        Called as ``on_batch(index)`` right after batch ``index`` was written.
+
+    Returns
+    -------
+    SweepResult
+        The table of every run, read back from the store, and which batches were computed.
+
+    Raises
+    ------
+    ValueError
+        In one line: no scenarios or not Scenario, a bad batch size, executor or store path;
+        a store of other scenarios, code, ``reduce`` or batch size; a damaged manifest or
+        batch file (each named).
+    """
+    runs = _check_scenarios(scenarios)
+    if not runs:
+        raise ValueError("scenarios must hold at least one Scenario")
+    if not callable(reduce):
+        raise ValueError(f"reduce must be a callable, got {type(reduce).__name__}")
+    if executor is not None and not isinstance(executor, Executor):
+        raise ValueError(f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
+    size = _batch_size(batch_size)
+    check.flag("progress", progress)
+    if on_batch is not None and not callable(on_batch):
+        raise ValueError(f"on_batch must be a callable or None, got {type(on_batch).__name__}")
+    _parquet()  # before any run: a missing pyarrow is said at once
+    path, size = _open_store(store, runs, reduce, size)
+    n_batches = math.ceil(len(runs) / size)
+    spans = [range(k * size, min((k + 1) * size, len(runs))) for k in range(n_batches)]
+    todo = [k for k in range(n_batches) if not (path / batch_name(k)).is_file()]
+    computed = _compute(runs, spans, todo, path, executor, reduce, progress, desc, on_batch)
+    table = pd.concat(
+        [_read_batch(path / batch_name(k), spans[k]) for k in range(n_batches)], ignore_index=True
+    )
+    return SweepResult(table=table, store=path, batch_size=size, batches=n_batches, computed=tuple(computed))
+
+
+def _compute(runs, spans, todo, path, executor, reduce, progress, desc, on_batch) -> list[int]:
+    """Simulate the batches ``todo``, writing each as soon as its last task is done."""
+    from tqdm.auto import tqdm
+
+    tasks = []  # (batch, the runs of one task), every task of every missing batch, in order
+    for k in todo:
+        tasks += [
+            (k, range(spans[k].start + c.start, spans[k].start + c.stop))
+            for c in plan_chunks(runs[spans[k].start : spans[k].stop])
+        ]
+    parts: dict[int, dict[int, list]] = {k: {} for k in todo}  # batch: {first run of a task: values}
+    left = {k: 0 for k in todo}
+    for k, _ in tasks:
+        left[k] += 1
+    computed: list[int] = []
+    stored = len(runs) - sum(len(spans[k]) for k in todo)
+    with tqdm(
+        total=len(runs), initial=stored, desc=desc, unit="run", disable=not progress, leave=False
+    ) as bar:
+
+        def finish(k, chunk, out):
+            bar.update(len(chunk))
+            parts[k][chunk.start] = [value for value, _ in out]
+            left[k] -= 1
+            if left[k] == 0:
+                got = parts.pop(k)
+                values = [v for start in sorted(got) for v in got[start]]
+                _write_batch(path / batch_name(k), _batch_frame(spans[k], values))
+                computed.append(k)
+                if on_batch is not None:
+                    on_batch(k)
+
+        if len(tasks) == 1 and executor is None:  # one task: here, as simulate_many does
+            k, chunk = tasks[0]
+            finish(k, chunk, _run_chunk(runs[chunk.start : chunk.stop], False, reduce))
+            return computed
+        own = executor is None
+        pool = _local_executor(len(tasks)) if own else executor
+        finished: queue.SimpleQueue = queue.SimpleQueue()  # filled by the executor's callbacks
+        futures: dict = {}
+
+        def collect(block: bool) -> None:
+            """Write what finished; the batches are written here, in this thread, never by a worker."""
+            while futures:
+                try:
+                    f = finished.get(timeout=0.5) if block else finished.get_nowait()
+                except queue.Empty:
+                    if block:
+                        continue
+                    return
+                finish(*futures.pop(f), f.result())
+
+        try:
+            for k, chunk in tasks:
+                f = pool.submit(_run_chunk, runs[chunk.start : chunk.stop], False, reduce)
+                futures[f] = (k, chunk)
+                f.add_done_callback(finished.put)
+                collect(block=False)  # a task done already (a serial executor) is written at once
+            collect(block=True)
+        finally:
+            for f in futures:
+                f.cancel()
+            if own:
+                pool.shutdown(cancel_futures=True)
+    return computed
