@@ -16,7 +16,9 @@ from hypothesis import settings
 matplotlib.use("Agg")
 
 settings.register_profile("ci", derandomize=True, max_examples=400, deadline=None, database=None)
-settings.register_profile("dev", max_examples=200, deadline=None)
+# dev: a failure prints the line that reproduces it (print_blob) and is replayed from
+# .hypothesis/ on every run until fixed; fixed ones are pinned with @example in the test.
+settings.register_profile("dev", max_examples=200, deadline=None, print_blob=True)
 settings.load_profile(
     os.environ.get("HYPOTHESIS_PROFILE") or ("ci" if os.environ.get("CI") == "true" else "dev")
 )
