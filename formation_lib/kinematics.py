@@ -51,16 +51,19 @@ def arc(theta, v, omega, dt):
 
 
 @kernel
+def rotate_into(qx, qy, c, s):
+    """A vector ``(qx, qy)`` in a frame turned by the angle of cosine ``c`` and sine ``s``."""
+    return c * qx + s * qy, -s * qx + c * qy
+
+
+@kernel
 def local_point(px, py, x, y, theta):
     """A world point ``(px, py)`` in the local reference frame of a robot at ``(x, y, theta)``.
 
     The local frame (LRF) has its origin at the robot and its x axis along the heading; it is
     the frame in which the paper writes the controller (theta_i = 0, Fig. 4).
     """
-    qx = px - x
-    qy = py - y
-    c, s = math.cos(theta), math.sin(theta)
-    return c * qx + s * qy, -s * qx + c * qy
+    return rotate_into(px - x, py - y, math.cos(theta), math.sin(theta))
 
 
 @kernel

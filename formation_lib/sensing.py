@@ -25,23 +25,24 @@ import numpy as np
 from . import _validate as check
 from .infrared import KHEPERA3, measure
 from .jit import kernel
-from .kinematics import local_point
+from .kinematics import rotate_into
 from .parameters import SENSOR_MODELS
 
 _PARALLEL = 1e-15  # a beam direction component below this is parallel to the body's side
 
 
 @kernel
-def beam_range(ox, oy, ux, uy, lx, ly, lth, half_x, half_y, max_range):
+def beam_range(ox, oy, ux, uy, lx, ly, c, s, half_x, half_y, max_range):
     """Range along one beam from ``(ox, oy)`` in direction ``(ux, uy)`` to the leader's body.
 
     The body is the box ``[-half_x, half_x] x [-half_y, half_y]`` of the leader's own frame at
-    ``(lx, ly, lth)``; the slab test runs in that frame. Returns the distance [m] to the first
+    ``(lx, ly)``, turned by the angle of cosine ``c`` and sine ``s``; the slab test runs in
+    that frame. Returns the distance [m] to the first
     point of the body within ``max_range``, 0 if the beam starts inside it (a collision), NaN
     if it sees nothing.
     """
-    px, py = local_point(ox, oy, lx, ly, lth)
-    dx, dy = local_point(ux, uy, 0.0, 0.0, lth)
+    px, py = rotate_into(ox - lx, oy - ly, c, s)
+    dx, dy = rotate_into(ux, uy, c, s)
     t_near = -np.inf
     t_far = np.inf
     for axis in range(2):
@@ -126,6 +127,7 @@ def sense(
     N, M = ranges.shape
     reach = radius + max_range + half_x + half_y  # no beam of a robot farther away can touch
     lx, ly, lth = leader[0], leader[1], leader[2]
+    c, s = math.cos(lth), math.sin(lth)  # the leader's frame, once a sample
     ux = np.empty((N, M))
     uy = np.empty((N, M))
     for i in range(N):
@@ -145,7 +147,8 @@ def sense(
                     uy[i, j],
                     lx,
                     ly,
-                    lth,
+                    c,
+                    s,
                     half_x,
                     half_y,
                     max_range,
