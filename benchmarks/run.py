@@ -69,7 +69,7 @@ from formation_lib.sensing import cast_rays
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "tests"))
-from baseline import point_sets  # noqa: E402
+from baseline import point_sets, timed  # noqa: E402
 from oracle import heuristic_all_pairs  # noqa: E402
 
 #: The version before the model was written once: its compiled engine and its NumPy loop.
@@ -90,18 +90,6 @@ def stats(samples) -> dict:
     """Median, min, max and count of a list of numbers."""
     s = [float(x) for x in samples]
     return {"median": statistics.median(s), "min": min(s), "max": max(s), "n": len(s)}
-
-
-def timed(fn, repeats: int, warmup: int = 1) -> dict:
-    """Wall time of ``fn()`` [s], ``repeats`` times after ``warmup`` untimed calls."""
-    for _ in range(warmup):
-        fn()
-    out = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return stats(out)
 
 
 def ratio(a: dict, b: dict) -> float:
