@@ -140,8 +140,9 @@ def test_the_runs_reach_the_cases_that_matter():
 
 #: Cases beyond the 4 s window, each with the bound it meets (measured over five random
 #: motions, translations within 1 m: cooperative 30 s 2.4e-13 m, noise 2.4e-13 m, N = 3
-#: 2.3e-13 m, current memory 1.9e-9 m, separate 30 s 3.6e-6 m: there the separate loop
-#: amplifies rounding, its estimates jump with the farthest pair of a robot's own data).
+#: 2.3e-13 m, current memory 1.9e-9 m, separate 30 s 3.6e-6 m: there the loop amplifies
+#: rounding while robot 1's own sparse data give its first ellipses, smoothly, about 8 % a
+#: sample from 2e-12 m at t = 2.3 s to 2e-6 m at 4 s; no frame-dependent rule switches).
 WIDER = {
     "cooperative, 30 s": (dict(mode="cooperative"), 1e-9),
     "noise, 10 s": (
