@@ -19,6 +19,11 @@ $(STAMP): requirements.txt pyproject.toml
 	@if test -x $(PY) && ! $(PY) -c '$(CHECK) 1)' 2>/dev/null; then echo "rebuilding $(VENV): it was made by another Python"; rm -rf $(VENV); fi
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	@if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then \
+		git config filter.nbstripout.clean "$(abspath $(VENV))/bin/nbstripout"; \
+		git config filter.nbstripout.smudge cat; \
+		git config diff.ipynb.textconv "$(abspath $(VENV))/bin/nbstripout -t"; \
+	fi  # strip notebook outputs on commit (.gitattributes)
 	$(PY) -c "import formation_lib.simulation as s; s.warm_up()"  # compile the model once (cached)
 	@touch $(STAMP)
 
