@@ -9,14 +9,15 @@ STAMP := $(VENV)/.installed
 
 .PHONY: figures studies test lint format lab app bench peer freeze clean
 
-# The interpreter the project supports (pyproject.toml's requires-python), checked in one line
-# before anything is created; a .venv made by another Python is rebuilt.
-NEED := 3.11
-CHECK = import sys; v = "%d.%d" % sys.version_info[:2]; sys.exit(0 if v == "$(NEED)" else
+# The interpreters the project supports (pyproject.toml's requires-python), checked in one
+# line before anything is created; a .venv made by another Python than $(PYTHON) is rebuilt.
+SUPPORTED := 3.11 3.12 3.13
+VERSION = import sys; print("%d.%d" % sys.version_info[:2])
+CHECK = import sys; v = "%d.%d" % sys.version_info[:2]; sys.exit(0 if v in "$(SUPPORTED)".split() else
 
 $(STAMP): requirements.txt pyproject.toml
-	@$(PYTHON) -c '$(CHECK) f"make: {sys.executable} is Python {v}; formation-lab needs Python $(NEED): make PYTHON=/path/to/python$(NEED)")' 2>&1 || { test -n "$(PYTHON)" || echo "make: no python3 found; formation-lab needs Python $(NEED)"; exit 1; }
-	@if test -x $(PY) && ! $(PY) -c '$(CHECK) 1)' 2>/dev/null; then echo "rebuilding $(VENV): it was made by another Python"; rm -rf $(VENV); fi
+	@$(PYTHON) -c '$(CHECK) f"make: {sys.executable} is Python {v}; formation-lab needs Python 3.11, 3.12 or 3.13: make PYTHON=/path/to/python3.11")' 2>&1 || { test -n "$(PYTHON)" || echo "make: no python3 found; formation-lab needs Python 3.11, 3.12 or 3.13"; exit 1; }
+	@if test -x $(PY) && [ "$$($(PY) -c '$(VERSION)' 2>/dev/null)" != "$$($(PYTHON) -c '$(VERSION)')" ]; then echo "rebuilding $(VENV): it was made by another Python"; rm -rf $(VENV); fi
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
 	@if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then \
