@@ -42,7 +42,7 @@ def test_pipeline_at_short_sizes(short_study):
     assert len(runs) == len(rs.FORMATIONS_RR) * 5 * n
     assert set(runs["sensor"]) == {"none", "ideal", "khepera3"}
     assert (runs.loc[runs["mode"] == "exact", "sensor"] == "none").all()
-    table = rs.summary_table(short_study)
+    table = rs.real_sensor_table(short_study)
     assert len(table) == len(rs.FORMATIONS_RR) * 5
     columns = (
         "error median [mm]",

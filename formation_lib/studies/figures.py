@@ -199,5 +199,5 @@ def make_study_figures(
     figure(real_sensor.plot_real_sensor(real), "study_real_sensor")
     figure(real_sensor.plot_response(real_sensor.sensor_response()), "study_real_sensor_response")
     table(real.runs, "study_real_sensor.csv")
-    table(real_sensor.summary_table(real).set_index("D_RR"), "study_real_sensor.md")
+    table(real_sensor.real_sensor_table(real).set_index("D_RR"), "study_real_sensor.md")
     return written

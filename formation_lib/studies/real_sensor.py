@@ -173,7 +173,7 @@ def real_sensor_study(
     return RealSensorStudy(runs=pd.DataFrame(rows), gaps=gaps, n_runs=n_runs, seed=seed)
 
 
-def summary_table(study: RealSensorStudy) -> pd.DataFrame:
+def real_sensor_table(study: RealSensorStudy) -> pd.DataFrame:
     """Per formation, mode and sensor: median and 10-90 % of the errors [mm], runs detecting [%].
 
     A tidy frame, one row per ``(D_RR, mode, sensor)``: ``runs``, the steady-state formation
@@ -218,7 +218,7 @@ def plot_real_sensor(study: RealSensorStudy, axes=None):
 
     from ..view.plotting import MODE_TITLES
 
-    table = summary_table(study)
+    table = real_sensor_table(study)
     forms = list(dict.fromkeys(table["D_RR"]))
     if axes is None:
         fig, axes = plt.subplots(
