@@ -1,0 +1,280 @@
+"""The student edition of the notebooks: the exercises' solutions removed, their checks kept.
+
+``python -m formation_lib.course.student --out DIR`` (``make student``) writes every notebook
+of ``notebooks/`` into ``DIR`` and prints one line per notebook: its number of exercises and
+the path written.
+
+**The exercise convention**, shared by every notebook:
+
+* An exercise is a Markdown cell starting ``### Exercise N.k — <title>`` (``N`` the number of
+  the notebook, ``k`` counting its exercises) that states the task;
+* then a code cell tagged ``solution`` (in ``cell.metadata.tags``) whose solution lines sit
+  between the lines ``### BEGIN SOLUTION`` and ``### END SOLUTION``; the lines outside the
+  markers (the given data, a print of the answer) are part of the task;
+* then, right after it, a code cell tagged ``check`` of plain ``assert`` statements with
+  explicit tolerances against an independent computation, ending with
+  ``print("Exercise N.k: correct")``.
+
+In the student edition every BEGIN/END block, markers included, becomes the two lines
+``# YOUR CODE HERE`` and ``raise NotImplementedError()``, indented as the BEGIN marker was;
+every code cell loses its outputs and execution count; everything else (the check cells, the
+tags and metadata, every other cell) is unchanged. The full notebooks, solutions in, run in
+the test suite, so each solution passes its check there.
+
+A notebook that breaks the convention (a BEGIN without END, an END without BEGIN, nested or
+misspelt markers, markers in a cell not tagged ``solution``, a ``solution`` cell without
+markers, a solution without its heading or its check) is refused by the library functions
+with a one-line ``ValueError`` naming the notebook and the cell; the command prints it on
+standard error and exits with status 2, having written nothing. Each file is written
+atomically (:func:`formation_lib.files.atomic_write`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import nbformat
+
+from ..files import atomic_write, read_bounded
+
+PROG = "python -m formation_lib.course.student"
+BEGIN = "### BEGIN SOLUTION"
+END = "### END SOLUTION"
+#: What a student finds in place of each solution block.
+PLACEHOLDER = ("# YOUR CODE HERE", "raise NotImplementedError()")
+SOLUTION, CHECK = "solution", "check"
+#: The heading of an exercise; group 1 is N, group 2 is k.
+HEADING = re.compile(r"### Exercise (\d+)\.(\d+) — \S")
+#: A line that mentions a marker; it must be exactly BEGIN or END once stripped.
+_MARKER_LIKE = re.compile(r"(BEGIN|END)\s+SOLUTION", re.IGNORECASE)
+NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
+MAX_BYTES = 50_000_000  # a notebook stored without outputs is far smaller
+
+
+@dataclass(frozen=True)
+class Written:
+    """One notebook of the student edition: its name, number of exercises and path."""
+
+    name: str
+    exercises: int
+    path: Path
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def _tags(cell) -> list:
+    tags = cell.get("metadata", {}).get("tags", [])
+    return list(tags) if isinstance(tags, (list, tuple)) else []
+
+
+def strip_solution(source: str, where: str = "cell") -> str:
+    """``source`` with each BEGIN/END SOLUTION block replaced by :data:`PLACEHOLDER`.
+
+    Raises
+    ------
+    ValueError
+        If the cell has no block, or a marker is unpaired, nested or misspelt.
+    """
+    out, inside, blocks = [], False, 0
+    for number, line in enumerate(source.splitlines(), 1):
+        marker = line.strip()
+        if marker == BEGIN:
+            if inside:
+                raise ValueError(f"{where}, line {number}: {BEGIN!r} inside a solution block")
+            inside, blocks = True, blocks + 1
+            indent = line[: len(line) - len(line.lstrip())]
+            out.extend(indent + p for p in PLACEHOLDER)
+        elif marker == END:
+            if not inside:
+                raise ValueError(f"{where}, line {number}: {END!r} without {BEGIN!r}")
+            inside = False
+        elif _MARKER_LIKE.search(line):
+            raise ValueError(
+                f"{where}, line {number}: a marker must read {BEGIN!r} or {END!r}, got {marker!r}"
+            )
+        elif not inside:
+            out.append(line)
+    if inside:
+        raise ValueError(f"{where}: {BEGIN!r} without {END!r}")
+    if not blocks:
+        raise ValueError(f"{where} is tagged {SOLUTION!r} but holds no {BEGIN!r} ... {END!r} block")
+    return "\n".join(out) + ("\n" if source.endswith("\n") else "")
+
+
+def _has_marker(source: str) -> bool:
+    return any(_MARKER_LIKE.search(line) for line in source.splitlines())
+
+
+def _number(name: str):
+    digits = re.match(r"\d+", name)
+    return int(digits.group()) if digits else None
+
+
+def student_notebook(nb, name: str = "notebook"):
+    """The student edition of one notebook and its number of exercises (see the module notes).
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The full notebook, version 4; it is not changed.
+    name : str
+        Its file name, for messages; a leading number is the ``N`` its exercises must carry.
+
+    Returns
+    -------
+    (nbformat.NotebookNode, int)
+
+    Raises
+    ------
+    ValueError
+        In one line naming the notebook and the cell, if it breaks the exercise convention.
+    """
+    cells = nb.get("cells")
+    if not isinstance(cells, list):
+        raise ValueError(f"{name}: not a notebook (no list of cells)")
+    want = _number(name)
+    out = copy.deepcopy(nb)
+    headings = {}  # cell index -> "N.k"
+    solved = set()
+    for index, cell in enumerate(cells):
+        where = f"{name}, cell {index}"
+        kind, tags, source = cell.get("cell_type"), _tags(cell), cell.get("source", "")
+        source = "".join(source) if isinstance(source, list) else str(source)
+        if kind == "markdown":
+            if SOLUTION in tags or CHECK in tags:
+                raise ValueError(f"{where}: only code cells may be tagged {SOLUTION!r} or {CHECK!r}")
+            if source.startswith("### Exercise"):
+                found = HEADING.match(source)
+                if not found:
+                    raise ValueError(f"{where}: an exercise heading must read '### Exercise N.k — <title>'")
+                label = f"{int(found.group(1))}.{int(found.group(2))}"
+                if want is not None and int(found.group(1)) != want:
+                    raise ValueError(
+                        f"{where}: Exercise {label} in notebook {want:02d} must be numbered {want}.k"
+                    )
+                if label in headings.values():
+                    raise ValueError(f"{where}: a second Exercise {label}")
+                headings[index] = label
+            continue
+        if kind != "code":
+            continue
+        if SOLUTION in tags and CHECK in tags:
+            raise ValueError(f"{where}: a cell is either {SOLUTION!r} or {CHECK!r}, not both")
+        if SOLUTION in tags:
+            out.cells[index].source = strip_solution(source, where)
+            heading = max((k for k in range(index) if cells[k].get("cell_type") == "markdown"), default=None)
+            if heading not in headings or heading in solved:
+                raise ValueError(
+                    f"{where}: a solution cell must follow its own '### Exercise N.k — ' heading"
+                )
+            solved.add(heading)
+            after = cells[index + 1] if index + 1 < len(cells) else None
+            if after is None or after.get("cell_type") != "code" or CHECK not in _tags(after):
+                raise ValueError(f"{where}: a solution cell must be followed by its {CHECK!r} cell")
+            check = after.get("source", "")
+            check = "".join(check) if isinstance(check, list) else str(check)
+            last = (check.strip().splitlines() or [""])[-1].strip()
+            expected = f'print("Exercise {headings[heading]}: correct")'
+            if last != expected:
+                raise ValueError(f"{name}, cell {index + 1}: a check cell must end with {expected}")
+        elif CHECK in tags:
+            before = cells[index - 1] if index else None
+            if before is None or before.get("cell_type") != "code" or SOLUTION not in _tags(before):
+                raise ValueError(f"{where}: a {CHECK!r} cell must follow its {SOLUTION!r} cell")
+        elif _has_marker(source):
+            raise ValueError(f"{where}: solution markers in a cell not tagged {SOLUTION!r}")
+        out.cells[index].outputs = []
+        out.cells[index].execution_count = None
+    unsolved = sorted(set(headings) - solved)
+    if unsolved:
+        raise ValueError(f"{name}, cell {unsolved[0]}: Exercise {headings[unsolved[0]]} has no solution cell")
+    return out, len(headings)
+
+
+def _read(path: Path):
+    text = read_bounded(path, MAX_BYTES, "notebook").decode("utf-8", errors="strict")
+    try:
+        nb = nbformat.reads(text, as_version=4)
+        nbformat.validate(nb)
+    except Exception as exc:  # nbformat raises several kinds (JSON, validation, version)
+        raise ValueError(f"{path.name}: not a valid notebook ({_one_line(exc)[:200]})") from None
+    return nb
+
+
+def build(out, notebooks=NOTEBOOKS) -> list[Written]:
+    """Write the student edition of every notebook of ``notebooks`` into the folder ``out``.
+
+    Every notebook is read and converted before anything is written, so a notebook that
+    breaks the convention leaves ``out`` as it was. ``out`` is created if missing.
+
+    Returns
+    -------
+    list of Written
+        One per notebook, in name order.
+
+    Raises
+    ------
+    ValueError
+        In one line: ``out`` is not a folder, ``notebooks`` holds no notebook, or a notebook
+        is unreadable or breaks the exercise convention.
+    """
+    source, target = Path(notebooks), Path(out)
+    if not source.is_dir():
+        raise ValueError(f"notebooks must be a folder of notebooks, got {str(source)!r}")
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"out must be a folder, got the file {str(target)!r}")
+    paths = sorted(source.glob("*.ipynb"))
+    if not paths:
+        raise ValueError(f"notebooks: no .ipynb file in {str(source)!r}")
+    editions = []
+    for path in paths:
+        try:
+            editions.append((path.name, *student_notebook(_read(path), path.name)))
+        except UnicodeDecodeError:
+            raise ValueError(f"{path.name}: not UTF-8 text") from None
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"out: cannot create the folder {str(target)!r} ({exc.strerror or exc})") from None
+    written = []
+    for name, nb, count in editions:
+        text = nbformat.writes(nb)
+        path = atomic_write(target / name, (text if text.endswith("\n") else text + "\n").encode("utf-8"))
+        written.append(Written(name, count, path))
+    return written
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + message
+        print(f"{PROG}: error: {_one_line(message)}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def main(argv=None) -> int:
+    """Entry point; returns the exit status (2 and one line on standard error for a mistake)."""
+    parser = _Parser(prog=PROG, description="Write the student edition of the notebooks.")
+    parser.add_argument("--out", required=True, help="folder for the student edition (created if missing)")
+    parser.add_argument("--notebooks", default=str(NOTEBOOKS), help="folder of the full notebooks")
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    try:
+        written = build(args.out, args.notebooks)
+    except (ValueError, OSError) as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    for w in written:
+        print(f"{w.name}: {w.exercises} exercise{'' if w.exercises == 1 else 's'} -> {w.path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
