@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: figures studies test lint format lab app bench peer freeze clean
+.PHONY: figures studies test lint format lab app book student bench peer freeze clean
 
 # The interpreters the project supports (pyproject.toml's requires-python), checked in one
 # line before anything is created; a .venv made by another Python than $(PYTHON) is rebuilt.
@@ -28,12 +28,16 @@ $(STAMP): requirements.txt pyproject.toml
 	$(PY) -c "import formation_lib.simulation as s; s.warm_up()"  # compile the model once (cached)
 	@touch $(STAMP)
 
+# STYLE=paper: the same figures one IEEE column wide, PDF only, into figures/paper/
+STYLE ?= screen
+FIGURES_OUT = $(if $(filter screen,$(STYLE)),figures,figures/$(STYLE))
+
 figures: $(STAMP)  ## all paper and study figures into figures/, logs and tables into data/
-	$(PY) -m formation_lib figures --out figures --data data
-	$(PY) -m formation_lib.studies figures --out figures --data data
+	$(PY) -m formation_lib figures --style $(STYLE) --out $(FIGURES_OUT) --data data
+	$(PY) -m formation_lib.studies figures --style $(STYLE) --out $(FIGURES_OUT) --data data
 
 studies: $(STAMP)  ## only the studies beyond the paper
-	$(PY) -m formation_lib.studies figures --out figures --data data
+	$(PY) -m formation_lib.studies figures --style $(STYLE) --out $(FIGURES_OUT) --data data
 
 test: $(STAMP) lint  ## the whole suite
 	$(PY) -m pytest
@@ -51,6 +55,12 @@ lab: $(STAMP)  ## JupyterLab on notebooks/ with the project's environment as ker
 
 app: $(STAMP)  ## notebooks/05_interactive.ipynb alone as a web app (Voila)
 	$(VENV)/bin/voila notebooks/05_interactive.ipynb
+
+book: $(STAMP)  ## the notebooks executed and built into a static HTML book in build/book
+	$(PY) -m formation_lib.course.book --out build/book
+
+student: $(STAMP)  ## the student edition of the notebooks, solutions removed, in build/student
+	$(PY) -m formation_lib.course.student --out build/student
 
 PEER := .venv-peer/bin/python
 bench: $(STAMP)  ## performance figures P1-P6, F and the IR-SIM peer into benchmarks/results.json (not part of test)

@@ -38,7 +38,10 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROG, description="Cooperative on-line object detection in a multi-robot formation.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     f = sub.add_parser("figures", help="simulate the paper's scenarios and draw Figs. 7-12")
-    f.add_argument("--out", default="figures", help="folder for the figures (default: figures)")
+    f.add_argument(
+        "--style", default="screen", help="figure style: screen or paper, one IEEE column (default: screen)"
+    )
+    f.add_argument("--out", help="folder for the figures (default: figures; figures/paper for --style paper)")
     f.add_argument("--data", default="data", help="folder for the logs (default: data)")
     s = sub.add_parser("simulate", help="simulate one scenario and write its log")
     s.add_argument("--mode", required=True, help=f"detection mode: {', '.join(MODES)}")
@@ -104,9 +107,13 @@ def _simulate(args) -> int:
 
 def _figures(args) -> int:
     from .view.figures import make_paper_figures
+    from .view.styles import style_folder
 
-    written = make_paper_figures(args.out, args.data, progress=lambda line: print(line, flush=True))
-    print(f"wrote {len(written)} files to {args.out}/ and {args.data}/")
+    out = args.out if args.out is not None else style_folder(args.style)
+    written = make_paper_figures(
+        out, args.data, progress=lambda line: print(line, flush=True), style=args.style
+    )
+    print(f"wrote {len(written)} files to {out}/ and {args.data}/")
     return 0
 
 

@@ -1,4 +1,8 @@
-"""``python -m formation_lib.studies figures --out figures --data data``: every study's output."""
+"""``python -m formation_lib.studies figures --out figures --data data``: every study's output.
+
+``--style paper`` draws the figures one IEEE column wide into ``figures/paper`` (see
+:mod:`formation_lib.view.styles`).
+"""
 
 from __future__ import annotations
 
@@ -17,7 +21,14 @@ def main(argv=None) -> int:
     parser = _Parser(prog="python -m formation_lib.studies", description="The studies beyond the paper.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     f = sub.add_parser("figures", help="run every study and write its figures and tables")
-    f.add_argument("--out", default="figures", help="folder for the figures (default: figures)")
+    f.add_argument(
+        "--style", default="screen", help="figure style: screen or paper, one IEEE column (default: screen)"
+    )
+    f.add_argument(
+        "--out",
+        default=None,
+        help="folder for the figures (default: figures; figures/paper for --style paper)",
+    )
     f.add_argument("--data", default="data", help="folder for the tables (default: data)")
     f.add_argument("--short", action="store_true", help="tiny sizes (as FORMATION_LAB_SHORT=1)")
     f.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
@@ -28,17 +39,29 @@ def main(argv=None) -> int:
 
     from concurrent.futures import ProcessPoolExecutor
 
+    from ..view.styles import style_folder
     from .figures import StudySizes, make_study_figures
 
     if args.workers is not None and args.workers < 1:
         print(f"{parser.prog}: error: --workers must be >= 1, got {args.workers}", file=sys.stderr)
+        return 2
+    try:
+        out = args.out if args.out is not None else style_folder(args.style)
+    except ValueError as exc:
+        print(f"{parser.prog}: error: --{exc}", file=sys.stderr)
         return 2
     sizes = StudySizes.short() if args.short else None
     try:
         executor = None if args.workers is None else ProcessPoolExecutor(args.workers)
         try:
             written = make_study_figures(
-                args.out, args.data, sizes, executor, progress=lambda s: print(s, flush=True), bars=True
+                out,
+                args.data,
+                sizes,
+                executor,
+                progress=lambda s: print(s, flush=True),
+                bars=True,
+                style=args.style,
             )
         finally:
             if executor is not None:
@@ -46,7 +69,7 @@ def main(argv=None) -> int:
     except (ValueError, OSError) as exc:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return 2
-    print(f"wrote {len(written)} files to {args.out}/ and {args.data}/")
+    print(f"wrote {len(written)} files to {out}/ and {args.data}/")
     return 0
 
 

@@ -4,6 +4,9 @@ Figures go through :func:`formation_lib.view.figures.save_figure` (no time stamp
 and library versions give the same bytes); tables are written atomically as CSV (every run)
 and Markdown (the summary). The time-per-call column of the methods table is a measurement
 of this machine and varies from run to run; it appears in no figure.
+
+In the ``paper`` style (:mod:`formation_lib.view.styles`) every figure is one IEEE column
+wide, its side-by-side panels stacked into one column.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import pandas as pd
 from ..files import atomic_write as _atomic_write
 from ..parameters import Scenario
 from ..view.figures import save_figure
+from ..view.styles import DEFAULT_STYLE, FigureStyle, figure_style, get_style
 from . import methods, montecarlo, real_sensor, robots, robustness, validity
 
 #: environment variable that selects the short sizes (set by the test harness)
@@ -92,6 +96,7 @@ def make_study_figures(
     executor: Executor | None = None,
     progress: Callable[[str], None] | None = None,
     bars: bool = False,
+    style: str | FigureStyle = DEFAULT_STYLE,
 ) -> list[Path]:
     """Run the six studies and write their figures (and tables if ``data_dir``).
 
@@ -107,11 +112,34 @@ def make_study_figures(
         Called with a line of text before each stage.
     bars : bool
         Show tqdm progress bars for the sweeps.
+    style : str or FigureStyle
+        ``screen`` (default) or ``paper``: see :data:`formation_lib.view.styles.STYLES`.
 
     Returns
     -------
     list of Path
     """
+    style = get_style(style)  # a wrong name fails before any study runs
+    with figure_style(style):
+        return _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, style)
+
+
+def _column(style: FigureStyle, rows: int, row_height: float, single: bool = False, **kw):
+    """Axes stacked in one column of the style's width, or None where the plot makes its own.
+
+    ``row_height`` [in] is each row's share of the figure; ``single`` returns one Axes.
+    """
+    if not style.compact:
+        return None
+    import matplotlib.pyplot as plt
+
+    _, axes = plt.subplots(
+        rows, 1, figsize=(style.width, rows * row_height), layout="constrained", squeeze=False, **kw
+    )
+    return axes[0, 0] if single else list(axes[:, 0])
+
+
+def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, style) -> list[Path]:
     import matplotlib.pyplot as plt
 
     sizes = (StudySizes.short() if short_run() else StudySizes()) if sizes is None else sizes
@@ -125,7 +153,7 @@ def make_study_figures(
     written: list[Path] = []
 
     def figure(fig, stem):
-        written.extend(save_figure(fig, out / stem))
+        written.extend(save_figure(style.fit(fig), out / stem, style=style))
         plt.close(fig)
 
     def table(frame, name):
@@ -134,7 +162,7 @@ def make_study_figures(
 
     say(f"Monte Carlo: {sizes.mc_runs} runs per mode")
     mc = montecarlo.monte_carlo(sizes.mc_runs, base=base, executor=executor, progress=bars)
-    figure(montecarlo.plot_error_distribution(mc), "study_montecarlo")
+    figure(montecarlo.plot_error_distribution(mc, ax=_column(style, 1, 2.6, single=True)), "study_montecarlo")
     summary = montecarlo.summary_table(mc)
     summary["cooperative beats separate [%]"] = 100.0 * montecarlo.cooperative_beats_separate(mc)
     table(mc.runs, "study_montecarlo.csv")
@@ -142,7 +170,7 @@ def make_study_figures(
 
     say("noise and outliers")
     noise = robustness.noise_study(reps=sizes.noise_reps, base=base, executor=executor, progress=bars)
-    figure(robustness.plot_noise_study(noise), "study_noise")
+    figure(robustness.plot_noise_study(noise, axes=_column(style, 2, 2.3, sharey=True)), "study_noise")
     table(noise.runs, "study_noise.csv")
     if data is not None:
         text = "\n".join(
@@ -155,11 +183,15 @@ def make_study_figures(
 
     say("enclosing methods on the same data")
     comp = methods.compare_methods(base=base)
-    fig, axes = plt.subplots(1, 2, figsize=(9.6, 4.4), layout="constrained")
+    axes = _column(style, 2, 3.3)
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(9.6, 4.4), layout="constrained")
+    else:
+        fig = axes[0].figure
     methods.plot_snapshot(comp, "square", "robot 1", 10.0, ax=axes[0])
     methods.plot_snapshot(comp, "rectangle", "pooled", ax=axes[1])
     figure(fig, "study_methods_data")
-    figure(methods.plot_method_scores(comp), "study_methods")
+    figure(methods.plot_method_scores(comp, axes=_column(style, 2, 2.3)), "study_methods")
     table(comp.scores.drop(columns="time"), "study_methods.csv")
     table(methods.method_table(comp), "study_methods.md")
     say("enclosing methods in the loop")
@@ -183,21 +215,57 @@ def make_study_figures(
             progress=bars,
         )
         rob = robots.RobotsStudy(runs=pd.concat([rob.runs, more.runs], ignore_index=True))
-    figure(robots.plot_robots(rob), "study_robots")
-    figure(robots.plot_sensor_knobs(rob), "study_robots_sensors")
+    figure(robots.plot_robots(rob, axes=_column(style, 2, 2.3)), "study_robots")
+    figure(robots.plot_sensor_knobs(rob, ax=_column(style, 1, 2.6, single=True)), "study_robots_sensors")
     table(rob.runs, "study_robots.csv")
     table(robots.robots_table(rob, "estimate_error"), "study_robots.md")
 
     say(f"validity map: {sizes.validity_starts} starts per cell")
     val = validity.validity_study(starts=sizes.validity_starts, base=base, executor=executor, progress=bars)
-    figure(validity.plot_validity(val), "study_validity")
+    axes = _validity_axes(style, val)
+    fig = validity.plot_validity(val, axes=axes)
+    if axes is not None:
+        _validity_in_column(fig, axes)
+    figure(fig, "study_validity")
     table(val.cells, "study_validity.csv")
     table(validity.validity_table(val), "study_validity.md")
 
     say(f"a real infrared sensor: {sizes.real_sensor_runs} starts per formation")
     real = real_sensor.real_sensor_study(sizes.real_sensor_runs, base=base, executor=executor, progress=bars)
-    figure(real_sensor.plot_real_sensor(real), "study_real_sensor")
-    figure(real_sensor.plot_response(real_sensor.sensor_response()), "study_real_sensor_response")
+    forms = len(set(real_sensor.real_sensor_table(real)["D_RR"]))
+    figure(
+        real_sensor.plot_real_sensor(real, axes=_column(style, forms, 2.2, sharey=True)), "study_real_sensor"
+    )
+    response = real_sensor.sensor_response()
+    figure(real_sensor.plot_response(response, axes=_column(style, 3, 2.2)), "study_real_sensor_response")
     table(real.runs, "study_real_sensor.csv")
     table(real_sensor.real_sensor_table(real).set_index("D_RR"), "study_real_sensor.md")
     return written
+
+
+def _validity_axes(style: FigureStyle, study):
+    """In one column, each slice's claims two a row: axes of shape (slices, claims)."""
+    if not style.compact:
+        return None
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    n, per_slice = len(validity.CLAIMS), -(-len(validity.CLAIMS) // 2)
+    rows = per_slice * len(study.slices)
+    fig, grid = plt.subplots(rows, 2, figsize=(style.width, 1.4 * rows), layout="constrained", squeeze=False)
+    blocks = np.asarray(grid, dtype=object).reshape(len(study.slices), 2 * per_slice)
+    for ax in blocks[:, n:].flat:  # an odd number of claims leaves a cell empty
+        fig.delaxes(ax)
+    return blocks[:, :n]
+
+
+def _validity_in_column(fig, axes) -> None:
+    """The validity map's colour bar under its panels, and its cells' numbers at 6 pt: in one
+    column a cell is about a quarter of an inch wide."""
+    image = next(im for ax in axes.flat for im in ax.images if im.colorbar is not None)
+    label = image.colorbar.ax.get_ylabel()
+    image.colorbar.remove()
+    fig.colorbar(image, ax=list(axes.flat), location="bottom", shrink=0.9, aspect=35, label=label)
+    for ax in axes.flat:
+        for text in ax.texts:
+            text.set_fontsize(6.0)

@@ -1,7 +1,9 @@
 """The paper's figures 7-12 and their logs, from one call (what ``make figures`` runs).
 
-Figures are written as PNG and PDF with no time stamps or software versions in their
-metadata, each atomically, so the same code and library versions give the same bytes.
+Figures are written with no time stamps or software versions in their metadata, each
+atomically, so the same code and library versions give the same bytes: PNG and PDF in the
+``screen`` style, PDF alone in the ``paper`` style (one IEEE column; see
+:mod:`formation_lib.view.styles`).
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ from ..files import atomic_write
 from ..logs import finite_summary, write_log
 from ..parameters import MODES
 from ..simulation import SimResult, simulate
-from .plotting import plot_errors, plot_trajectory
+from .plotting import ErrorsPlot, TrajectoryPlot
+from .styles import DEFAULT_STYLE, FigureStyle, figure_style
 
 #: Paper figure number -> (mode, kind).
 PAPER_FIGURES = {
@@ -55,27 +58,67 @@ def run_paper_scenarios(
     return results
 
 
-def paper_figure(number: int, result: SimResult):
-    """The counterpart of the paper's figure ``number`` (7-12), drawn from ``result``."""
+#: Figure sizes of the paper style [in]: the trajectory with its legend below, the two error panels.
+_COLUMN_HEIGHTS = {"trajectory": 4.3, "errors": 3.3}
+
+
+def paper_figure(number: int, result: SimResult, style: str | FigureStyle = DEFAULT_STYLE):
+    """The counterpart of the paper's figure ``number`` (7-12), drawn from ``result`` in ``style``.
+
+    Save it with :func:`save_figure` and the same ``style`` (its type is set at saving too).
+    """
     if number not in PAPER_FIGURES:
         raise ValueError(f"number must be one of {sorted(PAPER_FIGURES)}, got {number!r}")
     mode, kind = PAPER_FIGURES[number]
     if result.scenario.mode != mode:
         raise ValueError(f"figure {number} shows the {mode!r} mode, got a {result.scenario.mode!r} result")
-    if kind == "trajectory":
-        return plot_trajectory(result, ellipses=0 if mode == "exact" else 6)
-    return plot_errors(result)
+    import matplotlib.pyplot as plt
+
+    with figure_style(style) as st:
+        ellipses = 0 if mode == "exact" else 6
+        if not st.compact:
+            if kind == "trajectory":
+                return TrajectoryPlot(result, ellipses=ellipses).figure
+            return ErrorsPlot(result).figure
+        size = (st.width, _COLUMN_HEIGHTS[kind])
+        small = {"fontsize": matplotlib.rcParams["legend.fontsize"]}
+        if kind == "trajectory":
+            fig, ax = plt.subplots(figsize=size, layout="constrained")
+            below = {"loc": "upper center", "bbox_to_anchor": (0.5, -0.13), "ncol": 3, **small}
+            TrajectoryPlot(result, ax, ellipses=ellipses, legend=below)
+        else:
+            fig, axes = plt.subplots(2, 1, figsize=size, sharex=True, layout="constrained")
+            ErrorsPlot(result, axes, legend=small)
+        return st.fit(fig)
 
 
-def save_figure(fig, stem, formats=(".png", ".pdf"), dpi: int = 150) -> list[Path]:
-    """Save ``fig`` as ``stem.png`` and ``stem.pdf`` deterministically and atomically."""
+def save_figure(fig, stem, formats=None, dpi: int | None = None, style: str | FigureStyle = DEFAULT_STYLE):
+    """Save ``fig`` as ``stem.png`` and ``stem.pdf`` deterministically and atomically.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    stem : path
+        The files' path without suffix.
+    formats : sequence of str, optional
+        Suffixes; default the style's (``.png`` and ``.pdf`` on screen, ``.pdf`` for a paper).
+    dpi : int, optional
+        Resolution of a PNG; default the style's.
+    style : str or FigureStyle
+        Saved under the style's rcParams (the PDF's font type, the type of tick labels).
+
+    Returns
+    -------
+    list of Path
+    """
     stem = Path(stem)
     paths = []
-    for ext in formats:
-        buf = io.BytesIO()
-        with matplotlib.rc_context({"svg.hashsalt": "formation-lab", "pdf.compression": 6}):
-            fig.savefig(buf, format=ext[1:], dpi=dpi, metadata=_METADATA[ext])
-        paths.append(atomic_write(stem.with_suffix(ext), buf.getvalue()))
+    with figure_style(style) as st:
+        for ext in st.formats if formats is None else formats:
+            buf = io.BytesIO()
+            with matplotlib.rc_context({"svg.hashsalt": "formation-lab", "pdf.compression": 6}):
+                fig.savefig(buf, format=ext[1:], dpi=st.dpi if dpi is None else dpi, metadata=_METADATA[ext])
+            paths.append(atomic_write(stem.with_suffix(ext), buf.getvalue()))
     return paths
 
 
@@ -107,7 +150,12 @@ def summary(result: SimResult) -> dict:
     )
 
 
-def make_paper_figures(out_dir, data_dir=None, progress: Callable[[str], None] | None = None) -> list[Path]:
+def make_paper_figures(
+    out_dir,
+    data_dir=None,
+    progress: Callable[[str], None] | None = None,
+    style: str | FigureStyle = DEFAULT_STYLE,
+) -> list[Path]:
     """Simulate the three scenarios for both drives, write their logs and Figs. 7-12.
 
     Parameters
@@ -120,6 +168,9 @@ def make_paper_figures(out_dir, data_dir=None, progress: Callable[[str], None] |
         no logs if None.
     progress : callable, optional
         Called with a line of text before each stage.
+    style : str or FigureStyle
+        A name of :data:`formation_lib.view.styles.STYLES`: ``screen`` (default) or ``paper``
+        (``make figures STYLE=paper`` writes those to ``figures/paper``).
 
     Returns
     -------
@@ -128,6 +179,9 @@ def make_paper_figures(out_dir, data_dir=None, progress: Callable[[str], None] |
     """
     import matplotlib.pyplot as plt
 
+    from .styles import get_style
+
+    style = get_style(style)  # a wrong name fails before anything is simulated or written
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -145,7 +199,7 @@ def make_paper_figures(out_dir, data_dir=None, progress: Callable[[str], None] |
         for number, (mode, _) in PAPER_FIGURES.items():
             if progress:
                 progress(f"drawing Fig. {number} ({drive} drive)")
-            fig = paper_figure(number, results[mode])
-            written += save_figure(fig, out / f"fig{number:02d}{suffix}")
+            fig = paper_figure(number, results[mode], style)
+            written += save_figure(fig, out / f"fig{number:02d}{suffix}", style=style)
             plt.close(fig)
     return written

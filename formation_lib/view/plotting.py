@@ -25,7 +25,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, Polygon
 from matplotlib.patches import Ellipse as EllipsePatch
+from matplotlib.path import Path
+from matplotlib.ticker import MaxNLocator
+from matplotlib.transforms import Affine2D
 
+from ..closed_loop import DETECTION, GUESS
 from ..leader import square_corners
 
 ROBOT_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
@@ -37,9 +41,57 @@ MODE_TITLES = {
 }
 
 
+#: The legend's mark for a detected ellipse (Figs. 9, 11): a flat hollow ellipse, unlike the
+#: line that stands for a path of the same colour.
+ELLIPSE_MARKER = Path.unit_circle().transformed(Affine2D().scale(1.0, 0.6))
+
+#: A move of a robot's leader estimate, relative to the true leader, of more than this in one
+#: sample is a jump [m]: the threshold of :meth:`~formation_lib.simulation.SimResult.change_time`.
+JUMP_THRESHOLD = 5e-4
+
+
 def robot_color(i: int) -> str:
     """Colour of robot ``i`` in every figure."""
     return ROBOT_COLORS[i % len(ROBOT_COLORS)]
+
+
+def estimate_jumps(result, threshold: float = JUMP_THRESHOLD) -> list[np.ndarray]:
+    """The samples at which each robot's leader estimate jumped: one array of indices a robot.
+
+    A jump is a move of the estimate, relative to the true leader, of more than ``threshold``
+    [m] in one sample, onto an estimate that comes from detection: the first detection (from
+    the initial guess to the first ellipse's centre) and every abrupt change of the ellipse
+    after it (new range data; the last of them anywhere is t_c,
+    :meth:`~formation_lib.simulation.SimResult.change_time`). Each jump moves the node the
+    robot steers to by as much; a robot that was close to that node turns sharply towards its
+    new place, and the orientation error spikes (Figs. 10 and 12).
+    """
+    err = result.estimate - result.leader[:, None, :2]
+    step = np.hypot(*np.diff(err, axis=0).transpose(2, 0, 1))
+    jumped = (step > threshold) & (result.source[1:] == DETECTION)
+    return [np.flatnonzero(jumped[:, i]) + 1 for i in range(jumped.shape[1])]
+
+
+def mark_time(ax, t: float, text: str, color: str = "tab:red", fontsize=8):
+    """Label a vertical line at ``t`` inside the top of ``ax``, clear of the axes' frame.
+
+    The label stands right of the line in the left 60 % of the axis, else left of it, so
+    that it neither leaves the axes nor meets a legend in the upper right corner. Returns the
+    Text.
+    """
+    lo, hi = ax.get_xlim()
+    right = (t - lo) / (hi - lo) < 0.6
+    return ax.text(
+        t,
+        0.97,
+        text,
+        transform=ax.get_xaxis_transform(),
+        ha="left" if right else "right",
+        va="top",
+        color=color,
+        fontsize=fontsize,
+        bbox={"boxstyle": "square,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85},
+    )
 
 
 def _axes(ax, figsize):
@@ -228,7 +280,9 @@ class TrajectoryPlot:
                 if patch is not None:
                     drawn.append(patch)
             label = "detected ellipse" if shared else f"ellipse of robot {i + 1}"
-            drawn += ax.plot([], [], color=col, lw=1.0, label=label)
+            drawn += ax.plot(
+                [], [], ls="none", marker=ELLIPSE_MARKER, ms=10, mfc="none", mec=col, mew=1.0, label=label
+            )
         return drawn
 
     def _fit_data_limits(self) -> None:
@@ -282,7 +336,7 @@ class ErrorsPlot:
     mark_change : bool, optional
         Mark t_c, the last abrupt change of the ellipse; default: in the detection modes.
     legend : dict, optional
-        Options for the distance plot's legend, over ``fontsize=8, loc="upper right"``.
+        Options for the legends, over ``fontsize=8, loc="upper right"``.
 
     Attributes
     ----------
@@ -290,6 +344,17 @@ class ErrorsPlot:
     axes : pair of matplotlib Axes
     result : SimResult
         The result shown.
+    jump_marks : list of Line2D
+        Per robot, ticks along the bottom of the orientation panel at the samples where its
+        leader estimate jumped (:func:`estimate_jumps`).
+
+    Notes
+    -----
+    The orientation error is defined at every sample (the robot's heading minus its node's,
+    whatever ``d_S``); its spikes are true turns. Each follows a jump of the robot's estimate
+    (the first detection, or new range data moving the ellipse), which moves the node the
+    robot steers to: a robot close to that node turns sharply towards its new place, in
+    place when the wheel limits cut its speed. The ticks under the curves show the jumps.
     """
 
     def __init__(self, result, axes=None, mark_change: bool | None = None, legend: dict | None = None):
@@ -314,12 +379,19 @@ class ErrorsPlot:
         ax_d.set_ylabel("distance error $d_S$ [m]")
         ax_o.set_ylabel("orientation error [deg]")
         ax_o.set_xlabel("t [s]")
+        self._legend_options = {"fontsize": 8, "loc": "upper right", **(legend or {})}
+        rows = ax_o.get_xaxis_transform()  # x in data, y in the axes' height
+        self.jump_marks = [
+            ax_o.plot([], [], ls="none", marker="|", ms=7, mew=1.2, color=robot_color(i), transform=rows)[0]
+            for i in range(sc.n_robots)
+        ]
+        self._jump_key = ax_o.plot([], [], ls="none", marker="|", ms=7, mew=1.2, color="0.3")[0]
+        self._show_jumps(result)
         self._change_artists = self._draw_change(result)
         for ax in axes:
             ax.grid(True, lw=0.3, alpha=0.6)
-        ax_d.legend(
-            **{"fontsize": 8, "loc": "upper right", **(legend or {})}
-        )  # fixed: a moving legend leaves a stale frame in the fast redraw
+        # fixed: a moving legend leaves a stale frame in the fast redraw
+        ax_d.legend(handles=self.distance_lines, **self._legend_options)
         self.title = ax_d.set_title(f"Distance and orientation error, {MODE_TITLES[sc.mode]}")
 
     def _draw_change(self, result) -> list:
@@ -331,12 +403,23 @@ class ErrorsPlot:
         t_c = result.change_time()
         if not np.isfinite(t_c):
             return []
-        ax_d = self.axes[0]
         drawn = [ax.axvline(t_c, color="tab:red", lw=0.8, ls="--") for ax in self.axes]
-        drawn.append(
-            ax_d.text(t_c, ax_d.get_ylim()[1], f" $t_c$ = {t_c:.2f} s", color="tab:red", va="top", fontsize=8)
-        )
+        drawn.append(mark_time(self.axes[0], t_c, f"$t_c$ = {t_c:.2f} s"))
         return drawn
+
+    def _show_jumps(self, result) -> None:
+        """Ticks at the estimate jumps, one row a robot along the orientation panel's bottom."""
+        ax_o = self.axes[1]
+        jumps = estimate_jumps(result)
+        for i, (line, ks) in enumerate(zip(self.jump_marks, jumps)):
+            line.set_data(result.t[ks], np.full(len(ks), 0.05 + 0.06 * i))
+        shown = any(len(ks) for ks in jumps)
+        self._jump_key.set_label(f"estimate jumps > {JUMP_THRESHOLD * 1000:g} mm" if shown else "_")
+        legend = ax_o.get_legend()
+        if shown and legend is None:
+            ax_o.legend(handles=[self._jump_key], **self._legend_options)
+        elif not shown and legend is not None:
+            legend.remove()
 
     def update(self, result) -> None:
         """Show ``result`` (same robots and samples) by changing the artists' data."""
@@ -345,6 +428,7 @@ class ErrorsPlot:
         for i in range(result.scenario.n_robots):
             self.distance_lines[i].set_data(result.t, result.d_S[:, i])
             self.orientation_lines[i].set_data(result.t, np.degrees(result.e_theta[:, i]))
+        self._show_jumps(result)
         for artist in self._change_artists:
             artist.remove()
         for ax in self.axes:
@@ -457,6 +541,10 @@ def plot_convergence(result, ax=None, t1: float = 3.0):
 def plot_detection(result, axes=None):
     """How the leader detection evolves: estimate error, ellipse semi-axes and data count.
 
+    Before its first detection a robot steers by its initial guess of the leader's position;
+    the estimate error of that period is drawn dotted, and the solid line starts at the first
+    estimate taken from an ellipse.
+
     Parameters
     ----------
     result : SimResult
@@ -468,34 +556,32 @@ def plot_detection(result, axes=None):
     matplotlib Figure
     """
     if axes is None:
-        fig, axes = plt.subplots(3, 1, figsize=(6.4, 6.4), sharex=True, layout="constrained")
+        fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True, layout="constrained")
     else:
         fig = axes[0].figure
     ax_e, ax_ab, ax_n = axes
     sc = result.scenario
     shared = sc.mode == "cooperative"
+    err = result.estimate_error
     for i in range(1 if shared else sc.n_robots):
         col = "tab:red" if shared else robot_color(i)
         who = "group" if shared else f"robot {i + 1}"
-        ax_e.plot(result.t, result.estimate_error[:, i], color=col, lw=1.1, label=who)
+        detected = result.source[:, i] == DETECTION
+        guessed = result.source[:, i] == GUESS
+        ax_e.plot(result.t, np.where(detected, err[:, i], np.nan), color=col, lw=1.1, label=who)
+        ax_e.plot(result.t, np.where(guessed, err[:, i], np.nan), color=col, lw=1.1, ls=":")
         ax_ab.plot(result.t, result.ellipse[:, i, 2], color=col, lw=1.1, label=f"a, {who}")
         ax_ab.plot(result.t, result.ellipse[:, i, 3], color=col, lw=1.1, ls="--", label=f"b, {who}")
         ax_n.plot(result.t, result.n_points[:, i], color=col, lw=1.1, label=who)
+    if (result.source == GUESS).any():
+        ax_e.plot([], [], color="0.3", lw=1.1, ls=":", label="initial guess (no detection yet)")
     half_diagonal = sc.leader.side / np.sqrt(2.0)
     ax_ab.axhline(half_diagonal, color="0.4", lw=0.8, ls=":", label="leader's half diagonal")
     t_c = result.change_time()
     if np.isfinite(t_c):
         for ax in axes:
             ax.axvline(t_c, color="tab:red", lw=0.8, ls="--")
-        ax_e.text(
-            t_c,
-            1.0,
-            f" $t_c$ = {t_c:.2f} s",
-            color="tab:red",
-            va="top",
-            fontsize=8,
-            transform=ax_e.get_xaxis_transform(),
-        )
+        mark_time(ax_e, t_c, f"$t_c$ = {t_c:.2f} s", fontsize=9)
     ax_e.set_yscale("log")
     ax_e.set_ylabel("estimate error [m]")
     ax_ab.set_ylabel("semi-axes [m]")
@@ -503,7 +589,7 @@ def plot_detection(result, axes=None):
     ax_n.set_xlabel("t [s]")
     for ax in axes:
         ax.grid(True, lw=0.3, alpha=0.6)
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=9, loc="best")
     ax_e.set_title(f"Leader detection, {MODE_TITLES[sc.mode]}")
     return fig
 
@@ -554,8 +640,14 @@ def plot_leader_frame(result, ax=None, k: int | None = None, zoom: float | None 
     ax.set_ylabel("across [m]")
     ax.set_title(f"Seen from the leader at t = {result.t[k]:.1f} s, {sc.mode}", fontsize=10)
     ax.grid(True, lw=0.3, alpha=0.6)
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=9, loc="upper right")
     return fig
+
+
+#: Size of :func:`plot_heuristic_steps`'s figure [in]: at most as wide as a notebook shows a
+#: figure unscaled (:data:`formation_lib.view.styles.NOTEBOOK_WIDTH`), so its 10 pt type stays
+#: 10 pt on a projector.
+HEURISTIC_FIGSIZE = (9.0, 4.9)
 
 
 def plot_heuristic_steps(steps, axes=None, side: float | None = None):
@@ -563,7 +655,8 @@ def plot_heuristic_steps(steps, axes=None, side: float | None = None):
 
     Three panels: the farthest pair with ``C_O`` and ``a_1``; the points in the pair's frame
     (eq. 21) with the ellipses of eq. (20) through some of them and the largest, ``a_2``;
-    the final ellipse of eq. (22) around the data.
+    the final ellipse of eq. (22) around the data. Each panel's legend stands below it, clear
+    of the data (inside the axes, where it covers the fewest points, when ``axes`` are given).
 
     Parameters
     ----------
@@ -578,9 +671,11 @@ def plot_heuristic_steps(steps, axes=None, side: float | None = None):
     matplotlib Figure
     """
     if axes is None:
-        fig, axes = plt.subplots(1, 3, figsize=(12.0, 4.2), layout="constrained")
+        fig = plt.figure(figsize=HEURISTIC_FIGSIZE, layout="constrained")
+        panels = fig.subfigures(1, 3, wspace=0.0)
+        axes = [panel.subplots() for panel in panels]
     else:
-        fig = axes[0].figure
+        fig, panels = axes[0].figure, None
     ax1, ax2, ax3 = axes
     p, (i, j), c = steps.points, steps.pair, steps.center
 
@@ -601,7 +696,7 @@ def plot_heuristic_steps(steps, axes=None, side: float | None = None):
     )
     ax1.plot(*c, marker="+", ms=10, color="tab:red", ls="none", label="$C_O$")
     ax1.add_patch(Circle(c, steps.a1, fill=False, ec="tab:red", lw=0.6, ls=":"))
-    ax1.set_title(f"1. farthest pair: $a_1 = d_{{max}}/2$ = {steps.a1:.4f} m", fontsize=10)
+    ax1.set_title(f"1. farthest pair\n$a_1 = d_{{max}}/2$ = {steps.a1:.4f} m", fontsize="medium")
 
     q, b = steps.rotated, steps.b
     ax2.axhline(0.0, color="tab:red", lw=0.8)
@@ -627,12 +722,19 @@ def plot_heuristic_steps(steps, axes=None, side: float | None = None):
         best = picks[-1]
         ax2.add_patch(EllipsePatch((0.0, 0.0), 2 * steps.a1, 2 * b[best], fill=False, ec="tab:blue", lw=1.4))
         ax2.plot(
-            *q[best], "o", mfc="none", ms=9, color="tab:blue", label=f"$a_2 = \\max b_i$ = {steps.a2:.4f} m"
+            *q[best],
+            "o",
+            mfc="none",
+            ms=9,
+            mew=1.4,
+            color="tab:blue",
+            zorder=4,
+            label=f"$a_2 = \\max\\ b_i$ = {steps.a2:.4f} m",
         )
     ax2.set_xlabel("x' [m]")
     ax2.set_ylabel("y' [m]")
     ax2.set_title(
-        f"2. eq. (21), $\\Omega$ = {np.degrees(steps.omega):.1f}°; $b_i$ from eq. (20)", fontsize=10
+        f"2. eq. (21), $\\Omega$ = {np.degrees(steps.omega):.1f}°\n$b_i$ from eq. (20)", fontsize="medium"
     )
 
     e = steps.ellipse
@@ -647,12 +749,18 @@ def plot_heuristic_steps(steps, axes=None, side: float | None = None):
         ls="none",
         label=f"centre ({e.center[0]:+.4f}, {e.center[1]:+.4f}) m",
     )
-    ax3.plot([], [], color="tab:blue", lw=1.4, label=f"a = {e.a:.4f} m, b = {e.b:.4f} m")
-    ax3.set_title("3. eq. (22): the enclosing ellipse", fontsize=10)
-    for ax in axes:
+    ax3.plot([], [], color="tab:blue", lw=1.4, label=f"a = {e.a:.4f} m\nb = {e.b:.4f} m")
+    ax3.set_title("3. eq. (22)\nthe enclosing ellipse", fontsize="medium")
+    for k, ax in enumerate(axes):
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, lw=0.3, alpha=0.6)
-        ax.legend(fontsize=7, loc="lower left")
+        # few ticks: five-digit labels in metres run together on a third of the width
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4))
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
+        if panels is None:
+            ax.legend(fontsize="medium", loc="best")
+        else:
+            panels[k].legend(*ax.get_legend_handles_labels(), loc="outside lower center", fontsize="medium")
     for ax in (ax1, ax3):
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
