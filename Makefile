@@ -53,8 +53,8 @@ format: $(STAMP)
 lab: $(STAMP)  ## JupyterLab on notebooks/ with the project's environment as kernel
 	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
 
-app: $(STAMP)  ## notebooks/05_interactive.ipynb alone as a web app (Voila)
-	$(VENV)/bin/voila notebooks/05_interactive.ipynb
+app: $(STAMP)  ## notebooks/05_interactive.ipynb alone as a web app (Voila): the explorer and its how-to, no CDN
+	$(PY) -m formation_lib.view.app notebooks/05_interactive.ipynb
 
 book: $(STAMP)  ## the notebooks executed and built into a static HTML book in build/book
 	$(PY) -m formation_lib.course.book --out build/book

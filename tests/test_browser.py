@@ -1,11 +1,18 @@
-"""Notebook 05 in a real browser: JupyterLab (and Voila) driven by Playwright through Chromium.
+"""Notebook 05 in a real browser: JupyterLab and the Voila app driven by Playwright through Chromium.
 
 A fixture starts JupyterLab on 127.0.0.1 with a fixed token on a free port, serving a
 temporary folder that holds a copy of ``notebooks/05_interactive.ipynb``; Playwright drives
 the system Chromium (Debian's ``chromium`` package; ``playwright install`` is not needed).
-The test runs all cells, waits for the kernel to go idle, moves the sigma slider and the
-Phi_1 slider with the keyboard, and checks that the plot image changed and that no cell shows
-an error. A second test serves the notebook alone with Voila, as ``make app`` does.
+The JupyterLab test runs all cells, waits for the kernel to go idle, moves the sigma slider
+and the Phi_1 slider with the keyboard, and checks that the plot image changed and that no
+cell shows an error. The Voila test serves the notebook as ``make app`` does
+(:func:`formation_lib.view.app.voila_command`).
+
+Both look at the page as a 1024 x 768 window shows it: the sliders' labels and readouts lie
+inside the window and clear of every picture, no picture is shown wider than drawn or below
+:data:`LEGIBLE` of its drawn width, and no request leaves 127.0.0.1. The Voila test also takes
+screenshots (into the test's temporary folder): the page is not blank, a typed value outside a
+slider's range is said in the message line, and the plots' region changes with a slider.
 
 Without Chromium (at ``/usr/bin/chromium``, or where ``CHROMIUM`` names it) the tests are
 skipped, saying why; with ``CI=true`` they must run, and fail instead.
@@ -20,8 +27,14 @@ import sys
 import time
 import urllib.request
 from pathlib import Path
+from urllib.parse import urlsplit
 
+import numpy as np
 import pytest
+from PIL import Image
+
+from formation_lib.view.app import voila_command
+from formation_lib.view.interactive import FONT_PT, PLOT_DPI
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOK = ROOT / "notebooks" / "05_interactive.ipynb"
@@ -38,6 +51,10 @@ TOKEN = "formation-lab-browser-test"
 START_TIMEOUT = 90  # [s] for a server to answer on a loaded machine
 RUN_TIMEOUT = 180_000  # [ms] for all cells to run (a short run takes seconds)
 UPDATE_TIMEOUT = 60_000  # [ms] for the picture to change after a key press
+VIEWPORT = {"width": 1024, "height": 768}  # the window of a small laptop or a projector
+#: The narrowest a picture may be shown, as a fraction of its drawn width: its smallest text,
+#: min(FONT_PT) = 8 pt = 11.1 CSS px as drawn, stays at 9 CSS px or more.
+LEGIBLE = 9.0 / (min(FONT_PT.values()) * PLOT_DPI / 72.0)
 
 
 def _unavailable(reason: str):
@@ -68,9 +85,9 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _serve(argv, url, tmp):
+def _serve(argv, url, tmp, env=None):
     """Start a server in its own process group; wait until ``url`` answers."""
-    env = {**os.environ, "FORMATION_LAB_SHORT": "1", "JUPYTER_CONFIG_DIR": str(tmp / "config")}
+    env = {**(env or os.environ), "FORMATION_LAB_SHORT": "1", "JUPYTER_CONFIG_DIR": str(tmp / "config")}
     log = open(tmp / "server.log", "wb")  # noqa: SIM115  closed with the server
     proc = subprocess.Popen(
         argv, cwd=tmp, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
@@ -119,6 +136,10 @@ def lab(served_notebook, browser):
     """JupyterLab on a free port of 127.0.0.1 with a fixed token; yields its base URL."""
     port = _free_port()
     base = f"http://127.0.0.1:{port}"
+    # No toast asking to fetch news: it would lie over the lower right of the notebook.
+    notification = served_notebook / "settings" / "@jupyterlab" / "apputils-extension"
+    notification.mkdir(parents=True)
+    (notification / "notification.jupyterlab-settings").write_text('{"fetchNews": "false"}')
     argv = [
         sys.executable,
         "-m",
@@ -147,22 +168,20 @@ def lab(served_notebook, browser):
 
 @pytest.fixture
 def voila(served_notebook, browser):
-    """Voila serving the notebook alone, as ``make app`` does; yields its URL."""
+    """The app on a free port, as ``make app`` serves it (voila_command); yields its URL."""
     port = _free_port()
-    argv = [
-        sys.executable,
-        "-m",
-        "voila",
-        str(served_notebook / NOTEBOOK.name),
+    argv, env = voila_command(
+        served_notebook / NOTEBOOK.name,
         "--no-browser",
         f"--port={port}",
         "--Voila.ip=127.0.0.1",
         f"--token={TOKEN}",
-    ]
-    url = f"http://127.0.0.1:{port}/?token={TOKEN}"
-    proc, log = _serve(argv, url, served_notebook)
+    )
+    # A static file of the app's template answers once the server is up, without running the notebook.
+    ready = f"http://127.0.0.1:{port}/voila/templates/formation/static/voila-style.js"
+    proc, log = _serve(argv, ready, served_notebook, env)
     try:
-        yield url
+        yield f"http://127.0.0.1:{port}/?token={TOKEN}"
     finally:
         _stop(proc)
         log.close()
@@ -175,34 +194,152 @@ def _press(page, widget_class: str, key: str, times: int) -> None:
         handle.press(key)
 
 
-def _wait_for_new_picture(page, before: bytes, what: str) -> bytes:
-    image = page.locator("img.formation-plots")
-    deadline = time.monotonic() + UPDATE_TIMEOUT / 1000
-    while time.monotonic() < deadline:
-        page.wait_for_timeout(250)
-        now = image.screenshot()
-        if now != before:
-            return now
-    pytest.fail(f"the plot image did not change after moving {what}")
+def _source(page) -> str:
+    return page.locator("img.formation-trajectory").get_attribute("src")
+
+
+def _wait_for_new_picture(page, before: str, what: str) -> str:
+    """Wait until the trajectory image shows a new picture (a new source, loaded)."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    try:
+        page.wait_for_function(
+            "old => { const i = document.querySelector('img.formation-trajectory');"
+            " return i.src !== old && i.complete && i.naturalWidth > 0; }",
+            arg=before,
+            timeout=UPDATE_TIMEOUT,
+            polling=100,
+        )
+    except PlaywrightTimeout:
+        pytest.fail(f"the plot image did not change after {what}")
+    return _source(page)
 
 
 def _readout(page, widget_class: str) -> str:
-    return page.locator(f".{widget_class} .widget-readout").inner_text()
+    return page.locator(f".{widget_class} .formation-readout input").input_value()
 
 
 def _move_sliders_and_check(page) -> None:
-    image = page.locator("img.formation-plots")
-    image.wait_for(state="visible", timeout=RUN_TIMEOUT)
-    before = image.screenshot()
-    sigma = _readout(page, "formation-sigma")
-    _press(page, "formation-sigma", "ArrowRight", 3)
-    after_sigma = _wait_for_new_picture(page, before, "the sigma slider")
-    assert _readout(page, "formation-sigma") != sigma
-    phi = _readout(page, "formation-phi1")
-    _press(page, "formation-phi1", "ArrowLeft", 2)
-    _wait_for_new_picture(page, after_sigma, "the Phi_1 slider")
-    assert _readout(page, "formation-phi1") != phi
+    """One key press on the sigma and on the Phi_1 slider: one update each, a new picture and readout."""
+    page.locator("img.formation-trajectory").wait_for(state="visible", timeout=RUN_TIMEOUT)
+    for widget_class, key in (("formation-sigma", "ArrowRight"), ("formation-phi1", "ArrowLeft")):
+        picture, value = _source(page), _readout(page, widget_class)
+        _press(page, widget_class, key, 1)
+        _wait_for_new_picture(page, picture, f"moving the slider {widget_class}")
+        page.wait_for_function(
+            "([cls, old]) => document.querySelector(`.${cls} .formation-readout input`).value !== old",
+            arg=[widget_class, value],
+            timeout=UPDATE_TIMEOUT,
+        )
     assert "update" in page.locator(".formation-status").inner_text()
+
+
+def _record_requests(page) -> list[str]:
+    """Every URL the page asks for from now on, websockets included."""
+    urls = []
+    page.on("request", lambda request: urls.append(request.url))
+    page.on("websocket", lambda socket: urls.append(socket.url))
+    return urls
+
+
+def _off_host(urls) -> list[str]:
+    """The URLs that leave 127.0.0.1 (data: URLs leave nothing; a blob: URL is its origin's)."""
+    out = []
+    for url in urls:
+        if url.startswith("data:"):
+            continue
+        if urlsplit(url.removeprefix("blob:")).hostname != "127.0.0.1":
+            out.append(url)
+    return out
+
+
+LAYOUT = """
+() => {
+  const box = e => { const r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; };
+  const name = e => {
+    const row = e.closest('.formation-control');
+    const own = [...(row || e).classList]
+      .filter(c => c.startsWith('formation-') && c !== 'formation-control');
+    return own.join(' ') + ' ' + (e.tagName === 'INPUT' ? 'readout' : e.className.split(' ')[0]);
+  };
+  const pictures = [...document.querySelectorAll('img.formation-plots, img.formation-animation')].map(i => ({
+    name: [...i.classList].filter(c => c.startsWith('formation-')).pop(),
+    box: box(i), shown: i.clientWidth, drawn: i.naturalWidth,
+  }));
+  const selector = '.formation-control .widget-slider > .widget-label, .formation-control .noUi-target, '
+    + '.formation-readout input, .formation-mode button, .formation-message, .formation-status';
+  const parts = [...document.querySelectorAll(selector)].map(e => {
+    const b = box(e);
+    // covered: the element at its centre is neither it nor inside it (only where the window shows it)
+    const inside = b[1] >= 0 && b[3] <= window.innerHeight;
+    const top = inside ? document.elementFromPoint((b[0] + b[2]) / 2, (b[1] + b[3]) / 2) : null;
+    return {
+      name: name(e), box: b, cut: e.matches('label, button, input') && e.scrollWidth > e.clientWidth + 1,
+      checked: inside, covered: inside && !(top && (top === e || e.contains(top) || top.contains(e)))
+        && (top ? top.tagName + '.' + top.className : 'nothing'),
+    };
+  });
+  return {pictures, parts, width: document.documentElement.clientWidth};
+}
+"""
+
+
+def _overlap(a, b) -> bool:
+    return min(a[2], b[2]) - max(a[0], b[0]) > 0.5 and min(a[3], b[3]) - max(a[1], b[1]) > 0.5
+
+
+def _check_layout(page) -> None:
+    """At the window's size: labels and readouts inside it, clear of the pictures and not cut;
+    pictures never shown wider than drawn, nor narrower than LEGIBLE of it."""
+    page.evaluate("() => document.querySelector('.formation-controls').scrollIntoView({block: 'center'})")
+    # drawn: the pictures loaded, and every control laid out (a notebook draws a cell it
+    # scrolled to a moment later)
+    page.wait_for_function(
+        "() => [...document.querySelectorAll('img.formation-plots, img.formation-animation')]"
+        ".every(i => i.complete && i.naturalWidth > 0)"
+        " && [...document.querySelectorAll('.formation-control .widget-slider > .widget-label')]"
+        ".every(e => e.getBoundingClientRect().width > 0)",
+        timeout=UPDATE_TIMEOUT,
+    )
+    seen = page.evaluate(LAYOUT)
+    width = seen["width"]
+    assert 0 < width <= VIEWPORT["width"]
+    pictures = seen["pictures"]
+    assert sorted(p["name"] for p in pictures) == [
+        "formation-animation",
+        "formation-errors",
+        "formation-trajectory",
+    ]
+    for p in pictures:
+        name, shown, drawn = p["name"], p["shown"], p["drawn"]
+        assert shown <= drawn, f"{name} is shown {shown} px wide, enlarged from its {drawn} px"
+        assert shown >= LEGIBLE * drawn, (
+            f"{name} is shown {shown} px wide, under {LEGIBLE:.2f} of its {drawn} px"
+        )
+        assert p["box"][0] >= 0 and p["box"][2] <= width, f"{name} reaches outside the window"
+    parts = seen["parts"]
+    assert len(parts) >= 3 * 6 + 3 + 2  # label, track and readout of six sliders, three modes, two lines
+    for part in parts:
+        name, box = part["name"], part["box"]
+        assert box[0] >= 0 and box[2] <= width, f"{name} reaches outside the window: {box}"
+        assert not part["cut"], f"the text of {name} is cut"
+        assert not part["covered"], f"{name} is covered by {part['covered']}"
+        for p in pictures:
+            assert not _overlap(box, p["box"]), f"{name} overlaps the {p['name']} picture"
+    assert sum(p["checked"] for p in parts) >= 6  # the covering was looked at where the window shows it
+
+
+def _screenshot(page, path: Path, selector: str | None = None) -> np.ndarray:
+    """A screenshot of the window, saved to ``path``; with ``selector``, cut to that element's box."""
+    if selector is not None:
+        page.locator(selector).scroll_into_view_if_needed()
+    page.screenshot(path=str(path))
+    pixels = np.asarray(Image.open(path).convert("RGB")).astype(int)
+    if selector is None:
+        return pixels
+    box = page.locator(selector).bounding_box()
+    x0, y0 = max(0, round(box["x"])), max(0, round(box["y"]))
+    return pixels[y0 : round(box["y"] + box["height"]), x0 : round(box["x"] + box["width"])]
 
 
 NO_ERROR_SHOWN = """
@@ -256,7 +393,8 @@ KERNEL_IDLE = """
 
 
 def test_sliders_in_jupyterlab(lab, browser):
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page = browser.new_page(viewport=VIEWPORT)
+    urls = _record_requests(page)
     try:
         page.goto(f"{lab}/lab/tree/{NOTEBOOK.name}?token={TOKEN}", timeout=RUN_TIMEOUT)
         page.wait_for_function("() => window.jupyterapp !== undefined", timeout=RUN_TIMEOUT)
@@ -264,19 +402,66 @@ def test_sliders_in_jupyterlab(lab, browser):
         page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
         page.wait_for_function(ALL_RUN_AND_IDLE, timeout=RUN_TIMEOUT, polling=500)
         assert page.evaluate(ERROR_OUTPUTS) == []
+        # beside the file browser: one picture a row, each at its drawn size
+        _check_layout(page)
+        assert page.locator(".jp-RenderedImage").count() == 0  # the live widgets, not the still
         _move_sliders_and_check(page)
         page.wait_for_function(KERNEL_IDLE, timeout=RUN_TIMEOUT)
         assert page.evaluate(ERROR_OUTPUTS) == []
         assert page.evaluate(NO_ERROR_SHOWN) == []
+        assert _off_host(urls) == []
     finally:
         page.close()
 
 
-def test_sliders_in_voila(voila, browser):
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+#: What the notebook shows and the app leaves out (cells tagged notebook-only).
+NOTEBOOK_ONLY_TEXT = (
+    "Learning goals",
+    "Suggested slider experiments",
+    "Exercise 5.1",
+    "How long an update takes",
+)
+
+
+def test_app_in_voila_at_1024_by_768(voila, browser, tmp_path):
+    page = browser.new_page(viewport=VIEWPORT)
+    urls = _record_requests(page)
     try:
         page.goto(voila, timeout=RUN_TIMEOUT)
+        page.locator("img.formation-trajectory").wait_for(state="visible", timeout=RUN_TIMEOUT)
+        _check_layout(page)
+        # the explorer and its how-to, none of the notebook's other material
+        text = page.inner_text("body")
+        assert "The explorer" in text and "driven from code" not in text
+        assert [t for t in NOTEBOOK_ONLY_TEXT if t in text] == []
+        assert page.locator("img.formation-trajectory").count() == 1
+        assert page.locator(".jp-RenderedImage").count() == 0  # the live widgets, not the still
+        # a page, not a blank: the window's pixels vary
+        shown = _screenshot(page, tmp_path / "voila-1024x768.png")
+        assert shown.shape == (VIEWPORT["height"], VIEWPORT["width"], 3)
+        assert shown.std() > 20.0
+        before = _screenshot(page, tmp_path / "voila-plots-before.png", "img.formation-trajectory")
         _move_sliders_and_check(page)
+        # a typed value outside the slider's range: set to its end, and said
+        picture = _source(page)
+        box = page.locator(".formation-sigma .formation-readout input")
+        box.fill("5")
+        box.press("Enter")
+        _wait_for_new_picture(page, picture, "typing sigma = 5")
+        message = page.locator(".formation-message")
+        message.wait_for(state="visible", timeout=UPDATE_TIMEOUT)
+        assert "typed 5 m" in message.inner_text() and "0.01 to 0.3 m" in message.inner_text()
+        assert _readout(page, "formation-sigma") == "0.3"
+        _check_layout(page)  # the message line too
+        after = _screenshot(page, tmp_path / "voila-plots-after.png", "img.formation-trajectory")
+        assert before.shape == after.shape and before.shape[0] > 100
+        changed = (np.abs(after - before).sum(axis=-1) > 30).mean()
+        assert changed > 0.01, f"only {changed:.2%} of the plot's pixels changed"
+        # the widgets' own icon font, loaded from the app's server: nothing from a CDN
+        assert page.evaluate(
+            "() => [...document.fonts].some(f => /font ?awesome/i.test(f.family) && f.status === 'loaded')"
+        )
+        assert _off_host(urls) == [], "requests left 127.0.0.1"
         assert page.evaluate(NO_ERROR_SHOWN) == []
     finally:
         page.close()

@@ -34,6 +34,7 @@ EXERCISED = [
     "02_formation_exact.ipynb",
     "03_ellipse_heuristic.ipynb",
     "04_separate_vs_cooperative.ipynb",
+    "05_interactive.ipynb",
 ]
 
 

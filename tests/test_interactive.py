@@ -1,17 +1,30 @@
 """The slider explorer of notebook 05, its fast redraw and the animation beside it."""
 
+import base64
+import html
 import io
 import time
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 import pytest
+from matplotlib.text import Text
 from PIL import Image
 
 from formation_lib import scenarios, simulate
 from formation_lib.parameters import ControllerParams
 from formation_lib.view.animation import FormationAnimation
-from formation_lib.view.interactive import FormationExplorer
+from formation_lib.view.interactive import (
+    ANIMATION_SIZE,
+    PLOT_DPI,
+    PLOT_HEIGHT,
+    PLOT_MIN_WIDTH,
+    PLOT_WIDTH,
+    RANGES,
+    FormationExplorer,
+    timing_summary,
+)
 from formation_lib.view.plotting import ErrorsPlot, TrajectoryPlot
 from formation_lib.view.rendering import BlitRenderer
 
@@ -153,11 +166,19 @@ def test_fast_redraw_shows_what_a_full_draw_shows():
     ex = FormationExplorer(duration=DURATION)
     for change in ({"sigma": 0.07}, {"mode": "separate"}, {"phi1": -100.0}, {"mode": "exact"}, {"D1": 0.4}):
         ex.update(**change)
-    blitted = pixels(ex.png())
-    full = pixels(BlitRenderer(ex.figure).render())  # a new renderer draws everything
-    differ = (np.abs(blitted - full).sum(axis=-1) > 30).mean()
-    assert differ < 0.001  # < 0.1 % of the pixels visibly differ (antialiasing at most)
-    assert ex._renderer.background_draws < len(ex.timings)  # some updates drew only the data
+    figures = {
+        "trajectory": ex.trajectory.figure,
+        "errors": ex.errors.figure,
+        "animation": ex.animation.figure,
+    }
+    for name, figure in figures.items():
+        blitted = pixels(ex.png(name))
+        full = pixels(BlitRenderer(figure).render())  # a new renderer draws everything
+        differ = (np.abs(blitted - full).sum(axis=-1) > 30).mean()
+        assert differ < 0.001, name  # < 0.1 % of the pixels visibly differ (antialiasing at most)
+    # some updates drew only the data
+    assert ex._renderers["trajectory"].background_draws < len(ex.timings)
+    assert ex._renderers["errors"].background_draws < len(ex.timings)
 
 
 def test_formation_animation_is_in_the_leader_frame():
@@ -177,3 +198,160 @@ def test_formation_animation_is_in_the_leader_frame():
             assert np.isclose(np.hypot(*(body - node)), r.d_S[k, i], atol=1e-12)
     with pytest.raises(ValueError, match="k must be an integer sample"):
         anim.show(len(r.t))
+
+
+# -- what the page shows: sizes, text, typed values, the still --------------------------------
+
+
+def test_pictures_are_drawn_at_their_shown_size_with_legible_text(explorer):
+    ex = explorer
+    assert ex.ui is not None
+    sizes = {"trajectory": (PLOT_WIDTH, PLOT_HEIGHT), "errors": (PLOT_WIDTH, PLOT_HEIGHT)}
+    sizes["animation"] = (ANIMATION_SIZE, ANIMATION_SIZE)
+    for name, (width, height) in sizes.items():
+        assert Image.open(io.BytesIO(ex.png(name))).size == (width, height), name
+    # never wider than drawn; the plots may shrink to stand side by side, no further
+    for image in (ex.image, ex.errors_image):
+        assert image.layout.max_width == f"min({PLOT_WIDTH}px, 100%)" and image.layout.height == "auto"
+        assert image.layout.flex == f"1 1 {PLOT_MIN_WIDTH}px"
+    assert ex.animation_image.layout.width == f"{ANIMATION_SIZE}px"
+    # every text is 8 pt or more: >= 11 CSS px as drawn, >= 9 px at the narrowest shown size
+    figures = (ex.trajectory.figure, ex.errors.figure, ex.animation.figure)
+    texts = [t for f in figures for t in f.findobj(Text) if t.get_visible() and t.get_text().strip()]
+    assert len(texts) > 40  # tick labels, axis labels, titles, legends
+    smallest = min(t.get_fontsize() for t in texts) * PLOT_DPI / 72.0  # [CSS px]
+    assert smallest >= 11.0
+    assert smallest * PLOT_MIN_WIDTH / PLOT_WIDTH >= 9.0
+    # nothing cut at a figure's edge: each axes with its tick labels, labels, title and legend
+    for f in figures:
+        renderer = f.canvas.get_renderer()
+        for ax in f.axes:
+            e = ax.get_tightbbox(renderer)
+            assert e.x0 >= -1 and e.y0 >= -1 and e.x1 <= f.bbox.x1 + 1 and e.y1 <= f.bbox.y1 + 1, (
+                ax.get_title()
+            )
+
+
+def test_pixel_ratio_draws_more_pixels_at_the_same_shown_size():
+    ex = FormationExplorer(duration=2.0, pixel_ratio=2)
+    assert Image.open(io.BytesIO(ex.png("trajectory"))).size == (2 * PLOT_WIDTH, 2 * PLOT_HEIGHT)
+    assert ex.ui is not None and ex.image.layout.max_width == f"min({PLOT_WIDTH}px, 100%)"
+    with pytest.raises(ValueError, match="pixel_ratio"):
+        FormationExplorer(duration=2.0, pixel_ratio=0.5)
+
+
+def shown(ex) -> str:
+    """The message line's text as the page shows it."""
+    return html.unescape(ex.message.value)
+
+
+def test_typed_values_outside_a_range_are_clamped_and_said():
+    ex = FormationExplorer(duration=DURATION)
+    assert ex.ui is not None
+    lo, hi, _ = RANGES["sigma"]
+    # within the range: taken as typed
+    ex.readouts["sigma"].value = "0.07"
+    assert ex.values["sigma"] == 0.07 and ex.controls["sigma"].value == 0.07 and shown(ex) == ""
+    # above it: set to the end, and the message line names the parameter, the value and the range
+    runs = len(ex.timings)
+    ex.readouts["sigma"].value = "5"
+    assert ex.values["sigma"] == hi and ex.result.scenario.controller.sigma == hi
+    assert len(ex.timings) == runs + 1
+    for part in ("σ", "typed 5 m", f"{lo:g} to {hi:g} m", f"set to {hi:g} m"):
+        assert part in shown(ex), part
+    assert ex.readouts["sigma"].value == f"{hi:g}"
+    # again, with the slider already at the end: no update, the message still
+    ex.readouts["sigma"].value = "7"
+    assert len(ex.timings) == runs + 1 and "typed 7 m" in shown(ex)
+    assert ex.readouts["sigma"].value == f"{hi:g}"
+    # below: Phi_1 to -180 deg
+    ex.readouts["phi1"].value = "-400"
+    assert ex.values["phi1"] == -180.0 and "Φ1: typed -400 deg" in shown(ex)
+    assert "σ" not in shown(ex)  # a new change clears the old message
+    # not a number: nothing changes, and it is said
+    before = ex.values
+    ex.readouts["k_p"].value = "fast"
+    assert ex.values == before and "'fast' is not a number" in shown(ex)
+    assert ex.readouts["k_p"].value == f"{before['k_p']:g}"
+    # a slider move clears the message line
+    ex.controls["D1"].value = 0.4
+    assert ex.message.value == "" and ex.readouts["D1"].value == "0.4"
+    # from code beyond the range: simulated as given, the readout says so, the slider at its end;
+    # typing the end's value then runs it
+    top = RANGES["k_p"][1]
+    ex.update(k_p=25.0, sigma=0.05, phi1=-120.0)
+    assert ex.controls["k_p"].value == top and ex.readouts["k_p"].value == "25"
+    ex.readouts["k_p"].value = f"{top:g}"
+    assert ex.values["k_p"] == top and ex.result.scenario.controller.k_p == top
+
+
+def test_a_failed_update_is_said_and_the_sliders_go_back(monkeypatch):
+    ex = FormationExplorer(duration=DURATION)
+    assert ex.ui is not None
+    before = ex.values
+
+    def broken(scenario, **kw):
+        raise RuntimeError("no run")
+
+    monkeypatch.setattr("formation_lib.view.interactive.simulate", broken)
+    with pytest.raises(RuntimeError, match="no run"):  # in a notebook its traceback goes to the log
+        ex.controls["sigma"].value = 0.2
+    assert ex.values == before and ex.controls["sigma"].value == before["sigma"]
+    assert "σ = 0.2 was not simulated: RuntimeError: no run" in shown(ex)
+
+
+def test_the_display_carries_the_widgets_and_a_still(explorer):
+    ex = explorer
+    bundle = ex._repr_mimebundle_()
+    view = bundle["application/vnd.jupyter.widget-view+json"]
+    assert view["model_id"] == ex.ui.model_id  # the live widgets, which JupyterLab shows
+    still = base64.b64decode(bundle["image/png"])  # what a page without a kernel shows
+    assert still == ex.png("plots")
+    picture = pixels(still)
+    assert picture.shape == (PLOT_HEIGHT, 2 * PLOT_WIDTH, 3)
+    assert np.array_equal(picture[:, :PLOT_WIDTH], pixels(ex.png("trajectory")))
+    assert np.array_equal(picture[:, PLOT_WIDTH:], pixels(ex.png("errors")))
+    assert bundle["text/plain"].startswith("FormationExplorer(D1=")
+    # the still follows the sliders
+    ex.update(phi1=-60.0)
+    assert base64.b64decode(ex._repr_mimebundle_()["image/png"]) != still
+    # IPython's include / exclude
+    assert set(ex._repr_mimebundle_(include=["image/png"])) == {"image/png"}
+    assert "image/png" not in ex._repr_mimebundle_(exclude=["image/png"])
+
+
+def test_timing_is_reported_so_that_its_parts_add_up(explorer):
+    timing = explorer.measure(repeats=3)
+    assert list(timing.columns) == ["simulate", "draw", "total"] and len(timing) == 3
+    assert np.allclose(timing["total"], timing["simulate"] + timing["draw"], rtol=0, atol=1e-12)
+    # medians of the parts need not add up to the median total; the means do, and are reported
+    frame = pd.DataFrame({"simulate": [0.01, 0.02, 0.10], "draw": [0.10, 0.05, 0.01]})
+    frame["total"] = frame["simulate"] + frame["draw"]
+    assert frame.median()["simulate"] + frame.median()["draw"] != pytest.approx(frame["total"].median())
+    line = timing_summary(frame)
+    assert "mean 0.097 s = simulation 0.043 s + drawing 0.053 s" in line
+    assert "median update 0.110 s" in line and "3 updates" in line
+    status = explorer.status.value if explorer._ui is not None else ""
+    t = explorer.timings[-1]
+    if status:
+        assert f"update {t.total:.3f} s = simulation {t.simulate:.3f} s + drawing {t.draw:.3f} s" in status
+
+
+def test_small_changes_redraw_only_the_data_and_show_all_of_it():
+    # 10 s: the paths are wide, and fitting the limits to the box trims the autoscaled margins
+    ex = FormationExplorer(duration=10.0)
+    drawn = ex._renderers["trajectory"].background_draws
+    for j in range(5):
+        ex.update(sigma=0.05 * (1.0 + 0.02 * (j + 1)))
+    # the equal-aspect trajectory keeps its frame through 2 % steps of sigma ...
+    assert ex._renderers["trajectory"].background_draws == drawn
+    # ... and still shows every point of every path, as shown (limits fitted to the box)
+    ax = ex.trajectory.ax
+    ax.apply_aspect()
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    for line in ax.lines:
+        xy = line.get_xydata()
+        xy = xy[np.isfinite(xy).all(axis=1)]
+        if len(xy) and line.get_transform() == ax.transData:
+            assert (xy[:, 0] >= x0).all() and (xy[:, 0] <= x1).all() and (xy[:, 1] >= y0).all(), line
+            assert (xy[:, 1] <= y1).all(), line

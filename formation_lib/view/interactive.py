@@ -1,24 +1,36 @@
 """Sliders over the paper's scenario: change a parameter, re-simulate, redraw.
 
-:class:`FormationExplorer` builds its figure once, the trajectory (Figs. 7, 9, 11) beside
-the distance and orientation errors (Figs. 8, 10, 12), drawn by the same
+:class:`FormationExplorer` builds its figures once: the trajectory (Figs. 7, 9, 11) and the
+distance and orientation errors (Figs. 8, 10, 12), drawn by the same
 :class:`~formation_lib.view.plotting.TrajectoryPlot` and :class:`~formation_lib.view.plotting.ErrorsPlot`
-that ``make figures`` uses. :meth:`FormationExplorer.update` runs
-:func:`formation_lib.simulate` with the changed parameters and moves the existing artists to
-the new result (no new figure), then renders the figure to a PNG for the ``Image`` widget of
-:attr:`FormationExplorer.ui`. Every update records how long the simulation and the drawing
-took (:attr:`FormationExplorer.timings`).
+that ``make figures`` uses, and the run seen from the leader
+(:class:`~formation_lib.view.animation.FormationAnimation`). :meth:`FormationExplorer.update`
+runs :func:`formation_lib.simulate` with the changed parameters and moves the existing
+artists to the new result (no new figure), then renders each figure to a PNG for an
+``Image`` widget of :attr:`FormationExplorer.ui`. Every update records how long the
+simulation and the drawing took (:attr:`FormationExplorer.timings`).
 
-The figure is a plain Agg :class:`~matplotlib.figure.Figure`, not a pyplot figure: it is
-shown only through the widget (or :meth:`FormationExplorer.png`), works the same in
-JupyterLab and in Voila, and needs no interactive matplotlib backend. It is redrawn by
-:class:`~formation_lib.view.rendering.BlitRenderer`, which draws only the data while the axes'
-limits stand, and :func:`~formation_lib.view.rendering.hold_limits` keeps them standing through
-small changes.
+The figures are plain Agg :class:`~matplotlib.figure.Figure` objects, not pyplot figures:
+they are shown only through the widgets (or :meth:`FormationExplorer.png`), work the same in
+JupyterLab and in Voila, and need no interactive matplotlib backend. They are drawn at the
+size they are shown, :data:`PLOT_DPI` pixels an inch (times ``pixel_ratio``), each at most
+:data:`PLOT_WIDTH` CSS pixels wide, so that two of them stand side by side in a 1024 pixel
+window and one fits beside JupyterLab's file browser; the browser may shrink an image to a
+narrower window but never enlarges it. Their text is 8 pt or more, 11 CSS pixels at
+:data:`PLOT_DPI`. They are redrawn by :class:`~formation_lib.view.rendering.BlitRenderer`,
+which draws only the data while the axes' limits stand, and
+:func:`~formation_lib.view.rendering.hold_limits` keeps them standing through small changes.
+
+Displayed, the explorer carries both its live widgets and a PNG still of what it shows
+(:meth:`FormationExplorer._repr_mimebundle_`): JupyterLab and Voila show the widgets, a
+renderer without a kernel (a static HTML book) shows the still.
 """
 
 from __future__ import annotations
 
+import base64
+import html
+import math
 import time
 import warnings
 from dataclasses import dataclass
@@ -34,8 +46,8 @@ from .. import scenarios
 from ..parameters import MODES, ControllerParams, Formation, Scenario, default_initial_poses
 from ..simulation import SimResult, simulate
 from .animation import FormationAnimation
-from .plotting import ErrorsPlot, TrajectoryPlot
-from .rendering import BlitRenderer, hold_limits
+from .plotting import MODE_TITLES, ErrorsPlot, TrajectoryPlot
+from .rendering import BlitRenderer, hold_limits, side_by_side_png
 
 #: Slider ranges ``(min, max, step)``. D_i stays above the leader's half diagonal plus a
 #: robot's radius (0.157 m) so that no node lies inside the leader's body; sigma and K_p span
@@ -46,22 +58,47 @@ RANGES = {
     "sigma": (0.01, 0.30, 0.005),  # [m]
     "k_p": (0.5, 20.0, 0.5),  # [1/s]
 }
+UNITS = {"D": "m", "phi": "deg", "sigma": "m", "k_p": "1/s"}
 
 PLAY_INTERVAL = 100  # [ms] between two frames of the animation
 PLAY_STEP = 0.2  # [s] of simulated time per frame: twice real time
 
+#: [px/inch] pixels of a figure per inch at pixel ratio 1: one pixel is one CSS pixel, so 8 pt
+#: text is 11.1 CSS pixels high as drawn.
+PLOT_DPI = 100
+#: [CSS px] width of the trajectory and of the error figure: two side by side with a margin
+#: fill a 1024 pixel window (Voila leaves about 990 px), one fits the 590 px that JupyterLab
+#: leaves beside its file browser.
+PLOT_WIDTH = 470
+#: [CSS px] the trajectory and the error figure shrink down to this width to stand side by
+#: side (in JupyterLab without its file browser); 385 / 470 keeps 8 pt text above 9 CSS px.
+PLOT_MIN_WIDTH = 385
+PLOT_HEIGHT = 440  # [CSS px]
+ANIMATION_SIZE = 320  # [CSS px] the square view from the leader
+FONT_PT = {"title": 10.0, "label": 9.0, "ticks": 8.5, "legend": 8.0}  # [pt] none below 8 pt
+
 
 @dataclass(frozen=True)
 class UpdateTiming:
-    """Wall time of one update of the explorer."""
+    """Wall time of one update of the explorer, in two stages that add up to it."""
 
     simulate: float  # [s] formation_lib.simulate with the new parameters
-    draw: float  # [s] moving the artists to the new result and rendering the PNG
+    draw: float  # [s] moving the artists to the new result and rendering every figure to PNG
 
     @property
     def total(self) -> float:
         """simulate + draw [s]."""
         return self.simulate + self.draw
+
+
+def _fmt(value: float) -> str:
+    """A slider's value as its readout shows it: at most four significant digits."""
+    return f"{value:.4g}"
+
+
+def _label(key: str) -> str:
+    """A parameter's name as the widgets show it: D1, Φ1, σ, K_p."""
+    return {"sigma": "σ", "k_p": "K_p"}.get(key, key.replace("phi", "Φ"))
 
 
 class FormationExplorer:
@@ -75,6 +112,10 @@ class FormationExplorer:
         the formation as it changes (:func:`~formation_lib.parameters.default_initial_poses`).
     duration : float, optional
         Simulated time [s]; default: the scenario's.
+    pixel_ratio : float, optional
+        Pixels drawn per CSS pixel (default 1); 2 draws sharp pictures for a screen of device
+        pixel ratio 2, at four times the drawing cost. The pictures are shown at the same
+        CSS size either way.
     **initial
         Starting values of the parameters, as for :meth:`update`.
 
@@ -82,24 +123,35 @@ class FormationExplorer:
     ----------
     result : SimResult
         The run shown.
-    figure : matplotlib Figure
-        The trajectory and error plots, built once.
     trajectory : TrajectoryPlot
+        The trajectories, on a figure of their own (``trajectory.figure``).
     errors : ErrorsPlot
+        The distance and orientation errors, on a figure of their own (``errors.figure``).
     animation : FormationAnimation
-        The formation at one sample, beside the plots in :attr:`ui`.
+        The formation at one sample, seen from the leader.
     timings : list of UpdateTiming
         One entry per simulation, the first one included.
     warnings : list of str
         Warnings of the last simulation (e.g. a node faster than v_max).
+    messages : list of str
+        What the widgets changed of a typed value (a value clamped to its slider's range)
+        or could not use, since the last change of a control; shown in the message line.
     """
 
-    def __init__(self, scenario: Scenario | None = None, *, duration: float | None = None, **initial):
+    def __init__(
+        self,
+        scenario: Scenario | None = None,
+        *,
+        duration: float | None = None,
+        pixel_ratio: float = 1.0,
+        **initial,
+    ):
         base = scenarios.paper("cooperative") if scenario is None else scenario
         if not isinstance(base, Scenario):
             raise ValueError(f"scenario must be a Scenario, got {type(base).__name__}")
         if duration is not None:
             base = base.replace(duration=check.positive("duration", duration))
+        self.pixel_ratio = check.in_range("pixel_ratio", pixel_ratio, 1.0, 4.0)
         self._base = base
         self._default_poses = base.initial_poses == default_initial_poses(base.formation, base.leader)
         n = base.n_robots
@@ -110,47 +162,64 @@ class FormationExplorer:
         self._values = self._checked(initial)
         self.timings: list[UpdateTiming] = []
         self.warnings: list[str] = []
+        self.messages: list[str] = []
         self._ui = None
         self._syncing = False
 
         t0 = time.perf_counter()
         self.result = self._simulate()
         t1 = time.perf_counter()
-        self.figure = Figure(figsize=(10.0, 4.6), dpi=80)
-        FigureCanvasAgg(self.figure)
-        grid = self.figure.add_gridspec(
-            2,
-            2,
-            width_ratios=(1.0, 1.05),
-            left=0.07,
-            right=0.985,
-            bottom=0.1,
-            top=0.93,
-            wspace=0.22,
-            hspace=0.1,
-        )
-        ax_traj = self.figure.add_subplot(grid[:, 0])
-        ax_d = self.figure.add_subplot(grid[0, 1])
-        ax_o = self.figure.add_subplot(grid[1, 1], sharex=ax_d)
-        ax_d.tick_params(labelbottom=False)
         # Opaque, square legends: the renderer pastes their pixels over the data (BlitRenderer).
-        legend = {"framealpha": 1.0, "fancybox": False}
-        self.trajectory = TrajectoryPlot(self.result, ax_traj, snapshots=5, ellipses=6, legend=legend)
+        legend = {"framealpha": 1.0, "fancybox": False, "fontsize": FONT_PT["legend"]}
+        traj_fig = self._figure(PLOT_WIDTH, PLOT_HEIGHT)
+        ax_traj = traj_fig.add_axes((0.13, 0.33, 0.84, 0.55))
+        # The legend under the axes, centred on the figure: inside, its 6-8 entries would
+        # hide part of the paths.
+        below = {
+            **legend,
+            "loc": "upper center",
+            "bbox_to_anchor": (0.5, 0.215),
+            "bbox_transform": traj_fig.transFigure,
+            "ncol": 3,
+        }
+        self.trajectory = TrajectoryPlot(self.result, ax_traj, snapshots=5, ellipses=6, legend=below)
+        err_fig = self._figure(PLOT_WIDTH, PLOT_HEIGHT)
+        grid = err_fig.add_gridspec(2, 1, left=0.16, right=0.97, bottom=0.11, top=0.89, hspace=0.1)
+        ax_d = err_fig.add_subplot(grid[0])
+        ax_o = err_fig.add_subplot(grid[1], sharex=ax_d)
+        ax_d.tick_params(labelbottom=False)
         self.errors = ErrorsPlot(self.result, (ax_d, ax_o), legend=legend)
-        for ax in (ax_traj, ax_d):
-            # A title placed by hand spares every draw the search for its position.
-            ax.set_title(ax.get_title(), y=1.0, fontsize=10)
-        self._renderer = BlitRenderer(self.figure)
-        self._png = self._renderer.render()
+        anim_fig = self._figure(ANIMATION_SIZE, ANIMATION_SIZE)
+        anim_ax = anim_fig.add_axes((0.19, 0.15, 0.77, 0.76))
+        self.animation = FormationAnimation(self.result, anim_ax)
+        for ax in (ax_traj, ax_d, ax_o, anim_ax):
+            ax.tick_params(labelsize=FONT_PT["ticks"])
+            ax.xaxis.label.set_fontsize(FONT_PT["label"])
+            ax.yaxis.label.set_fontsize(FONT_PT["label"])
+        self._titles()
+        self._renderers = {
+            "trajectory": BlitRenderer(traj_fig),
+            "errors": BlitRenderer(err_fig),
+            "animation": BlitRenderer(anim_fig),
+        }
+        self._pngs = {name: r.render() for name, r in self._renderers.items()}
         t2 = time.perf_counter()
         self.timings.append(UpdateTiming(simulate=t1 - t0, draw=t2 - t1))
 
-        anim_figure = Figure(figsize=(4.0, 4.0), dpi=80)
-        FigureCanvasAgg(anim_figure)
-        anim_ax = anim_figure.add_axes((0.17, 0.12, 0.8, 0.8))
-        self.animation = FormationAnimation(self.result, anim_ax)
-        anim_ax.set_title(anim_ax.get_title(), y=1.0, fontsize=10)
-        self._animation_renderer = BlitRenderer(anim_figure)
+    def _figure(self, width: int, height: int) -> Figure:
+        dpi = PLOT_DPI * self.pixel_ratio
+        figure = Figure(figsize=(width / PLOT_DPI, height / PLOT_DPI), dpi=dpi)
+        FigureCanvasAgg(figure)
+        return figure
+
+    def _titles(self) -> None:
+        # A title placed by hand spares every draw the search for its position; the mode goes
+        # on a line of its own, so that a title fits its figure.
+        mode = MODE_TITLES[self.result.scenario.mode]
+        self.trajectory.title.set_text(f"Formation navigation\n{mode}")
+        self.errors.title.set_text(f"Distance and orientation error\n{mode}")
+        for ax in (self.trajectory.ax, self.errors.axes[0], self.animation.ax):
+            ax.set_title(ax.get_title(), y=1.0, fontsize=FONT_PT["title"])
 
     # -- parameters --------------------------------------------------------------------------
 
@@ -213,7 +282,8 @@ class FormationExplorer:
         **changes
             Any of :attr:`parameter_names`: ``D1``, ``D2`` [m] and ``phi1``, ``phi2`` [deg] of
             the virtual structure (eq. 1), ``sigma`` [m] of eq. (16), ``k_p`` [1/s] of eq. (17),
-            ``mode`` in ``exact``, ``separate``, ``cooperative``.
+            ``mode`` in ``exact``, ``separate``, ``cooperative``. Values outside the sliders'
+            ranges are simulated as given; the sliders then stand at their nearest end.
 
         Returns
         -------
@@ -235,22 +305,34 @@ class FormationExplorer:
             raise
         t1 = time.perf_counter()
         self.result = result
-        shown = [(ax.get_xlim(), ax.get_ylim()) for ax in self.figure.axes]
+        axes = [self.trajectory.ax, *self.errors.axes]
+        shown = [(ax.get_xlim(), ax.get_ylim()) for ax in axes]
         self.trajectory.update(result)
         self.errors.update(result)
-        for ax, previous in zip(self.figure.axes, shown):
-            hold_limits(ax, previous)
-        self._png = self._renderer.render()
+        for ax, limits in zip(axes, shown):
+            hold_limits(ax, limits)
+        self._titles()
+        self.animation.set_result(result)
+        self._pngs = {name: r.render() for name, r in self._renderers.items()}
         t2 = time.perf_counter()
         self.timings.append(UpdateTiming(simulate=t1 - t0, draw=t2 - t1))
-        self.animation.set_result(result)
         if self._ui is not None:
             self._refresh_ui()
         return result
 
-    def png(self) -> bytes:
-        """The trajectory and error plots as PNG bytes, as last drawn."""
-        return self._png
+    def png(self, which: str = "plots") -> bytes:
+        """A picture as last drawn, PNG bytes.
+
+        Parameters
+        ----------
+        which : {"plots", "trajectory", "errors", "animation"}
+            ``plots``: the trajectory and the errors side by side, the still of the explorer;
+            otherwise that figure alone.
+        """
+        check.choice("which", which, ("plots", *self._pngs))
+        if which == "plots":
+            return side_by_side_png([self.trajectory.figure, self.errors.figure])
+        return self._pngs[which]
 
     def measure(self, repeats: int = 5, parameter: str = "sigma") -> pd.DataFrame:
         """Time ``repeats`` updates that each change ``parameter`` a little, then restore it.
@@ -258,7 +340,8 @@ class FormationExplorer:
         Returns
         -------
         pandas.DataFrame
-            One row per update: ``simulate``, ``draw`` and ``total`` wall time [s].
+            One row per update: ``simulate`` and ``draw`` wall time [s] and their sum,
+            ``total``; :func:`timing_summary` gives means that add up.
         """
         if not isinstance(repeats, int) or repeats < 1:
             raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
@@ -273,6 +356,25 @@ class FormationExplorer:
         self.update(**{parameter: start})
         return pd.DataFrame(rows)
 
+    # -- display -----------------------------------------------------------------------------
+
+    def __repr__(self) -> str:
+        v = self._values
+        shown = [f"{k}={v[k]!r}" if k == "mode" else f"{k}={_fmt(v[k])}" for k in self.parameter_names]
+        return f"FormationExplorer({', '.join(shown)})"
+
+    def _repr_mimebundle_(self, include=None, exclude=None):
+        """The widgets' view and a PNG still of the plots: a renderer without a kernel
+        shows the still, JupyterLab and Voila the widgets (their view comes first)."""
+        bundle = self.ui._repr_mimebundle_(include=include, exclude=exclude)
+        bundle["text/plain"] = repr(self)
+        bundle["image/png"] = base64.b64encode(self.png("plots")).decode("ascii")
+        if include is not None:
+            bundle = {k: v for k, v in bundle.items() if k in include}
+        if exclude is not None:
+            bundle = {k: v for k, v in bundle.items() if k not in exclude}
+        return bundle
+
     # -- widgets -----------------------------------------------------------------------------
 
     @property
@@ -282,116 +384,214 @@ class FormationExplorer:
             self._ui = self._build_ui()
         return self._ui
 
-    def _ipython_display_(self):
-        from IPython.display import display
+    def _image(self, name: str, width: int, css_class: str, least: int | None = None):
+        import ipywidgets as w
 
-        display(self.ui)
+        # At most its drawn size in CSS pixels, never enlarged; with ``least``, it shrinks down
+        # to that width to stand beside another, else only to fit a narrower page.
+        size = {"width": f"{width}px"} if least is None else {"flex": f"1 1 {least}px", "min_width": "0"}
+        layout = w.Layout(max_width=f"min({width}px, 100%)", height="auto", margin="0 12px 8px 0", **size)
+        image = w.Image(value=self._pngs[name], format="png", layout=layout)
+        for c in css_class.split():
+            image.add_class(c)
+        return image
 
     def _build_ui(self):
         import ipywidgets as w
 
         n = self._base.n_robots
         v = self._values
+        self.controls, self.readouts = {}, {}
+        rows = {}
 
-        def slider(key, kind, description):
+        def control(key, kind, description):
             lo, hi, step = RANGES[kind]
-            value = float(np.clip(v[key], lo, hi))
-            s = w.FloatSlider(
-                value=value,
+            slider = w.FloatSlider(
+                value=float(np.clip(v[key], lo, hi)),
                 min=lo,
                 max=hi,
                 step=step,
                 description=description,
+                description_allow_html=True,
                 continuous_update=False,
-                readout_format=".3f" if kind in ("D", "sigma") else ".1f",
-                style={"description_width": "70px"},
-                layout=w.Layout(width="330px"),
+                readout=False,  # the text box beside it is the readout, and takes typed values
+                style={"description_width": "66px"},
+                layout=w.Layout(width="244px"),
             )
-            s.add_class(f"formation-{key}")
-            return s
+            readout = w.Text(value=_fmt(v[key]), continuous_update=False, layout=w.Layout(width="66px"))
+            readout.add_class("formation-readout")
+            row = w.HBox([slider, readout], layout=w.Layout(width="320px", align_items="center"))
+            row.add_class("formation-control")
+            row.add_class(f"formation-{key}")
+            self.controls[key], self.readouts[key] = slider, readout
+            rows[key] = row
 
-        self.controls = {}
         for i in range(n):
-            self.controls[f"D{i + 1}"] = slider(f"D{i + 1}", "D", f"D{i + 1} [m]")
-            self.controls[f"phi{i + 1}"] = slider(f"phi{i + 1}", "phi", f"Φ{i + 1} [deg]")
-        self.controls["sigma"] = slider("sigma", "sigma", "σ [m]")
-        self.controls["k_p"] = slider("k_p", "k_p", "K_p [1/s]")
+            control(f"D{i + 1}", "D", f"D<sub>{i + 1}</sub> [m]")
+            control(f"phi{i + 1}", "phi", f"Φ<sub>{i + 1}</sub> [deg]")
+        control("sigma", "sigma", "σ [m]")
+        control("k_p", "k_p", "K<sub>p</sub> [1/s]")
         mode = w.ToggleButtons(
-            options=list(MODES), value=v["mode"], description="detection", style={"button_width": "100px"}
+            options=list(MODES),
+            value=v["mode"],
+            style={"button_width": "98px"},
+            layout=w.Layout(width="320px"),
         )
         mode.add_class("formation-mode")
         self.controls["mode"] = mode
         for key, widget in self.controls.items():
             widget.observe(partial(self._on_control, key), names="value")
+        for key, readout in self.readouts.items():
+            readout.observe(partial(self._on_typed, key), names="value")
 
-        self.image = w.Image(value=self._png, format="png")
-        self.image.add_class("formation-plots")
-        self.status = w.HTML()
+        self.message = w.HTML(layout=w.Layout(width="320px"))
+        self.message.add_class("formation-message")
+        self.status = w.HTML(layout=w.Layout(flex="1 1 280px", min_width="280px", max_width="420px"))
         self.status.add_class("formation-status")
         self.log = w.Output()
 
+        self.image = self._image(
+            "trajectory", PLOT_WIDTH, "formation-plots formation-trajectory", PLOT_MIN_WIDTH
+        )
+        self.errors_image = self._image(
+            "errors", PLOT_WIDTH, "formation-plots formation-errors", PLOT_MIN_WIDTH
+        )
         steps = max(1, int(round(PLAY_STEP / self.result.scenario.dt)))
         last = self.animation.frames - 1
         self.play = w.Play(value=0, min=0, max=last, step=steps, interval=PLAY_INTERVAL, description="play")
-        self.frame = w.IntSlider(
-            value=0, min=0, max=last, step=1, description="sample", layout=w.Layout(width="300px")
-        )
+        self.frame = w.IntSlider(value=0, min=0, max=last, step=1, layout=w.Layout(width="175px"))
         w.jslink((self.play, "value"), (self.frame, "value"))
         self.frame.observe(self._on_frame, names="value")
-        self.animation_image = w.Image(value=self._animation_renderer.render(), format="png")
-        self.animation_image.add_class("formation-animation")
+        self.animation_image = self._image("animation", ANIMATION_SIZE, "formation-animation")
         self._refresh_status()
 
-        robots = [w.VBox([self.controls[f"D{i + 1}"], self.controls[f"phi{i + 1}"]]) for i in range(n)]
+        card = {"flex": "0 0 auto", "margin": "0 20px 10px 0"}
         controls = w.VBox(
             [
                 w.HTML("<b>Virtual structure, eq. (1)</b>"),
-                *robots,
+                *(rows[k] for i in range(n) for k in (f"D{i + 1}", f"phi{i + 1}")),
                 w.HTML("<b>Control law, eqs. (16)-(17)</b>"),
-                self.controls["sigma"],
-                self.controls["k_p"],
+                rows["sigma"],
+                rows["k_p"],
+                w.HTML("<b>Detection of the leader</b>"),
                 mode,
-                self.status,
-            ]
+                self.message,
+            ],
+            layout=w.Layout(width="330px", **card),
         )
-        animation = w.VBox([self.animation_image, w.HBox([self.play, self.frame])])
-        return w.VBox([w.HBox([controls, animation]), self.image, self.log])
+        controls.add_class("formation-controls")
+        player = w.HBox([self.play, self.frame], layout=w.Layout(width="330px"))
+        animation = w.VBox([self.animation_image, player], layout=w.Layout(width="330px", **card))
+        wrap = {"display": "flex", "flex_flow": "row wrap", "align_items": "flex-start", "width": "100%"}
+        top = w.Box([controls, animation, self.status], layout=w.Layout(**wrap))
+        plots = w.Box([self.image, self.errors_image], layout=w.Layout(**wrap))
+        ui = w.VBox([top, plots, self.log], layout=w.Layout(width="100%"))
+        ui.add_class("formation-explorer")
+        return ui
+
+    def _say(self, text: str) -> None:
+        self.messages.append(text)
+        shown = "<br>".join(html.escape(m) for m in self.messages)
+        self.message.value = f"<div style='color:#b00; line-height:1.45'>{shown}</div>"
 
     def _on_control(self, key, change):
         if self._syncing:
             return
+        self.messages = []
+        self.message.value = ""
+        self._apply(key, change["new"])
+
+    def _apply(self, key, value):
         with self.log:
             try:
-                self.update(**{key: change["new"]})
-            except ValueError as exc:
-                self.status.value = f"<span style='color:#b00'>{exc}</span>"
+                self.update(**{key: value})
+            except Exception as exc:
+                self._sync_controls()  # back to the values shown
+                self._say(f"{_label(key)} = {value!r} was not simulated: {type(exc).__name__}: {exc}")
+                if not isinstance(exc, ValueError):
+                    raise  # a defect: its traceback goes to the log under the plots
+
+    def _on_typed(self, key, change):
+        if self._syncing:
+            return
+        kind = key.rstrip("0123456789")
+        lo, hi, _ = RANGES[kind]
+        unit = UNITS[kind]
+        name = _label(key)
+        text = change["new"].strip()
+        try:
+            typed = float(text)
+        except ValueError:
+            typed = math.nan
+        slider = self.controls[key]
+        self.messages = []
+        self.message.value = ""
+        if not math.isfinite(typed):
+            self._show_readout(key, self._values[key])
+            self._say(
+                f"{name}: typed {text!r} is not a number; the slider takes {_fmt(lo)} to {_fmt(hi)} {unit}; "
+                f"kept {_fmt(self._values[key])} {unit}"
+            )
+            return
+        value = min(max(typed, lo), hi)
+        if value == self._values[key]:
+            self._show_readout(key, value)  # nothing to simulate: show the value as it stands
+        elif value == slider.value:
+            self._apply(key, value)  # the slider stands there already (a value set from code was outside)
+        else:
+            slider.value = value  # the slider's event runs the update
+        if value != typed:
+            self._say(
+                f"{name}: typed {_fmt(typed)} {unit} is outside the slider's range {_fmt(lo)} to "
+                f"{_fmt(hi)} {unit}; set to {_fmt(value)} {unit}"
+            )
+
+    def _show_readout(self, key, value):
+        self._syncing = True
+        try:
+            self.readouts[key].value = _fmt(value)
+        finally:
+            self._syncing = False
 
     def _on_frame(self, change):
         with self.log:
             self.animation.show(int(change["new"]))
-            self.animation_image.value = self._animation_renderer.render()
+            self._pngs["animation"] = self._renderers["animation"].render()
+            self.animation_image.value = self._pngs["animation"]
 
-    def _refresh_ui(self):
+    def _sync_controls(self):
         self._syncing = True
         try:
             for key, widget in self.controls.items():
-                if widget.value != self._values[key]:
-                    widget.value = self._values[key]
+                lo_hi = RANGES.get(key.rstrip("0123456789"))
+                shown = self._values[key]
+                if lo_hi is not None:
+                    shown = float(np.clip(shown, lo_hi[0], lo_hi[1]))
+                    self.readouts[key].value = _fmt(self._values[key])
+                if widget.value != shown:
+                    widget.value = shown
         finally:
             self._syncing = False
-        self.image.value = self._png
+
+    def _refresh_ui(self):
+        self._sync_controls()
+        self.image.value = self._pngs["trajectory"]
+        self.errors_image.value = self._pngs["errors"]
         last = self.animation.frames - 1
         self.play.max = self.frame.max = last
-        self.animation_image.value = self._animation_renderer.render()
+        self.animation_image.value = self._pngs["animation"]
         self._refresh_status()
 
     def _refresh_status(self):
         t = self.timings[-1]
         r = self.result
         err = ", ".join(f"{e * 1000:.2f}" for e in r.steady_state_error())
+        cut = ", ".join(f"{100 * f:.0f}&nbsp;%" for f in r.limited.mean(axis=0))
+        what = "first run" if len(self.timings) == 1 else "update"
         lines = [
-            f"update {t.total:.3f} s: simulation {t.simulate:.3f} s, drawing {t.draw:.3f} s",
-            f"steady-state d_S per robot [mm]: {err}",
+            f"{what} {t.total:.3f} s = simulation {t.simulate:.3f} s + drawing {t.draw:.3f} s",
+            f"steady-state d<sub>S</sub> per robot [mm]: {err}",
+            f"wheel limits cut the command, per robot: {cut} of the run",
         ]
         touching = r.collisions()
         if len(touching):
@@ -403,5 +603,19 @@ class FormationExplorer:
             lines.append(f"<span style='color:#c00'><b>bodies overlap</b> (red x on the plot): {what}</span>")
         else:
             lines.append("bodies: no overlap")
-        lines += [f"<span style='color:#b60'>warning: {m}</span>" for m in self.warnings]
-        self.status.value = "<br>".join(lines)
+        lines += [f"<span style='color:#b60'>warning: {html.escape(m)}</span>" for m in self.warnings]
+        self.status.value = f"<div style='line-height:1.45'>{'<br>'.join(lines)}</div>"
+
+
+def timing_summary(timing: pd.DataFrame) -> str:
+    """One line on the updates :meth:`FormationExplorer.measure` timed.
+
+    Means of the stages add up to the mean update; the median update is given beside them,
+    since a median of each stage alone need not add up to the median total.
+    """
+    mean, median = timing.mean(), timing["total"].median()
+    return (
+        f"{len(timing)} updates: mean {mean['total']:.3f} s = simulation {mean['simulate']:.3f} s "
+        f"+ drawing {mean['draw']:.3f} s; median update {median:.3f} s, "
+        f"slowest {timing['total'].max():.3f} s"
+    )

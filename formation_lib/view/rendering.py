@@ -32,13 +32,37 @@ def render_png(figure: Figure) -> bytes:
     return _encode_png(figure.canvas)
 
 
+def side_by_side_png(figures) -> bytes:
+    """The figures as last drawn on their Agg canvases, side by side in one PNG.
+
+    Nothing is drawn again: each canvas holds its last render (:class:`BlitRenderer`, or
+    ``canvas.draw``). Figures of different heights are aligned at the top on the figures'
+    face colour (the first one's).
+    """
+    figures = list(figures)
+    if not figures or not all(isinstance(f, Figure) for f in figures):
+        raise ValueError("figures must be a non-empty sequence of matplotlib Figures")
+    parts = [np.asarray(f.canvas.buffer_rgba())[..., :3] for f in figures]
+    height = max(p.shape[0] for p in parts)
+    face = np.round(255 * np.asarray(figures[0].get_facecolor()[:3])).astype(np.uint8)
+    out = np.empty((height, sum(p.shape[1] for p in parts), 3), dtype=np.uint8)
+    out[...] = face
+    x = 0
+    for p in parts:
+        out[: p.shape[0], x : x + p.shape[1]] = p
+        x += p.shape[1]
+    buffer = io.BytesIO()
+    PILImage.fromarray(out).save(buffer, format="png", compress_level=1)
+    return buffer.getvalue()
+
+
 class BlitRenderer:
     """Renders a figure to PNG, redrawing only its data while the rest of it stands.
 
-    The first render draws the figure without its data (lines, patches, texts, titles and
-    legends) and keeps that picture, the background; later renders paste it back and draw
-    only the data on top (matplotlib's blitting). Ticks, labels and grids, the costly part of
-    a draw, are drawn once. When an axes' limits change, only that axes' part of the
+    The first render draws the figure without its data (lines, patches, texts and legends)
+    and keeps that picture, the background; later renders paste it back and draw only the
+    data on top (matplotlib's blitting). Ticks, labels, titles and grids, the costly part of
+    a draw, are drawn once. When an axes' limits or title change, only that axes' part of the
     background is drawn again (with any axes it overlaps). A legend is drawn once too and its
     pixels pasted over the data afterwards; this needs an opaque, square legend
     (``framealpha=1``, ``fancybox=False``), as the explorer of
@@ -60,10 +84,12 @@ class BlitRenderer:
 
     @staticmethod
     def _data_artists(ax) -> list:
-        return sorted([*ax.lines, *ax.patches, *ax.texts, ax.title], key=lambda a: a.get_zorder())
+        return sorted([*ax.lines, *ax.patches, *ax.texts], key=lambda a: a.get_zorder())
 
     def _current_state(self):
-        return [(ax.get_xlim(), ax.get_ylim()) for ax in self.figure.axes]
+        # A title belongs to the background: it changes seldom (with the mode of a run), and a
+        # change redraws its axes' part of the background, as new limits do.
+        return [(ax.get_xlim(), ax.get_ylim(), ax.title.get_text()) for ax in self.figure.axes]
 
     def _draw_background(self, stale) -> None:
         canvas, axes = self.figure.canvas, self.figure.axes
@@ -157,21 +183,27 @@ def hold_limits(ax, previous, slack: float = 1.6, margin: float = 0.05) -> None:
     ``(xlim, ylim)``, or None. The previous limits stay while they contain the new ones and
     are less than ``slack`` times as wide (in decades on a log axis) in every direction (in
     some direction, for an equal-aspect axes, which pads the other), so that a small change
-    of a parameter redraws only the data (:class:`BlitRenderer`). Otherwise the new limits
-    are taken, for the same reason with room to spare: a log axis spans whole decades, and
-    a linear one gets a ``margin`` (a fraction of its span) where the data outgrew it.
+    of a parameter redraws only the data (:class:`BlitRenderer`). An equal-aspect axes keeps
+    them while they contain the data themselves: matplotlib fits its shown limits to the box
+    around the data, which may trim the autoscaling's margins, so the new, autoscaled limits
+    would outgrow the shown ones at every update. Otherwise the new limits are taken, for
+    the same reason with room to spare: a log axis spans whole decades, and a linear one gets
+    a ``margin`` (a fraction of its span) where the data outgrew it.
     """
     if previous is None:
         return
     scales = (ax.get_xscale(), ax.get_yscale())
     new = (ax.get_xlim(), ax.get_ylim())
+    equal = ax.get_aspect() == 1.0
+    data = (tuple(ax.dataLim.intervalx), tuple(ax.dataLim.intervaly))
     grew, ratios = [], []
-    for scale, (lo, hi), (plo, phi) in zip(scales, new, previous):
+    for scale, (lo, hi), (dlo, dhi), (plo, phi) in zip(scales, new, data, previous):
         if scale == "log":
-            lo, hi, plo, phi = np.log10([lo, hi, plo, phi])
-        grew.append((lo < plo, hi > phi))
+            lo, hi, dlo, dhi, plo, phi = np.log10([lo, hi, dlo, dhi, plo, phi])
+        a, b = (dlo, dhi) if equal else (lo, hi)
+        grew.append((a < plo, b > phi))
         ratios.append((phi - plo) / max(hi - lo, 1e-12))
-    tight = min(ratios) if ax.get_aspect() == 1.0 else max(ratios)
+    tight = min(ratios) if equal else max(ratios)
     # auto=None: set the limits but leave autoscaling on for the next update
     if not any(map(any, grew)) and tight < slack:
         ax.set_xlim(previous[0], auto=None)
