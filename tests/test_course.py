@@ -35,6 +35,7 @@ EXERCISED = [
     "03_ellipse_heuristic.ipynb",
     "04_separate_vs_cooperative.ipynb",
     "05_interactive.ipynb",
+    "10_validity_map.ipynb",
 ]
 
 
@@ -352,7 +353,7 @@ def test_the_command_writes_a_good_folder(tmp_path, capsys):
 
 
 #: Notebooks laid out as course material: title, learning goals, imports first, takeaways last.
-SCAFFOLDED = EXERCISED
+SCAFFOLDED = sorted(p.name for p in NOTEBOOKS.glob("*.ipynb"))  # every notebook: the course form
 
 
 @pytest.mark.parametrize("name", SCAFFOLDED)

@@ -58,3 +58,82 @@ def test_methods_in_the_loop():
     )
     assert list(frame["method"]) == ["heuristic", "circle"]
     assert (frame["estimate_error"] < 0.05).all()
+
+
+def _overlaps(boxes) -> list:
+    return [
+        (i, j) for i in range(len(boxes)) for j in range(i + 1, len(boxes)) if boxes[i].overlaps(boxes[j])
+    ]
+
+
+def _tick_label_boxes(axis, renderer):
+    """Window boxes of the tick labels drawn (ticks inside the view), in order."""
+    lo, hi = sorted(axis.get_view_interval())
+    return [
+        label.get_window_extent(renderer)
+        for loc, label in zip(axis.get_majorticklocs(), axis.get_majorticklabels())
+        if lo <= loc <= hi and label.get_text()
+    ]
+
+
+def test_outline_distance_and_coinciding():
+    e = (0.01, -0.02, 0.05, 0.03, 0.4)
+    assert methods.outline_distance(e, e) == 0.0
+    moved = (0.01 + 0.002, -0.02, 0.05, 0.03, 0.4)
+    assert abs(methods.outline_distance(e, moved) - 0.002) < 1e-12  # a shift moves every outline point
+    # a circle has no orientation: its angle does not matter
+    assert methods.outline_distance((0, 0, 0.05, 0.05, 0.0), (0, 0, 0.05, 0.05, 1.0)) < 1e-12
+    tol = methods.COINCIDE_TOL
+    near = (0.01 + 0.5 * tol, -0.02, 0.05, 0.03, 0.4)
+    far = (0.01 + 3 * tol, -0.02, 0.05, 0.03, 0.4)
+    groups = methods.coinciding({"a": e, "b": far, "c": near, "d": (np.nan,) * 5})
+    assert groups == [["a", "c"], ["b"], ["d"]]
+    with pytest.raises(ValueError, match="tol"):
+        methods.coinciding({"a": e}, tol=-1.0)
+
+
+@pytest.mark.parametrize("snapshot", [("square", "robot 1", 10.0), ("rectangle", "pooled", 15.0)])
+def test_snapshot_shows_every_ellipse(comparison, snapshot):
+    """Every method is named once in the legend; ellipses drawn apart are farther apart than the
+    tolerance, those that coincide share one entry that says so (the heuristic and the circle
+    lie within 1 mm of each other on these snapshots, the paper's heuristic being a circle
+    whenever the farthest pair spans the data)."""
+    import matplotlib.pyplot as plt
+
+    body, source, t = snapshot
+    fig, ax = plt.subplots(figsize=(4.8, 4.4), layout="constrained")
+    methods.plot_snapshot(comparison, body, source, t, ax=ax)
+    labels = [text.get_text() for text in ax.get_legend().get_texts()]
+    entries = []  # the methods named by each legend entry of an ellipse
+    for label in labels:
+        names = label.split(" (")[0].split(" = ")
+        if all(n in methods.METHODS for n in names):
+            assert (len(names) > 1) == ("coincide within" in label), label
+            entries.append(names)
+    assert sorted(n for names in entries for n in names) == sorted(methods.METHODS)  # each once
+    fits = {k[3]: v for k, v in comparison.ellipses.items() if k[:3] == (body, source, t)}
+    for i, a in enumerate(entries):
+        assert max(methods.outline_distance(fits[p], fits[q]) for p in a for q in a) <= methods.COINCIDE_TOL
+        for b in entries[i + 1 :]:
+            assert (
+                min(methods.outline_distance(fits[p], fits[q]) for p in a for q in b) > methods.COINCIDE_TOL
+            )
+    assert any(len(a) > 1 for a in entries)  # there is something to merge on these snapshots
+    plt.close(fig)
+
+
+@pytest.mark.parametrize("figsize", [(9.6, 4.4), (9.0, 4.4)])  # as in `make studies` and notebook 08
+def test_snapshot_tick_labels_do_not_overlap(comparison, figsize):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=figsize, layout="constrained")
+    methods.plot_snapshot(comparison, "square", "robot 1", 10.0, ax=axes[0])
+    methods.plot_snapshot(comparison, "rectangle", "pooled", ax=axes[1])
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            boxes = _tick_label_boxes(axis, renderer)
+            assert len(boxes) >= 3
+            assert not _overlaps(boxes), (ax.get_title(), axis.axis_name)
+    plt.close(fig)

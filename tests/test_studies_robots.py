@@ -1,6 +1,7 @@
 """More robots: the rear-arc formations and whether pooling more robots' data helps."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from formation_lib import Scenario
@@ -33,3 +34,89 @@ def test_pooling_beats_each_robot_alone_at_every_n():
     fig = robots.plot_robots(study, n_beams=3)
     assert len(fig.axes) == 2
     assert robots.robots_table(study).shape == (2, 2)
+
+
+def test_leader_bearing_lies_inside_the_beam_fan():
+    """From every node of the rear arc the leader is within +/-60 deg of the heading; the beams
+    span +/-75 deg (the paper scenario's six and the study's fans alike)."""
+    for n in robots.ROBOTS:
+        bearings = np.abs(robots.leader_bearing_deg(robots.rear_arc_formation(n)))
+        assert bearings.max() == pytest.approx(60.0, abs=1e-9)
+    for beams in (3, 6, 12):
+        assert np.abs(robots.fan_directions(beams)).max() == pytest.approx(75.0, abs=1e-12)
+    assert np.abs(Scenario().sensors.directions_deg).max() == 75.0
+
+
+def _fake_study():
+    """A study's frame made by hand: two N, two beam counts at one range, every mode."""
+    rows = []
+    for n in (2, 4):
+        for nb in (3, 6):
+            for mode, err, est in (
+                ("exact", 4e-4, 0.0),
+                ("separate", 0.02 * nb, 0.01 * n * nb),
+                ("cooperative", 1e-3 * nb, 1e-3 * nb),
+            ):
+                for rep in range(2):
+                    rows.append(
+                        dict(
+                            n_robots=n,
+                            n_beams=nb,
+                            max_range=0.3,
+                            mode=mode,
+                            rep=rep,
+                            error=err + 1e-4 * rep,
+                            estimate_error=est,
+                            mean_estimate_error=est,
+                            first_detection=0.1,
+                        )
+                    )
+    return robots.RobotsStudy(runs=pd.DataFrame(rows))
+
+
+def test_table_leaves_out_what_carries_no_information():
+    study = _fake_study()
+    detection = robots.robots_table(study, "estimate_error")
+    assert "exact" not in detection.columns.get_level_values("mode")  # 0 by definition
+    assert detection.columns.names == ["mode", "n_beams"] and detection.attrs["fixed"] == {"max_range": 0.3}
+    assert detection.shape == (2, 4)
+    assert detection.loc[4, ("cooperative", 6)] == pytest.approx(6.0)  # [mm], the median
+    formation = robots.robots_table(study, "error")
+    assert list(formation["exact"].columns) == ["any"]  # no sensor set-up changes the exact run
+    assert formation.loc[2, ("exact", "any")] == pytest.approx(0.45)
+    assert formation.shape == (2, 5)
+    with pytest.raises(ValueError, match="value must be one of"):
+        robots.robots_table(study, "speed")
+
+
+def test_figure_labels_stay_clear_of_the_title_and_each_other():
+    import matplotlib.pyplot as plt
+
+    fig = robots.plot_robots(_fake_study(), n_beams=3, max_range=0.3)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    title = fig._suptitle.get_window_extent(renderer)
+    for k, ax in enumerate(fig.axes[:2]):
+        label = ax.yaxis.label.get_window_extent(renderer)
+        frame = ax.get_window_extent(renderer)
+        assert not label.overlaps(title)
+        assert not label.overlaps(ax.title.get_window_extent(renderer))
+        assert frame.y0 <= label.y0 and label.y1 <= frame.y1  # no longer than its axes
+        if k:
+            assert not label.overlaps(fig.axes[0].get_tightbbox(renderer))
+    plt.close(fig)
+
+
+def test_robots_and_ranges_study_is_robots_study_run_for_run():
+    base = Scenario(duration=2.0)
+    both = robots.robots_and_ranges_study(robots=(2,), beams=(3, 6), ranges=(0.2, 0.3), reps=1, base=base)
+    runs = both.runs.set_index(["n_robots", "n_beams", "max_range", "mode", "rep"]).sort_index()
+    assert len(runs) == 2 * 3 + 2  # 3 and 6 beams at 0.30 m in three modes, 6 beams at 0.20 m in two
+    assert set(runs.xs(0.2, level="max_range").index.get_level_values("mode")) == {"separate", "cooperative"}
+    assert set(runs.xs(0.2, level="max_range").index.get_level_values("n_beams")) == {6}
+    keys = ["n_robots", "n_beams", "max_range", "mode", "rep"]
+    one = robots.robots_study(
+        robots=(2,), modes=("separate", "cooperative"), beams=(6,), ranges=(0.2,), reps=1, base=base
+    )
+    one = one.runs.set_index(keys).sort_index()
+    pd.testing.assert_frame_equal(runs.loc[one.index], one)  # the same runs, the same numbers

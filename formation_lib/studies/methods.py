@@ -17,6 +17,7 @@ Two comparisons:
 
 from __future__ import annotations
 
+import math
 import time
 from concurrent.futures import Executor
 from dataclasses import dataclass, replace
@@ -230,17 +231,89 @@ METHOD_COLORS = {
 }
 
 
+#: [m] two ellipses whose outlines lie within this distance of each other are drawn as one
+#: (:func:`coinciding`). choice: 1 mm, about one line width at the scale of
+#: :func:`plot_snapshot` (a 0.2 m wide panel), where two outlines closer than that look like one.
+COINCIDE_TOL = 1e-3
+#: directions at which two outlines are compared (:func:`outline_distance`)
+_DIRECTIONS = 720
+
+
+def _support(params, u):
+    """Support function of the filled ellipse ``(h, k, a, b, angle)`` in the directions ``u`` (m, 2)."""
+    h, k, a, b, angle = params
+    c, s = np.cos(angle), np.sin(angle)
+    along = u[:, 0] * c + u[:, 1] * s
+    across = -u[:, 0] * s + u[:, 1] * c
+    return u[:, 0] * h + u[:, 1] * k + np.sqrt((a * along) ** 2 + (b * across) ** 2)
+
+
+def outline_distance(p, q) -> float:
+    """Hausdorff distance [m] between two filled ellipses, each ``(h, k, a, b, angle)``.
+
+    For convex sets it is the largest difference of their support functions over all
+    directions, here taken over ``_DIRECTIONS`` evenly spaced ones (the angle of a circle,
+    which means nothing, does not enter). NaN if either ellipse is undefined.
+    """
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
+        return float("nan")
+    phi = np.linspace(0.0, 2.0 * np.pi, _DIRECTIONS, endpoint=False)
+    u = np.column_stack([np.cos(phi), np.sin(phi)])
+    return float(np.max(np.abs(_support(p, u) - _support(q, u))))
+
+
+def coinciding(ellipses: dict, tol: float = COINCIDE_TOL) -> list[list]:
+    """Group ellipses whose outlines are all within ``tol`` [m] of each other.
+
+    Parameters
+    ----------
+    ellipses : dict
+        ``{name: (h, k, a, b, angle)}``, in drawing order.
+    tol : float
+        Largest :func:`outline_distance` [m] within a group (every pair of it).
+
+    Returns
+    -------
+    list of list
+        The names, grouped, each group and the groups in the order of ``ellipses``; an ellipse
+        that coincides with no other is a group of its own.
+    """
+    tol = check.non_negative("tol", tol)
+    groups: list[list] = []
+    for name, params in ellipses.items():
+        for group in groups:
+            d = [outline_distance(params, ellipses[other]) for other in group]
+            if all(x <= tol for x in d):  # NaN never coincides
+                group.append(name)
+                break
+        else:
+            groups.append([name])
+    return groups
+
+
 def _body_outline(size):
     hx, hy = 0.5 * np.asarray(size, dtype=float)
     return np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
 
 
 def plot_snapshot(
-    comparison: MethodComparison, body: str, source: str = "pooled", t: float | None = None, ax=None
+    comparison: MethodComparison,
+    body: str,
+    source: str = "pooled",
+    t: float | None = None,
+    ax=None,
+    tol: float = COINCIDE_TOL,
 ):
-    """One snapshot: the body, its range points and every method's ellipse (leader frame)."""
+    """One snapshot: the body, its range points and every method's ellipse (leader frame, mm).
+
+    Ellipses that coincide within ``tol`` [m] (:func:`coinciding`) would hide one another:
+    they are drawn as one outline, dashed alternately in each one's colour, and named in one
+    legend entry that says how far apart they are; every other ellipse is drawn solid.
+    """
     import matplotlib.pyplot as plt
+    from matplotlib.legend_handler import HandlerTuple
     from matplotlib.patches import Polygon
+    from matplotlib.ticker import MaxNLocator
 
     from ..view.plotting import draw_ellipse
 
@@ -249,25 +322,49 @@ def plot_snapshot(
         raise ValueError(f"body and source must name a snapshot; got {body!r}, {source!r}")
     key = max(keys, key=lambda k: k[2]) if t is None else min(keys, key=lambda k: abs(k[2] - t))
     fig, ax = plt.subplots(figsize=(4.8, 4.4), layout="constrained") if ax is None else (ax.figure, ax)
+    mm = 1000.0
     size = BODIES.get(body)
     if size is not None:
-        ax.add_patch(Polygon(_body_outline(size), closed=True, fc="0.9", ec="0.2", lw=0.8))
-    pts = comparison.data[key]
-    ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, color="0.3", label=f"{len(pts)} range points")
-    for k, params in comparison.ellipses.items():
-        if k[:3] != key:
-            continue
-        col = METHOD_COLORS.get(k[3], "0.5")
-        draw_ellipse(ax, params, color=col, lw=1.1)
-        ax.plot(params[0], params[1], "+", color=col, ms=7)
-        ax.plot([], [], color=col, label=k[3])
-    ax.plot(0, 0, "kx", ms=6, label="true centre")
+        ax.add_patch(Polygon(mm * _body_outline(size), closed=True, fc="0.9", ec="0.2", lw=0.8))
+    pts = mm * comparison.data[key]
+    (points,) = ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, color="0.3")
+    entries = [(points, f"{len(pts)} range points")]
+    fits = {k[3]: params for k, params in comparison.ellipses.items() if k[:3] == key}
+    dash = 6.0  # [pt] one colour's dash of a shared outline
+    for group in coinciding(fits, tol):
+        n = len(group)
+        lines = []
+        for j, m in enumerate(group):
+            col = METHOD_COLORS.get(m, "0.5")
+            style = {"color": col, "lw": 1.2} | ({} if n == 1 else {"ls": (j * dash, (dash, (n - 1) * dash))})
+            h, k, a, b, angle = fits[m]
+            draw_ellipse(ax, (mm * h, mm * k, mm * a, mm * b, angle), **style)
+            ax.plot(mm * h, mm * k, "+", color=col, ms=7)
+            lines.append(ax.plot([], [], **style)[0])
+        if n == 1:
+            entries.append((lines[0], group[0]))
+        else:
+            apart = max(outline_distance(fits[p], fits[q]) for p in group for q in group)
+            within = max(math.ceil(round(10.0 * mm * apart, 6)) / 10.0, 0.1)  # [mm] rounded up
+            entries.append((tuple(lines), f"{' = '.join(group)} (coincide within {within:.1f} mm)"))
+    (centre,) = ax.plot(0, 0, "kx", ms=6)
+    entries.append((centre, "true centre"))
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x, leader frame [m]")
-    ax.set_ylabel("y, leader frame [m]")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]))
+    ax.set_xlabel("x, leader frame [mm]")
+    ax.set_ylabel("y, leader frame [mm]")
     ax.set_title(f"{body}, {source} data at t = {key[2]:g} s", fontsize=10)
     ax.grid(True, lw=0.3, alpha=0.6)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(
+        [h for h, _ in entries],
+        [label for _, label in entries],
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.14),
+        ncols=2,
+        handler_map={tuple: HandlerTuple(ndivide=1, pad=0.0)},
+    )
     return fig
 
 

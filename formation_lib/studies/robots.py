@@ -47,6 +47,17 @@ def rear_arc_formation(n_robots: int, D: float = 0.325) -> Formation:
     return Formation(D=(D,) * n_robots, phi_deg=tuple(float(p) for p in phi))
 
 
+def leader_bearing_deg(formation: Formation) -> tuple[float, ...]:
+    """Bearing [deg] of the leader's centre seen from each node, from the node's heading.
+
+    On a straight path a node moves parallel to the leader, so a follower holding its node
+    heads as the leader does and sees it at ``Phi + 180 deg`` (wrapped to [-180, 180)): at
+    -60 deg from the paper's node at Phi = 120 deg, at 0 from a node right behind.
+    """
+    check.instance("formation", formation, Formation)
+    return tuple(float((p + 360.0) % 360.0 - 180.0) for p in formation.phi_deg)
+
+
 def fan_directions(n_beams: int) -> tuple[float, ...]:
     """``n_beams`` directions [deg] spread evenly over +/-FAN_DEG; 6 gives the paper's layout."""
     if not isinstance(n_beams, int | np.integer) or n_beams < 1:
@@ -126,15 +137,132 @@ def robots_study(
     return RobotsStudy(runs=pd.DataFrame(rows))
 
 
+#: [m] the paper's sensor range, at which every beam count is flown in every mode
+PAPER_RANGE = 0.30
+#: beams per robot at the other ranges: the paper's six
+PAPER_BEAMS = 6
+
+
+def robots_and_ranges_study(
+    robots=ROBOTS,
+    beams=(3, 6, 12),
+    ranges=(0.20, 0.30, 0.40),
+    reps: int = 5,
+    base: Scenario | None = None,
+    seed: int = SEED,
+    executor: Executor | None = None,
+    progress: bool = False,
+) -> RobotsStudy:
+    """The study of ``make studies``: the beam count at the paper's range, the range at six beams.
+
+    Every beam count of ``beams`` is flown at ``PAPER_RANGE`` in every mode; every other
+    range of ``ranges`` with ``PAPER_BEAMS`` beams, in ``separate`` and ``cooperative`` mode
+    only (an ``exact`` run never reads its beams). The runs are those of :func:`robots_study`
+    with the same arguments, start for start.
+
+    Parameters
+    ----------
+    robots, beams, ranges, reps, base, seed, executor, progress
+        As for :func:`robots_study`.
+
+    Returns
+    -------
+    RobotsStudy
+    """
+    ranges = tuple(check.positive(f"ranges[{i}]", r) for i, r in enumerate(ranges))
+    runs = [
+        robots_study(
+            robots,
+            beams=beams,
+            ranges=(PAPER_RANGE,),
+            reps=reps,
+            base=base,
+            seed=seed,
+            executor=executor,
+            progress=progress,
+        ).runs
+    ]
+    extra = tuple(r for r in ranges if abs(r - PAPER_RANGE) > 1e-12)
+    if extra:
+        more = robots_study(
+            robots,
+            modes=("separate", "cooperative"),
+            beams=(PAPER_BEAMS,),
+            ranges=extra,
+            reps=reps,
+            base=base,
+            seed=seed,
+            executor=executor,
+            progress=progress,
+        )
+        runs.append(more.runs)
+    return RobotsStudy(runs=pd.concat(runs, ignore_index=True))
+
+
+def select(study: RobotsStudy, n_beams: int | None = None, max_range: float | None = None) -> RobotsStudy:
+    """The runs of ``study`` with ``n_beams`` beams and/or a range of ``max_range`` [m] (None: any)."""
+    check.instance("study", study, RobotsStudy)
+    keep = np.ones(len(study.runs), dtype=bool)
+    if n_beams is not None:
+        keep &= study.runs["n_beams"].to_numpy() == check.integer("n_beams", n_beams, minimum=1)
+    if max_range is not None:
+        keep &= np.isclose(study.runs["max_range"].to_numpy(), check.positive("max_range", max_range))
+    if not keep.any():
+        raise ValueError(f"study has no runs with n_beams={n_beams!r} and max_range={max_range!r}")
+    return RobotsStudy(runs=study.runs[keep].reset_index(drop=True))
+
+
 def robots_table(study: RobotsStudy, value: str = "error") -> pd.DataFrame:
-    """Median of ``value`` [mm] per N (rows) and mode, beam count and range (columns)."""
+    """Median of ``value`` [mm] per N (rows) and mode, beam count and range (columns).
+
+    Columns that carry no information are left out: those of a mode that is 0 throughout
+    (the ``exact`` mode's detection error: it is given the true leader), and a column level
+    that takes one value only (e.g. the range when one range was flown), which is kept in
+    ``table.attrs["fixed"]`` as ``{level: value}``. A mode whose columns are all equal (the
+    ``exact`` mode's formation error, which no sensor set-up changes) is shown once, its
+    sensor levels as ``"any"``.
+    """
     check.choice("value", value, ("error", "estimate_error", "mean_estimate_error"))
-    return (
+    table = (
         study.runs.pivot_table(
             index="n_robots", columns=["mode", "n_beams", "max_range"], values=value, aggfunc="median"
         )
         * 1000.0
     )
+    keep = []
+    for mode in dict.fromkeys(table.columns.get_level_values("mode")):
+        cols = [c for c in table.columns if c[0] == mode]
+        block = table[cols].to_numpy()
+        if np.all(block == 0.0):
+            continue
+        if len(cols) > 1 and all(
+            np.array_equal(block[:, 0], block[:, j], equal_nan=True) for j in range(len(cols))
+        ):
+            keep.append(table[cols[0]].rename((mode, "any", "any")))
+        else:
+            keep.extend(table[c] for c in cols)
+    if not keep:
+        out = table.iloc[:, :0]
+        out.attrs["fixed"] = {}
+        return out
+    out = pd.concat(keep, axis=1)
+    out.columns = pd.MultiIndex.from_tuples(list(out.columns), names=table.columns.names)
+    fixed = {}
+    for name in ("n_beams", "max_range"):
+        values = set(out.columns.get_level_values(name)) - {"any"}
+        if len(values) == 1 and len(out.columns.names) > 1:
+            v = values.pop()
+            fixed[name] = v.item() if isinstance(v, np.generic) else v
+            out.columns = out.columns.droplevel(name)
+    out.attrs["fixed"] = fixed
+    return out
+
+
+def describe_fixed(table: pd.DataFrame) -> str:
+    """The column levels :func:`robots_table` left out, in words: ``"max_range = 0.3 m"``."""
+    units = {"max_range": " m"}
+    fixed = table.attrs.get("fixed", {})
+    return ", ".join(f"{name} = {value:g}{units.get(name, '')}" for name, value in fixed.items()) or "nothing"
 
 
 def plot_robots(study: RobotsStudy, axes=None, n_beams: int = 6, max_range: float = 0.30):
@@ -147,9 +275,9 @@ def plot_robots(study: RobotsStudy, axes=None, n_beams: int = 6, max_range: floa
         fig = axes[0].figure
     runs = study.runs[(study.runs["n_beams"] == n_beams) & np.isclose(study.runs["max_range"], max_range)]
     colors = {"exact": "0.3", "separate": "tab:orange", "cooperative": "tab:blue"}
-    for ax, value, label in (
-        (axes[0], "estimate_error", "detection error, worse robot [mm]"),
-        (axes[1], "error", "steady-state formation error, worse robot [mm]"),
+    for ax, value, title in (
+        (axes[0], "estimate_error", "detection error"),
+        (axes[1], "error", "steady-state formation error"),
     ):
         for mode, grp in runs.groupby("mode", sort=False):
             if value == "estimate_error" and mode == "exact":
@@ -159,11 +287,14 @@ def plot_robots(study: RobotsStudy, axes=None, n_beams: int = 6, max_range: floa
             ax.fill_between(q.index, q[0.25], q[0.75], color=colors.get(mode), alpha=0.15, lw=0)
         ax.set_yscale("log")
         ax.set_xlabel("followers N")
-        ax.set_ylabel(label)
+        ax.set_ylabel("worse robot [mm]")
+        ax.set_title(title, fontsize=10)
         ax.set_xticks(sorted(runs["n_robots"].unique()))
         ax.grid(True, lw=0.3, alpha=0.6)
     axes[1].legend(fontsize=8)
-    fig.suptitle(f"{n_beams} beams of {max_range:.2f} m per robot", fontsize=10)
+    fig.suptitle(
+        f"{n_beams} beams of {max_range:.2f} m per robot: median over the starts, band 25-75 %", fontsize=10
+    )
     return fig
 
 
