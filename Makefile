@@ -50,11 +50,13 @@ format: $(STAMP)
 	$(VENV)/bin/ruff format formation_lib tests benchmarks
 	$(VENV)/bin/ruff check --fix formation_lib tests benchmarks
 
-lab: $(STAMP)  ## JupyterLab on notebooks/ with the project's environment as kernel
-	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
+PORT ?=
+ARGS ?=
+lab: $(STAMP)  ## JupyterLab on notebooks/ (make lab PORT=9000 ARGS=--no-browser)
+	$(VENV)/bin/jupyter lab --notebook-dir=notebooks $(if $(PORT),--port=$(PORT)) $(ARGS)
 
-app: $(STAMP)  ## notebooks/05_interactive.ipynb alone as a web app (Voila): the explorer and its how-to, no CDN
-	$(PY) -m formation_lib.view.app notebooks/05_interactive.ipynb
+app: $(STAMP)  ## notebooks/05_interactive.ipynb alone as a web app (Voila, nothing from a CDN; make app PORT=9000)
+	$(PY) -m formation_lib.view.app notebooks/05_interactive.ipynb $(if $(PORT),--port=$(PORT)) $(ARGS)
 
 book: $(STAMP)  ## the notebooks executed and built into a static HTML book in build/book
 	$(PY) -m formation_lib.course.book --out build/book
@@ -75,4 +77,4 @@ freeze: $(STAMP)
 	@mv requirements.tmp requirements.txt
 
 clean:
-	rm -rf $(VENV) .venv-peer .pytest_cache .ruff_cache
+	rm -rf $(VENV) .venv-peer .pytest_cache .ruff_cache build

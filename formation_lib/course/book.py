@@ -1,0 +1,350 @@
+"""The static book: ``python -m formation_lib.course.book --out build/book [--short]`` (``make book``).
+
+Every notebook of ``notebooks/`` is run top to bottom in a fresh kernel (nbclient, working
+folder ``notebooks/``, one progress line each with its time); then Sphinx with myst-nb and the
+sphinx-book-theme builds HTML from the executed copies, with myst-nb's own execution off. The
+front page and table of contents is ``notebooks/index.md``; ``notebooks/claims.md`` shows the
+paper's claims with the tables of ``data/claims*.md`` and the figures of ``figures/``. The
+book lands in ``OUT/html/index.html``, whose path is printed at the end.
+
+``--short`` (or ``FORMATION_LAB_SHORT=1``) runs the notebooks with the short sizes the tests
+use, and says so on the front page.
+
+The book works offline and makes no request outside itself: MathJax 3 comes from the
+sphinx-mathjax-offline package and is copied into the book's ``_static/mathjax``; the theme's
+fonts and icons are its own files; no widget JavaScript is loaded (``nb_ipywidgets_js`` is
+empty). A live widget needs a kernel: a widget output is shown as the still picture
+(``image/png``) its display carries, and a page that holds such stills says so; a widget
+without one (a progress bar) is left out.
+
+The build is atomic: everything is made in a hidden folder beside ``OUT``
+(``.NAME.<pid>.<random>.tmp``), and only a finished book replaces ``OUT``, so a failed build
+leaves the previous book as it was. A folder that a killed build left behind is removed by
+the next build. ``OUT`` is replaced only if it is empty or a book built here (it holds the
+file ``.formation-lab-book``).
+
+A notebook that fails, or a Sphinx error, prints one line and exits with status 1; a bad
+argument exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import secrets
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import nbformat
+
+ROOT = Path(__file__).resolve().parents[2]
+NOTEBOOKS = ROOT / "notebooks"
+PAGES = ("index.md", "claims.md")  # the book's own pages, beside the notebooks
+SIBLINGS = ("data", "figures")  # folders beside notebooks/ that the pages include from
+MARKER = ".formation-lab-book"
+CELL_TIMEOUT = 3600  # [s] per cell; a full study cell takes minutes on two cores
+PROG = "book"
+WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
+
+#: The Sphinx configuration (there is no conf.py): myst-nb reads the executed notebooks.
+SPHINX_CONFIG = {
+    "project": "formation-lab",
+    "extensions": ["myst_nb", "sphinx-mathjax-offline"],
+    "root_doc": "index",
+    "language": "en",
+    "exclude_patterns": ["**.ipynb_checkpoints"],
+    "myst_enable_extensions": ["dollarmath", "amsmath"],
+    "nb_execution_mode": "off",  # executed here, beforehand
+    "nb_merge_streams": True,
+    "nb_render_markdown_format": "myst",  # Markdown outputs with their math, as the cells
+    # No widget JavaScript from a CDN, and a widget's still picture (or its text) instead of
+    # the live view, which needs a kernel.
+    "nb_ipywidgets_js": {},
+    "nb_mime_priority_overrides": [("html", WIDGET_VIEW, None)],
+    "html_theme": "sphinx_book_theme",
+    "html_title": "formation-lab",
+    "html_theme_options": {"home_page_in_toc": True, "use_download_button": True, "show_toc_level": 2},
+    "html_show_sphinx": False,
+    "html_last_updated_fmt": None,
+    "mathjax_path": "mathjax/tex-chtml.js",  # served from the book (sphinx-mathjax-offline)
+}
+
+WIDGET_NOTE = """```{note}
+On this page the widgets below are still pictures: moving them needs a running kernel. Run
+the notebook in JupyterLab (`make lab`) or as a web app (`make app`) to use them.
+```"""
+
+SHORT_NOTE = """
+```{note}
+This edition was built with the short sizes of the tests (`FORMATION_LAB_SHORT=1`): its runs
+are shorter than the paper's, so its numbers differ from the full ones (`make book`).
+```
+"""
+
+
+class BookError(Exception):
+    """A build that failed; its message is the one line printed."""
+
+
+def _say(message: str) -> None:
+    print(f"{PROG}: {message}", flush=True)
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())[:300]
+
+
+def notebooks(folder: Path = NOTEBOOKS) -> list[Path]:
+    """The notebooks of ``folder``, in order."""
+    return sorted(Path(folder).glob("*.ipynb"))
+
+
+def toc_entries(index: Path = NOTEBOOKS / "index.md") -> list[str]:
+    """The documents listed in the toctree directives of ``index``, in order."""
+    entries, inside = [], False
+    for line in Path(index).read_text(encoding="utf-8").splitlines():
+        stripped = line.strip()
+        if stripped.startswith("```{toctree}"):
+            inside = True
+        elif inside and stripped.startswith("```"):
+            inside = False
+        elif inside and stripped and not stripped.startswith(":"):
+            entries.append(stripped)
+    return entries
+
+
+def _shows_still(cell) -> bool:
+    return any(WIDGET_VIEW in out.get("data", {}) for out in cell.outputs)
+
+
+def stills(nb) -> int:
+    """Keep of each widget output its still picture; drop those without one; how many are kept.
+
+    A widget shows nothing live without a kernel: one whose display carries an ``image/png``
+    (the explorer of notebook 05) is shown as that picture; the others (progress bars) would
+    show only their Python text, frozen at its first state, and are left out of the book.
+    """
+    kept = 0
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        outputs = []
+        for out in cell.outputs:
+            data = out.get("data", {})
+            if WIDGET_VIEW in data:
+                if "image/png" not in data:
+                    continue
+                kept += 1
+            outputs.append(out)
+        cell.outputs = outputs
+    return kept
+
+
+def execute(path: Path, cwd: Path, log: Path):
+    """``path`` run top to bottom in a fresh kernel with working folder ``cwd``; the notebook.
+
+    The kernel's own messages go to the file ``log``."""
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(path, as_version=4)
+    client = NotebookClient(
+        nb,
+        timeout=CELL_TIMEOUT,
+        kernel_name="python3",
+        store_widget_state=False,  # no widget state in the page: it would need the widget JavaScript
+        resources={"metadata": {"path": str(cwd)}},
+    )
+    index = -1
+    # The kernel's own log (not the cells' output, which arrives as outputs) goes to a file.
+    with open(log, "wb") as kernel_log:
+        try:
+            with client.setup_kernel(stderr=kernel_log, stdout=kernel_log):
+                for index, cell in enumerate(nb.cells):
+                    client.execute_cell(cell, index)
+        except Exception as exc:  # a cell's error, a dead kernel, a time-out: one line
+            if hasattr(exc, "ename"):
+                what = f"{exc.ename}: {exc.evalue}"
+            else:
+                lines = log.read_text(errors="replace").strip().splitlines()
+                what = f"{type(exc).__name__}: {exc}" + (f" (kernel: {lines[-1]})" if lines else "")
+            where = f" in cell {index}" if index >= 0 else ""
+            raise BookError(f"{path.name} failed{where}: {_one_line(what)}") from None
+    if stills(nb):  # the note before the first cell that shows a still
+        first = next(i for i, c in enumerate(nb.cells) if c.cell_type == "code" and _shows_still(c))
+        nb.cells.insert(first, nbformat.v4.new_markdown_cell(WIDGET_NOTE))
+    return nb
+
+
+def _sphinx(src: Path, html: Path, doctrees: Path) -> list[str]:
+    """HTML from ``src`` into ``html``; the warnings."""
+    from sphinx.application import Sphinx
+    from sphinx.errors import SphinxError
+
+    status, warnings = io.StringIO(), io.StringIO()
+    try:
+        app = Sphinx(
+            str(src),
+            None,
+            str(html),
+            str(doctrees),
+            "html",
+            confoverrides=dict(SPHINX_CONFIG),
+            status=status,
+            warning=warnings,
+            freshenv=True,
+        )
+        app.build(force_all=True)
+    except (SphinxError, OSError) as exc:
+        raise BookError(f"the HTML build failed: {_one_line(exc)}") from None
+    if app.statuscode:
+        raise BookError(f"the HTML build failed: {_one_line(warnings.getvalue()) or 'see above'}")
+    return [line for line in warnings.getvalue().splitlines() if line.strip()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale(parent: Path, name: str) -> None:
+    """Remove what killed builds of ``parent/name`` left; put back a book set aside by one."""
+    for p in sorted(parent.glob(f".{name}.*.*.tmp")):
+        try:
+            pid = int(p.name[len(name) + 2 :].split(".")[0])
+        except ValueError:
+            continue
+        if pid == os.getpid() or _alive(pid):
+            continue
+        if p.name.endswith(".old.tmp") and not (parent / name).exists():
+            os.rename(p, parent / name)  # killed between the two renames of _swap
+        else:
+            shutil.rmtree(p, ignore_errors=True)
+
+
+def _replaceable(out: Path) -> bool:
+    if not out.exists() and not out.is_symlink():
+        return True
+    if out.is_symlink() or not out.is_dir():
+        return False
+    return (out / MARKER).is_file() or not any(out.iterdir())
+
+
+def _swap(stage: Path, out: Path) -> None:
+    """Put ``stage`` where ``out`` is, the old book aside for an instant, then removed."""
+    old = None
+    if out.exists():
+        old = stage.with_name(stage.name[: -len(".tmp")] + ".old.tmp")
+        os.rename(out, old)
+    os.rename(stage, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def build(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path:
+    """Execute every notebook of ``folder`` and build the book into ``out``; its index.html."""
+    out = Path(out).absolute()
+    folder = Path(folder).absolute()
+    names = notebooks(folder)
+    if not names:
+        raise BookError(f"no notebooks in {folder}")
+    for page in PAGES:
+        if not (folder / page).is_file():
+            raise BookError(f"{folder / page} is missing: the book's pages lie beside the notebooks")
+    try:
+        import myst_nb  # noqa: F401
+        import sphinx_book_theme  # noqa: F401
+        from sphinx.application import Sphinx  # noqa: F401
+    except ImportError as exc:
+        raise BookError(
+            f"{exc.name} is missing: pip install -r requirements.txt (or the 'book' extra)"
+        ) from None
+    if not _replaceable(out):
+        raise BookError(f"{out} exists and is not a book built by this command: choose another --out")
+    if short:
+        os.environ["FORMATION_LAB_SHORT"] = "1"  # the kernels inherit the environment
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _remove_stale(out.parent, out.name)
+    stage = out.parent / f".{out.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    stage.mkdir()
+    try:
+        work = stage / "work"
+        src = work / folder.name
+        src.mkdir(parents=True)
+        for sibling in SIBLINGS:
+            if (folder.parent / sibling).is_dir():
+                (work / sibling).symlink_to(folder.parent / sibling, target_is_directory=True)
+        for page in PAGES:
+            text = (folder / page).read_text(encoding="utf-8")
+            if page == "index.md" and short:
+                title, _, rest = text.partition("\n")
+                text = f"{title}\n{SHORT_NOTE}{rest}"
+            (src / page).write_text(text, encoding="utf-8")
+        started = time.monotonic()
+        for k, path in enumerate(names, 1):
+            t0 = time.monotonic()
+            nb = execute(path, folder, work / f"{path.stem}.kernel.log")
+            nbformat.write(nb, src / path.name)
+            _say(f"[{k}/{len(names)}] {path.stem} ran in {time.monotonic() - t0:.1f} s")
+        ran = time.monotonic() - started
+        t0 = time.monotonic()
+        warnings = _sphinx(src, stage / "html", work / "doctrees")
+        for line in warnings:
+            _say(f"sphinx: {_one_line(line)}")
+        _say(f"HTML built in {time.monotonic() - t0:.1f} s ({len(warnings)} warnings)")
+        if not (stage / "html" / "index.html").is_file():
+            raise BookError("the HTML build wrote no index.html")
+        shutil.rmtree(work)
+        shutil.rmtree(stage / "jupyter_execute", ignore_errors=True)  # myst-nb's, empty here
+        (stage / MARKER).write_text(
+            f"built by python -m formation_lib.course.book{' --short' if short else ''}\n", encoding="utf-8"
+        )
+        _swap(stage, out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    _say(f"{len(names)} notebooks ran in {ran:.1f} s")
+    return out / "html" / "index.html"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + message
+        print(f"{PROG}: error: {_one_line(message)}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def main(argv=None) -> int:
+    p = _Parser(prog="python -m formation_lib.course.book", description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="build/book", help="folder of the book (default: build/book)")
+    p.add_argument("--notebooks", default=str(NOTEBOOKS), help="folder of the notebooks and pages")
+    p.add_argument(
+        "--short",
+        action="store_true",
+        default=os.environ.get("FORMATION_LAB_SHORT") == "1",
+        help="the short sizes of the tests (also FORMATION_LAB_SHORT=1)",
+    )
+    args = p.parse_args(argv)
+    if not Path(args.notebooks).is_dir():
+        p.error(f"--notebooks must be a folder of notebooks, not {args.notebooks!r}")
+    try:
+        index = build(Path(args.out), Path(args.notebooks), short=args.short)
+    except BookError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 1
+    try:
+        index = index.relative_to(Path.cwd())
+    except ValueError:
+        pass
+    print(index)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
