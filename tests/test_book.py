@@ -27,20 +27,12 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from chromium import headless_chromium
 
 from formation_lib.course import book as book_module
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 BUILD_TIMEOUT = 600  # [s] for the short build on a loaded machine (about 50 s alone)
 MATHJAX_TIMEOUT = 30  # [s] for MathJax to load on a loaded machine (it takes well under 1 s)
 #: The pages of the book: its own pages, one per notebook, and Sphinx's index and search pages.
@@ -50,12 +42,6 @@ PAGES = [*DOCS, "genindex", "search"]
 #: them shows that instead of its picture (the widget view is taken out by the book's config).
 BEFORE_PNG = ("text/html", "image/svg+xml", "application/javascript")
 INLINE_MATH = re.compile(r"(?<![\\$])\$[^$\s][^$]*?\$|\$\$.+?\$\$|\\\(|\\\[|\\begin\{", re.S)
-
-
-def _unavailable(reason: str):
-    if os.environ.get("CI") == "true":
-        pytest.fail(f"the browser test must run under CI=true: {reason}")
-    pytest.skip(reason)
 
 
 @pytest.fixture(scope="module")
@@ -81,18 +67,7 @@ def book(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def browser():
-    if not (Path(CHROMIUM).is_file() and os.access(CHROMIUM, os.X_OK)):
-        _unavailable(f"no Chromium at {CHROMIUM} (install Debian's package: apt-get install chromium)")
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        _unavailable("the playwright package is not installed")
-    with sync_playwright() as p:
-        chromium = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        try:
-            yield chromium
-        finally:
-            chromium.close()
+    yield from headless_chromium()
 
 
 # -- fast ---------------------------------------------------------------------------------------

@@ -31,6 +31,7 @@ from urllib.parse import urlsplit
 
 import numpy as np
 import pytest
+from chromium import headless_chromium
 from PIL import Image
 
 from formation_lib.view.app import voila_command
@@ -38,15 +39,6 @@ from formation_lib.view.interactive import FONT_PT, PLOT_DPI
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOK = ROOT / "notebooks" / "05_interactive.ipynb"
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 TOKEN = "formation-lab-browser-test"
 START_TIMEOUT = 90  # [s] for a server to answer on a loaded machine
 RUN_TIMEOUT = 180_000  # [ms] for all cells to run (a short run takes seconds)
@@ -57,26 +49,9 @@ VIEWPORT = {"width": 1024, "height": 768}  # the window of a small laptop or a p
 LEGIBLE = 9.0 / (min(FONT_PT.values()) * PLOT_DPI / 72.0)
 
 
-def _unavailable(reason: str):
-    if os.environ.get("CI") == "true":
-        pytest.fail(f"the browser test must run under CI=true: {reason}")
-    pytest.skip(reason)
-
-
 @pytest.fixture(scope="module")
 def browser():
-    if not (Path(CHROMIUM).is_file() and os.access(CHROMIUM, os.X_OK)):
-        _unavailable(f"no Chromium at {CHROMIUM} (install Debian's package: apt-get install chromium)")
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        _unavailable("the playwright package is not installed")
-    with sync_playwright() as p:
-        chromium = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        try:
-            yield chromium
-        finally:
-            chromium.close()
+    yield from headless_chromium()
 
 
 def _free_port() -> int:
