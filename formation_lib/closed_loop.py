@@ -17,6 +17,13 @@ At every sample ``k`` (period ``dt``) each follower
 
 Then the leader moves, and every store of points is carried with the leader's known motion.
 
+Beyond the paper, in a world with obstacles (``Scenario.world``) the beams hit obstacles too;
+in step 2 the robots then segment their points into objects, keep the leader's for its
+estimate and the rest as obstacles (:mod:`formation_lib.segmentation`), and in step 4 the
+hierarchical action selection of section III chooses, per robot, between the attraction
+controller and the elliptic limit-cycle avoidance of the obstacle ellipses they detected
+(:mod:`formation_lib.avoidance`). In an empty world all this is skipped: the paper's loop.
+
 The loop is one kernel, compiled or interpreted from the same source
 (:mod:`formation_lib.jit`). Its parameters come in one named record, :class:`LoopParams`,
 built once from a :class:`~formation_lib.parameters.Scenario` by :func:`loop_params`, and it
@@ -32,14 +39,16 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .avoidance import AVOIDANCE, cycle_axes, cycle_heading, direction, select
 from .bodies import overlaps
 from .controller import setpoint, speed, turn_rate
 from .detection import carry_estimate, store_add, store_carry, store_ellipse
 from .enclosing import HULL_INVARIANT
 from .jit import kernel
-from .kinematics import arc, local_point, wheel_limits, wrap
-from .parameters import DRIVES, METHODS, SENSOR_MODELS, Scenario
-from .sensing import half_sides, sense
+from .kinematics import arc, local_point, wheel_limits, world_point, wrap
+from .parameters import CYCLES, DRIVES, METHODS, SENSOR_MODELS, Scenario
+from .segmentation import MAX_OBJECTS, MAX_PARTS, add_to_objects, gap_clusters, mark_leader
+from .sensing import half_sides, obstacle_arrays, sense
 from .virtual_structure import node_position
 
 #: Every quantity the loop logs per sample and robot: name, the columns of its components in
@@ -68,12 +77,37 @@ LOG_FIELDS = (
         np.int8,
         "where the leader estimate comes from, SOURCES: truth, guess, detection",
     ),
-    ("hits", ("hits",), np.int64, "the robot's beams that returned a reading this sample"),
+    (
+        "hits",
+        ("hits",),
+        np.int64,
+        "the robot's readings of the sample it took for the leader's (every reading in an empty world)",
+    ),
     (
         "collision",
         ("collision",),
         np.int8,
-        "overlaps of the robot's body: 1 another robot, 2 the leader, 3 both",
+        "overlaps of the robot's body, bit flags: 1 another robot, 2 the leader, 4 an obstacle",
+    ),
+    (
+        "clearance",
+        ("clearance",),
+        float,
+        "gap between the robot's body and the nearest obstacle, ground truth; inf without obstacles [m]",
+    ),
+    ("controller", ("controller",), np.int8, "the controller applied, avoidance.CONTROLLERS"),
+    (
+        "cycle",
+        ("cycle_h", "cycle_k", "cycle_A", "cycle_B", "cycle_angle"),
+        float,
+        "(h, k, A, B, angle) of the limit cycle the robot follows; NaN under attraction",
+    ),
+    ("spin", ("spin",), np.int8, "direction m of that cycle: +1 clockwise, -1 counter-clockwise, 0 none"),
+    (
+        "mislabelled",
+        ("mislabelled",),
+        np.int64,
+        "the robot's points of the sample its segmentation gave the wrong object class (scored, not used)",
     ),
     ("saturated", ("saturated",), np.bool_, "whether the set-point's arcsin argument was clipped, eq. (14)"),
 )
@@ -142,12 +176,27 @@ class LoopParams(NamedTuple):
     min_points: int  # n_data before the first detection
     eps: float  # [m] threshold of section IV-A
     method: int  # enclosing method code, parameters.METHODS
+    obstacles: bool  # the world holds obstacles: segment the data, select between controllers
+    circles: np.ndarray  # (C, 3) the world's circles, world.pack
+    poly: np.ndarray  # (P, V, 2) its convex polygons, world.pack
+    poly_n: np.ndarray  # (P,) their vertex counts
+    bounds: np.ndarray  # (C + P, 3) bounding circles, sensing.obstacle_arrays
+    gap: float  # [m] the segmentation's distance gap
+    gate: float  # [m] the leader's clusters lie this close to its prediction
+    many: bool  # "many" ellipses per object (every point kept) or one (the hull)
+    circular: bool  # the circular limit cycle instead of the elliptic one
+    clearance: float  # [m] R_R + margin: the cycle's semi-axes exceed the obstacle's by this
+    influence: float  # [m] the ellipse of influence exceeds the cycle by this
+    hysteresis: float  # [m] and by this more to leave avoidance
+    mu: float  # [-] the cycle's pull to its orbit
 
 
 def loop_params(scenario: Scenario) -> LoopParams:
     """The :class:`LoopParams` of ``scenario``; the detection mode is decoded here, once."""
     sc = scenario
     method = METHODS.index(sc.detection.method)
+    circles, poly, poly_n, bounds = obstacle_arrays(sc.world)
+    av = sc.avoidance
     return LoopParams(
         dt=float(sc.dt),
         radius=float(sc.robot.radius),
@@ -173,11 +222,40 @@ def loop_params(scenario: Scenario) -> LoopParams:
         min_points=int(sc.detection.min_points),
         eps=float(sc.detection.eps),
         method=method,
+        obstacles=len(bounds) > 0,
+        circles=circles,
+        poly=poly,
+        poly_n=poly_n,
+        bounds=bounds,
+        gap=float(av.gap),
+        gate=float(av.gate),
+        many=av.ellipses == "many",
+        circular=CYCLES.index(av.cycle) == 1,
+        clearance=float(sc.robot.radius + av.margin),
+        influence=float(av.influence),
+        hysteresis=float(av.hysteresis),
+        mu=float(av.mu),
+    )
+
+
+def new_objects(params: LoopParams, stores: int):
+    """The arrays the loop leaves its obstacle knowledge in: ``(ellipses, parts, struck)``.
+
+    ``ellipses`` (stores, MAX_PARTS, 5) and ``parts`` (stores,) are the objects' ellipses at
+    the end of the run, the object stores of store group ``g`` being
+    ``stores + g * MAX_OBJECTS ...`` of the loop's store numbering (see :func:`closed_loop`);
+    ``struck`` (obstacles,) counts the beams that hit each true obstacle (ground truth).
+    """
+    total = stores + (stores * MAX_OBJECTS if params.obstacles else 0)
+    return (
+        np.full((total, MAX_PARTS, 5), np.nan),
+        np.zeros(total, dtype=np.int64),
+        np.zeros(len(params.bounds), dtype=np.int64),
     )
 
 
 @kernel
-def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0, guess, rng, log):
+def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0, guess, rng, log, objects):
     """Run the loop over the leader's samples, writing ``log``.
 
     Parameters
@@ -191,6 +269,9 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
     guess : (stores, 2) each store's initial estimate of the leader's position
     rng : numpy.random.Generator, the source of range noise and outliers
     log : Log, filled in place
+    objects : the obstacle knowledge left at the end, :func:`new_objects`; stores 0 .. S-1 are
+        the leader's (one per estimate), and with obstacles S + g * MAX_OBJECTS + q is object
+        q of store group g
     """
     T = leader_pose.shape[0]
     N = pose0.shape[0]
@@ -206,11 +287,14 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
     vcmd = np.empty(N)
     wcmd = np.empty(N)
 
-    hx = np.empty((S, 64))  # the stores, see detection.store_add
-    hy = np.empty((S, 64))
-    hn = np.zeros(S, dtype=np.int64)
-    hs = np.zeros(S, dtype=np.int64)
-    npts = np.zeros(S, dtype=np.int64)
+    K = MAX_OBJECTS if p.obstacles else 0
+    stores = S + S * K
+    hx = np.empty((stores, 64))  # the stores, see detection.store_add
+    hy = np.empty((stores, 64))
+    hn = np.zeros(stores, dtype=np.int64)
+    hs = np.zeros(stores, dtype=np.int64)
+    npts = np.zeros(stores, dtype=np.int64)
+    obj_ell, parts, struck = objects
     ws = np.empty((6, 64 + N * M))
     ranges = np.empty((N, M))
     hits = np.empty((N, M, 2))
@@ -219,19 +303,37 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
     ebuf = np.empty(5)
     seen = np.zeros(N, dtype=np.int64)
     touching = np.zeros(N, dtype=np.int8)
+    gap_now = np.empty(N)
+    labels = np.empty((N, M), dtype=np.int64)
+    owner = np.empty(N * M, dtype=np.int64)  # the robot behind each pooled point
+    truth = np.empty(N * M, dtype=np.int64)  # what it really hit, to score the segmentation
+    cluster = np.empty(N * M, dtype=np.int64)
+    theirs = np.empty(N * M, dtype=np.bool_)  # the leader's
+    others = np.empty(N * M, dtype=np.bool_)
+    wrong = np.zeros(N, dtype=np.int64)
+    ctrl = np.zeros(N, dtype=np.int8)  # the controller each robot applied last
+    spin = np.zeros(N)
+    beams = p.sensing or p.obstacles
 
     for k in range(T):
         lx, ly, lth = leader_pose[k, 0], leader_pose[k, 1], leader_pose[k, 2]
-        overlaps(pose, p.radius, leader_pose[k], p.half_length, p.half_width, touching)
-        if p.sensing:
+        overlaps(
+            pose, p.radius, leader_pose[k], p.half_length, p.half_width, p.circles, p.poly, p.poly_n,
+            touching, gap_now,
+        )  # fmt: skip
+        if beams:
             sense(
                 pose, p.radius, p.directions, p.max_range, leader_pose[k], p.half_length, p.half_width,
-                p.sensor_model, p.noisy, rng, p.noise_std, p.outlier_prob, ranges, hits,
+                p.sensor_model, p.noisy, rng, p.noise_std, p.outlier_prob, p.circles, p.poly, p.poly_n,
+                p.bounds, ranges, hits, labels,
             )  # fmt: skip
             for i in range(N):
                 seen[i] = 0
+                wrong[i] = 0
                 for j in range(M):
                     seen[i] += 0 if math.isnan(ranges[i, j]) else 1
+                    if labels[i, j] > 0:
+                        struck[labels[i, j] - 1] += 1
             for st in range(S):
                 m = 0
                 for i in range(N):
@@ -239,7 +341,30 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                         for j in range(M):
                             if not math.isnan(ranges[i, j]):
                                 px[m], py[m] = hits[i, j, 0], hits[i, j, 1]
+                                owner[m], truth[m] = i, labels[i, j]
                                 m += 1
+                if p.obstacles and m > 0:
+                    count = gap_clusters(px, py, m, p.gap, cluster)
+                    cx, cy = (est[st, 0], est[st, 1]) if p.sensing else (lx, ly)
+                    mark_leader(px, py, m, cluster, count, cx, cy, p.gate, theirs)
+                    for a in range(m):
+                        others[a] = not theirs[a]
+                        if (truth[a] == 0) != theirs[a] and truth[a] >= 0:
+                            wrong[owner[a]] += 1
+                        if not theirs[a]:
+                            seen[owner[a]] -= 1  # a reading of an obstacle
+                    hx, hy, ws, _ = add_to_objects(
+                        S + st * K, hx, hy, hn, hs, npts, px, py, others, m, cluster, count, obj_ell,
+                        parts, p.gap, p.many, p.eps, p.clearance, ws,
+                    )  # fmt: skip
+                    kept = 0  # the leader's points, for its estimate
+                    for a in range(m):
+                        if theirs[a]:
+                            px[kept], py[kept] = px[a], py[a]
+                            kept += 1
+                    m = kept
+                if not p.sensing:
+                    continue
                 hx, hy, ws, due = store_add(
                     st, hx, hy, hn, hs, npts, px, py, m, p.current, p.keep_all, p.min_points, ws
                 )
@@ -261,6 +386,28 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
             theta_s = rel_heading + beta
             v = speed(math.hypot(tx, ty), vs, p.v_max, p.sigma)
             spi, sat = setpoint(tx, ty, vs, theta_s, v)
+            applied = 0
+            for q in range(5):
+                log.cycle[k, i, q] = np.nan
+            if p.obstacles:  # the hierarchical action selection of section III
+                wx, wy = world_point(tx, ty, rx, ry, th)  # the secondary target in the world
+                s_av, e_av = select(
+                    rx, ry, wx, wy, obj_ell, parts, S + st * K, S + st * K + K, p.clearance, p.circular,
+                    p.influence, p.hysteresis, ctrl[i] == AVOIDANCE,
+                )  # fmt: skip
+                if s_av >= 0:
+                    applied = AVOIDANCE
+                    h, kk, ang = obj_ell[s_av, e_av, 0], obj_ell[s_av, e_av, 1], obj_ell[s_av, e_av, 4]
+                    if ctrl[i] != AVOIDANCE:  # the direction is chosen on entry and kept
+                        spin[i] = direction(rx, ry, wx, wy, h, kk)
+                    A, B = cycle_axes(obj_ell[s_av, e_av, 2], obj_ell[s_av, e_av, 3], p.clearance, p.circular)
+                    spi = wrap(cycle_heading(rx, ry, h, kk, ang, A, B, spin[i], p.mu) - th)
+                    sat = False
+                    log.cycle[k, i, 0], log.cycle[k, i, 1], log.cycle[k, i, 4] = h, kk, ang
+                    log.cycle[k, i, 2], log.cycle[k, i, 3] = A, B
+                if applied != ctrl[i]:
+                    sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
+                ctrl[i] = applied
             w = turn_rate(spi, sp_prev[i], w_prev[i], p.dt, p.k_p)
             limited = False
             if p.drive == 0:
@@ -285,8 +432,12 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                 log.source[k, i] = TRUTH
             else:
                 log.source[k, i] = GUESS if math.isnan(ell[st, 0]) else DETECTION
-            log.hits[k, i] = seen[i]
+            log.hits[k, i] = seen[i] if beams else 0
             log.collision[k, i] = touching[i]
+            log.clearance[k, i] = gap_now[i]
+            log.controller[k, i] = applied
+            log.spin[k, i] = int(spin[i]) if applied == AVOIDANCE else 0
+            log.mislabelled[k, i] = wrong[i] if beams else 0
         if k == T - 1:
             break
 

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 import numpy as np
 
 from . import _validate as check
+from .world import World
 
 #: Detection modes (section V): the true leader position, each robot's own range data, or
 #: the pooled data of all robots.
@@ -33,6 +34,13 @@ DRIVES = ("differential", "unicycle")
 #: Range sensor models (:mod:`formation_lib.sensing`): the paper's ideal beam, and others
 #: beyond the paper. The position in this tuple is the model's code inside the compiled loop.
 SENSOR_MODELS = ("ideal", "khepera3")
+
+#: Limit cycles of the obstacle-avoidance controller (:mod:`formation_lib.avoidance`): the
+#: elliptic one of the paper's ref. [25] and the circular one of its ref. [24].
+CYCLES = ("elliptic", "circular")
+#: How an obstacle's range data are enclosed (:mod:`formation_lib.segmentation`): "one big
+#: ellipse or many", the paper's future work (section IV).
+OBJECT_ELLIPSES = ("one", "many")
 
 #: [m] default threshold eps of section IV-A: points closer than this to the farthest pair's
 #: axis are treated as collinear with it (they lie on the axis, inside the ellipse, to eps).
@@ -289,6 +297,46 @@ class DetectionParams:
         )
 
 
+@dataclass(frozen=True)
+class AvoidanceParams:
+    """Obstacle avoidance and the segmentation behind it, beyond the paper (its future work).
+
+    Used only in a world with obstacles (``Scenario.world``); see
+    :mod:`formation_lib.avoidance` and :mod:`formation_lib.segmentation` for the method and
+    the reasons for each value.
+    """
+
+    cycle: str = "elliptic"  # ref. [25]'s elliptic limit cycle; "circular": ref. [24]'s
+    ellipses: str = "one"  # "one" ellipse per object, or "many" (split where it saves space)
+    # [m] choice: the cycle runs this far outside the obstacle's ellipse beyond R_R, about half
+    # of R_R: room for the heading's lag at a wheel-limited turn rate.
+    margin: float = 0.03
+    # [m] choice: the ellipse of influence is the cycle grown by this, the distance the robot
+    # covers in about half a second at v_max: it starts turning before the cycle, not on it.
+    influence: float = 0.2
+    # [m] choice: entering avoidance needs the way to cut the cycle this deep (no chatter);
+    # a third of the margin, so a robot starts avoiding before its body can touch.
+    hysteresis: float = 0.01
+    mu: float = 1.0  # [-] choice: the cycle's pull to its orbit, eq. of ref. [25]; > 0
+    gap: float = 0.13  # [m] distance gap of the segmentation: 2 R_R (segmentation module)
+    gate: float = 0.2  # [m] the leader's clusters lie this close to its prediction (segmentation)
+
+    def __post_init__(self):
+        check.choice("cycle", self.cycle, CYCLES)
+        check.choice("ellipses", self.ellipses, OBJECT_ELLIPSES)
+        check.non_negative("margin", self.margin)
+        check.non_negative("influence", self.influence)
+        check.non_negative("hysteresis", self.hysteresis)
+        if self.hysteresis >= self.margin:
+            raise ValueError(
+                f"hysteresis must be < margin, so a robot avoids before its body touches: got "
+                f"hysteresis {self.hysteresis!r} m and margin {self.margin!r} m"
+            )
+        check.positive("mu", self.mu)
+        check.positive("gap", self.gap)
+        check.positive("gate", self.gate)
+
+
 # choice: the followers start in a line 0.6 m behind the leader's start, spread evenly over
 # 0.9 m across its path in the order of their nodes, heading along the path (for N = 2:
 # (-0.6, -0.45) and (-0.6, +0.45)). Each must close in on its node from behind and outside,
@@ -350,6 +398,12 @@ class Scenario:
     seed : int
         Seed of the run's randomness: the default initial guesses (``default_rng([seed, 1])``)
         and sensor noise (``default_rng(seed)``); the paper's model is otherwise deterministic.
+    world : formation_lib.world.World
+        Static obstacles (beyond the paper); the default, an empty world, is the paper's. With
+        obstacles the robots segment their range data and avoid what they detect
+        (``avoidance``).
+    avoidance : AvoidanceParams
+        The obstacle-avoidance controller and segmentation; unused in an empty world.
     """
 
     mode: str = "cooperative"
@@ -364,6 +418,8 @@ class Scenario:
     initial_poses: tuple[tuple[float, float, float], ...] | None = None
     initial_guess: tuple[tuple[float, float], ...] | None = None
     seed: int = 0
+    world: World = field(default_factory=World)
+    avoidance: AvoidanceParams = field(default_factory=AvoidanceParams)
 
     def __post_init__(self):
         for name, cls in (
@@ -373,6 +429,8 @@ class Scenario:
             ("formation", Formation),
             ("leader", LeaderParams),
             ("detection", DetectionParams),
+            ("world", World),
+            ("avoidance", AvoidanceParams),
         ):
             check.instance(name, getattr(self, name), cls)
         check.choice("mode", self.mode, MODES)
@@ -421,7 +479,9 @@ class Scenario:
 
     def to_dict(self) -> dict:
         """All parameters as plain JSON-ready data."""
-        return asdict(self)
+        data = asdict(self)
+        data["world"] = self.world.to_dict()  # its shapes keep their kinds
+        return data
 
     @classmethod
     def from_dict(cls, data: dict) -> Scenario:
@@ -437,6 +497,7 @@ _NESTED = {
     "leader": LeaderParams,
     "detection": DetectionParams,
     "profile": LeaderProfile,
+    "avoidance": AvoidanceParams,
 }
 
 
@@ -451,6 +512,8 @@ def _from_dict(cls, data, where):
     for key, value in data.items():
         if key in _NESTED:
             value = _from_dict(_NESTED[key], value, f"{where}.{key}")
+        elif cls is Scenario and key == "world":
+            value = World.from_dict(value)
         elif isinstance(value, list):
             value = _tuples(value)
         kwargs[key] = value

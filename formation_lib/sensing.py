@@ -12,8 +12,15 @@ ideal beam, a follower can carry a real Khepera III's infrared sensors (sensor m
 ``"khepera3"``): each exact range becomes a noisy intensity reading that the robot inverts
 to a range, :func:`formation_lib.infrared.measure`.
 
-The kernels (:func:`beam_range`, :func:`corrupt`, :func:`sense`) are what the closed loop
-runs; :func:`cast_rays` and :func:`corrupt_ranges` validate their input and call them.
+Beyond the paper (its future work, a cluttered world), the beams also hit static obstacles
+(:mod:`formation_lib.world`: circles and convex polygons): each beam reports the nearest body
+it meets, leader or obstacle. The readings say nothing of what they hit; the simulator keeps
+the ground truth (``labels``: -1 nothing, 0 the leader, 1 + q obstacle q, -2 a spurious
+outlier where the beam met nothing) to score the robots' segmentation, never to help it.
+
+The kernels (:func:`beam_range`, :func:`circle_range`, :func:`polygon_range`,
+:func:`corrupt`, :func:`sense`) are what the closed loop runs; :func:`cast_rays` and
+:func:`corrupt_ranges` validate their input and call them.
 """
 
 from __future__ import annotations
@@ -67,6 +74,69 @@ def beam_range(ox, oy, ux, uy, lx, ly, c, s, half_x, half_y, max_range):
 
 
 @kernel
+def circle_range(ox, oy, ux, uy, cx, cy, r, max_range):
+    """Range along the beam from ``(ox, oy)``, unit direction ``(ux, uy)``, to the circle of
+    centre ``(cx, cy)`` and radius ``r``: 0 if the beam starts inside, NaN beyond ``max_range``."""
+    qx, qy = ox - cx, oy - cy
+    c = qx * qx + qy * qy - r * r
+    if c <= 0.0:
+        return 0.0
+    b = qx * ux + qy * uy  # |o + t u - c|^2 = r^2: t^2 + 2 b t + c = 0
+    disc = b * b - c
+    if b >= 0.0 or disc < 0.0:
+        return np.nan
+    t = c / (-b + math.sqrt(disc))  # the nearer root, without cancellation
+    return t if t <= max_range else np.nan
+
+
+@kernel
+def polygon_range(ox, oy, ux, uy, poly, n, max_range):
+    """Range along the beam from ``(ox, oy)``, unit direction ``(ux, uy)``, to the convex polygon
+    of the first ``n`` rows of ``poly`` (counter-clockwise): the Cyrus-Beck clip of the ray by
+    the sides' half-planes. 0 if the beam starts inside, NaN if it misses within ``max_range``."""
+    t_near = 0.0
+    t_far = max_range
+    for e in range(n):
+        ax, ay = poly[e, 0], poly[e, 1]
+        bx, by = poly[(e + 1) % n, 0], poly[(e + 1) % n, 1]
+        nx, ny = by - ay, -(bx - ax)  # outward normal of a counter-clockwise side
+        num = (ox - ax) * nx + (oy - ay) * ny  # > 0: the origin is outside this side
+        den = ux * nx + uy * ny
+        if abs(den) < _PARALLEL:
+            if num > 0.0:
+                return np.nan
+            continue
+        t = -num / den
+        if den < 0.0:
+            t_near = max(t_near, t)  # entering
+        else:
+            t_far = min(t_far, t)  # leaving
+        if t_near > t_far:
+            return np.nan
+    return t_near
+
+
+@kernel
+def obstacle_range(ox, oy, ux, uy, circles, poly, poly_n, bounds, reach, max_range):
+    """The nearest obstacle along one beam: ``(range, id)``, ``(NaN, -1)`` if none within
+    ``max_range``. ``bounds`` (obstacles, 3) are bounding circles (x, y, r); an obstacle whose
+    bounding circle lies farther than ``reach`` from the beam's origin is skipped."""
+    best = np.nan
+    which = -1
+    nc = circles.shape[0]
+    for q in range(bounds.shape[0]):
+        if math.hypot(bounds[q, 0] - ox, bounds[q, 1] - oy) > reach + bounds[q, 2]:
+            continue
+        if q < nc:
+            t = circle_range(ox, oy, ux, uy, circles[q, 0], circles[q, 1], circles[q, 2], max_range)
+        else:
+            t = polygon_range(ox, oy, ux, uy, poly[q - nc], poly_n[q - nc], max_range)
+        if not math.isnan(t) and (math.isnan(best) or t < best):
+            best, which = t, q
+    return best, which
+
+
+@kernel
 def corrupt(ranges, rng, max_range, noise_std, outlier_prob):
     """Range noise and outliers on exact readings ``ranges`` (any shape, NaN = nothing), in place.
 
@@ -111,10 +181,17 @@ def sense(
     rng,
     noise_std,
     outlier_prob,
+    circles,
+    poly,
+    poly_n,
+    bounds,
     ranges,
     points,
+    labels,
 ):
-    """Every robot's beams against the leader's body: ``ranges`` (N, m) and hits ``points`` (N, m, 2).
+    """Every robot's beams against the leader's body and the obstacles: ``ranges`` (N, m), hits
+    ``points`` (N, m, 2) and what each beam hit, ``labels`` (N, m) (ground truth, see the
+    module notes).
 
     Sensor ``j`` of robot ``i`` sits on the rim (radius R_R) at ``directions[j]`` from the
     heading and looks outwards; a hit is a world point, NaN where the beam sees nothing.
@@ -122,7 +199,9 @@ def sense(
     the paper's exact beam, which draws nothing). With the Khepera III's code the exact ranges
     pass through :func:`formation_lib.infrared.measure` (one draw from ``rng`` per beam, in row
     order); with ``noisy`` the readings are then corrupted by :func:`corrupt` from the same
-    ``rng``.
+    ``rng``. The obstacles are ``circles``, ``poly`` and ``poly_n`` of
+    :func:`formation_lib.world.pack` and their bounding circles ``bounds``; a beam reports the
+    nearest body it meets.
     """
     N, M = ranges.shape
     reach = radius + max_range + half_x + half_y  # no beam of a robot farther away can touch
@@ -139,6 +218,7 @@ def sense(
             points[i, j, 0] = poses[i, 0] + radius * ux[i, j]  # the beam's origin, for now
             points[i, j, 1] = poses[i, 1] + radius * uy[i, j]
             ranges[i, j] = np.nan
+            labels[i, j] = -1
             if near:
                 ranges[i, j] = beam_range(
                     points[i, j, 0],
@@ -153,10 +233,26 @@ def sense(
                     half_y,
                     max_range,
                 )
+                if not math.isnan(ranges[i, j]):
+                    labels[i, j] = 0
+            if bounds.shape[0] > 0:
+                t, q = obstacle_range(
+                    points[i, j, 0], points[i, j, 1], ux[i, j], uy[i, j],
+                    circles, poly, poly_n, bounds, max_range, max_range,
+                )  # fmt: skip
+                if q >= 0 and (math.isnan(ranges[i, j]) or t < ranges[i, j]):
+                    ranges[i, j] = t
+                    labels[i, j] = 1 + q
     if model == KHEPERA3:
         measure(ranges, rng)
     if noisy:
         corrupt(ranges, rng, max_range, noise_std, outlier_prob)
+    for i in range(N):
+        for j in range(M):
+            if math.isnan(ranges[i, j]):
+                labels[i, j] = -1
+            elif labels[i, j] == -1:
+                labels[i, j] = -2  # a reading where the beam met nothing: an outlier
     for i in range(N):
         for j in range(M):
             points[i, j, 0] = points[i, j, 0] + ranges[i, j] * ux[i, j]
@@ -172,10 +268,41 @@ def half_sides(side) -> tuple[float, float]:
     return float(hx), float(hy)
 
 
+def obstacle_arrays(world=None):
+    """The obstacles of ``world`` as the kernels take them: ``(circles, poly, poly_n, bounds)``.
+
+    ``circles``, ``poly``, ``poly_n`` as :func:`formation_lib.world.pack` gives them, and
+    ``bounds`` (obstacles, 3) the bounding circle (x, y, r) of each, in the same order (circles,
+    then polygons). None: no obstacles (empty arrays).
+    """
+    from .world import World, pack
+
+    arrays = pack(World() if world is None else check.instance("world", world, World))
+    circles, poly, poly_n = arrays.circles, arrays.poly, arrays.poly_n
+    bounds = np.empty((len(circles) + len(poly), 3))
+    bounds[: len(circles)] = circles
+    for q in range(len(poly)):
+        v = poly[q, : poly_n[q]]
+        centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
+        bounds[len(circles) + q] = (*centre, np.hypot(*(v - centre).T).max())
+    return circles, poly, poly_n, bounds
+
+
 def cast_rays(
-    robot_poses, radius, directions, max_range, leader_pose, side, noise=None, *, model="ideal", rng=None
+    robot_poses,
+    radius,
+    directions,
+    max_range,
+    leader_pose,
+    side,
+    noise=None,
+    *,
+    model="ideal",
+    rng=None,
+    world=None,
+    labels=False,
 ):
-    """Cast every robot's beams against the leader's square (:func:`sense`).
+    """Cast every robot's beams against the leader's square and a world's obstacles (:func:`sense`).
 
     Parameters
     ----------
@@ -201,6 +328,11 @@ def cast_rays(
     rng : numpy.random.Generator, optional
         Source of the ``"khepera3"`` model's noise; if ``noise`` is given too, it must be the
         same generator, which then draws the model's noise first, as in the closed loop.
+    world : formation_lib.world.World, optional
+        Static obstacles the beams hit too (the nearest body counts); None: none, as in the paper.
+    labels : bool
+        Also return what each beam hit (ground truth): -1 nothing, 0 the leader, 1 + q the
+        q-th obstacle in :func:`formation_lib.world.pack`'s order, -2 an outlier.
 
     Returns
     -------
@@ -209,6 +341,8 @@ def cast_rays(
     ranges : ndarray, shape (N, m)
         Range from the rim [m] (for ``"khepera3"``, the range the robot infers); NaN where a
         beam sees nothing.
+    hit : ndarray of int, shape (N, m)
+        Only with ``labels=True``: what each beam hit.
     """
     poses = check.real_array("robot_poses", robot_poses, shape=(None, 3), what="(N, 3)")
     radius = check.non_negative("radius", radius)
@@ -233,8 +367,10 @@ def cast_rays(
         if code == KHEPERA3:
             raise ValueError("model 'khepera3' needs rng, the numpy.random.Generator of its noise")
         rng = np.random.default_rng(0)  # drawn from by nothing
+    check.flag("labels", labels)
+    circles, poly, poly_n, bounds = obstacle_arrays(world)
     n, m = len(poses), len(directions)
-    ranges, points = np.empty((n, m)), np.empty((n, m, 2))
+    ranges, points, hit = np.empty((n, m)), np.empty((n, m, 2)), np.empty((n, m), dtype=np.int64)
     sense(
         poses,
         radius,
@@ -248,10 +384,15 @@ def cast_rays(
         rng,
         std,
         prob,
+        circles,
+        poly,
+        poly_n,
+        bounds,
         ranges,
         points,
+        hit,
     )
-    return points, ranges
+    return (points, ranges, hit) if labels else (points, ranges)
 
 
 def corrupt_ranges(ranges, max_range, rng, noise_std, outlier_prob):

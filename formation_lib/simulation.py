@@ -14,11 +14,21 @@ import numpy as np
 import pandas as pd
 
 from . import _validate as check
-from .bodies import WITH_LEADER, WITH_ROBOT
+from .bodies import WITH_LEADER, WITH_OBSTACLE, WITH_ROBOT
 from .claims import STEADY_FRACTION
-from .closed_loop import DETECTION, LOG_FIELDS, Log, check_log_size, closed_loop, loop_params, new_log
+from .closed_loop import (
+    DETECTION,
+    LOG_FIELDS,
+    Log,
+    check_log_size,
+    closed_loop,
+    loop_params,
+    new_log,
+    new_objects,
+)
 from .leader import LeaderTrajectory, leader_trajectory
 from .parameters import Scenario, default_initial_guess
+from .segmentation import MAX_OBJECTS
 from .virtual_structure import node_track
 
 
@@ -32,7 +42,43 @@ class InformationWarning(UserWarning):
 
 
 class CollisionWarning(UserWarning):
-    """Bodies overlapped: a follower with another follower or with the leader."""
+    """Bodies overlapped: a follower with another follower, the leader or an obstacle."""
+
+
+@dataclass(frozen=True)
+class Detected:
+    """What the robots knew of the obstacles at the end of a run (a world with obstacles).
+
+    Attributes
+    ----------
+    ellipses : tuple of (n, 5) arrays
+        Per store group (each robot, or one for the pooling group of ``cooperative`` mode),
+        the ellipses (h, k, a, b, angle) enclosing its objects, :mod:`formation_lib.segmentation`.
+    objects : tuple of (n,) int arrays
+        The object each of those ellipses encloses (with ``ellipses="many"`` an object may
+        have several).
+    struck : (obstacles,) int array
+        Ground truth: the beams that hit each obstacle of the world over the run, in
+        :func:`formation_lib.world.pack`'s order.
+    """
+
+    ellipses: tuple
+    objects: tuple
+    struck: np.ndarray
+
+    @classmethod
+    def from_loop(cls, objects, groups: int, per_group: int) -> Detected:
+        ell, parts, struck = objects
+        ellipses, owners = [], []
+        for g in range(groups):
+            rows, ids = [], []
+            for q in range(per_group):
+                s = groups + g * per_group + q
+                rows.extend(ell[s, : parts[s]])
+                ids.extend([q] * int(parts[s]))
+            ellipses.append(np.reshape(np.asarray(rows, dtype=float), (-1, 5)))
+            owners.append(np.asarray(ids, dtype=np.int64))
+        return cls(tuple(ellipses), tuple(owners), struck.copy())
 
 
 @dataclass(frozen=True)
@@ -116,6 +162,7 @@ class SimResult:
     leader : (T+1, 3) the leader's true pose
     guess : (N, 2) each robot's initial guess of the leader's position [m], as used
     log : Log, the arrays below
+    detected : Detected or None, the obstacles the robots detected (None in an empty world)
     FIELDS
     """
 
@@ -124,6 +171,7 @@ class SimResult:
     leader: np.ndarray
     guess: np.ndarray
     log: Log
+    detected: Detected | None = None
 
     def __getattr__(self, name):
         log = self.__dict__.get("log")
@@ -163,7 +211,7 @@ class SimResult:
         """Every overlap of a follower's body: robot, the other body, first and last time [s], samples."""
         rows = []
         for i in range(self.collision.shape[1]):
-            for flag, what in ((WITH_ROBOT, "robot"), (WITH_LEADER, "leader")):
+            for flag, what in ((WITH_ROBOT, "robot"), (WITH_LEADER, "leader"), (WITH_OBSTACLE, "obstacle")):
                 ks = np.flatnonzero(self.collision[:, i] & flag)
                 if len(ks):
                     rows.append((i, what, float(self.t[ks[0]]), float(self.t[ks[-1]]), len(ks)))
@@ -236,8 +284,10 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
     # Pooling robots share one estimate; their first guess is the mean of their guesses.
     guess = guesses.mean(axis=0, keepdims=True) if sc.mode == "cooperative" else guesses
     log = new_log(sc.steps + 1, n)
+    params = loop_params(sc)
+    objects = new_objects(params, len(guess))
     closed_loop(
-        loop_params(sc),
+        params,
         leader.pose,
         leader.v,
         leader.omega,
@@ -247,12 +297,17 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
         np.ascontiguousarray(guess),
         np.random.default_rng(sc.seed),
         log,
+        objects,
     )
-    result = SimResult(scenario=sc, t=leader.t, leader=leader.pose, guess=guesses, log=log)
+    detected = Detected.from_loop(objects, len(guess), MAX_OBJECTS) if params.obstacles else None
+    result = SimResult(scenario=sc, t=leader.t, leader=leader.pose, guess=guesses, log=log, detected=detected)
     if warn:
         for category, message in warnings_of(result):
             warnings.warn(category(message), stacklevel=2)
     return result
+
+
+_OTHER = {"robot": "another robot", "leader": "the leader", "obstacle": "an obstacle"}
 
 
 def warnings_of(result: SimResult) -> list[tuple[type, str]]:
@@ -280,7 +335,7 @@ def warnings_of(result: SimResult) -> list[tuple[type, str]]:
                 )))  # fmt: skip
     for row in result.collisions().itertuples():
         out.append((CollisionWarning, (
-            f"robot {row.robot + 1} overlaps {'another robot' if row.other == 'robot' else 'the leader'} "
+            f"robot {row.robot + 1} overlaps {_OTHER[row.other]} "
             f"in {row.samples} samples from t = {row.first_t:.2f} s to {row.last_t:.2f} s"
         )))  # fmt: skip
     return out

@@ -1,0 +1,152 @@
+"""Obstacle avoidance by elliptic limit cycles and the hierarchical action selection (section III).
+
+The paper's control architecture (its Fig. 2) places the attraction-to-dynamical-target
+controller of section III beside an obstacle-avoidance controller, and a hierarchical action
+selection switches between them "according to environment perception"; it develops only the
+first and names the second, its ref. [25], as future work. This module is that second
+controller, after
+
+* L. Adouane, A. Benzerrouk, P. Martinet, "Mobile robot navigation in cluttered environment
+  using reactive elliptic trajectories", 18th IFAC World Congress, Milano, 2011 (the paper's
+  ref. [25], hal-01714859): the elliptic limit cycle;
+* L. Adouane, "Orbital obstacle avoidance algorithm for reliable and on-line mobile robot
+  navigation", 9th Conference on Autonomous Robot Systems and Competitions, Portugal, 2009
+  (the paper's ref. [24]): the circular cycle it generalises, the choice of the direction
+  from the robot's side of the line to its target, and the rules against oscillation.
+
+**The cycle.** An obstacle is known by the ellipse (h, k, a, b, angle) enclosing its range
+data (:mod:`formation_lib.segmentation`). In that ellipse's frame, the limit cycle
+
+    x' = m y + mu x (1 - x^2/A^2 - y^2/B^2),    y' = -m x + mu y (1 - x^2/A^2 - y^2/B^2)
+
+(:func:`cycle_field`) has the ellipse of semi-axes A = a + c and B = b + c as its attracting
+orbit, where the clearance c = R_R + margin keeps the robot's disc off the obstacle's
+ellipse; m = +1 turns clockwise, m = -1 counter-clockwise, and mu > 0 sets how fast the
+flow joins the orbit. The *circular* cycle of ref. [24], the comparison of ref. [25], is the
+same with A = B = a + c (the circle about the ellipse's centre through its far ends).
+The heading set-point is the flow's direction, ``theta_d = atan2(y', x')`` back in the
+world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p theta_tilde``
+(:func:`formation_lib.controller.turn_rate`), at the speed of eq. (16).
+
+**Action selection** (:func:`select`), per robot and sample. Choices, each after ref. [24]'s
+rules:
+
+* *Entry.* An obstacle is dangerous when the robot is inside its ellipse of influence (the
+  cycle grown by ``influence``) and the segment from the robot to its secondary target cuts
+  the cycle shrunk by ``hysteresis``; the robot then avoids the nearest dangerous obstacle
+  (by distance to its centre). Obstacles farther away are left for later: they may still
+  move out of the way of a moving target.
+* *Direction.* m = +1 (clockwise) when the robot lies to the left of the line through the
+  obstacle's centre parallel to the robot-to-target line, else m = -1: it passes on its own
+  side, the shorter way round.
+* *Exit.* On the cycle, the robot returns to attraction as soon as the way to its target no
+  longer dips into the cycle: the segment's nearest point to the centre is the robot itself
+  (in the frame where the cycle is a circle), the target lies outwards. Entering needs the way
+  to cut ``hysteresis`` deep, so after the exit a target that drifts a little does not bring
+  the robot back: no chatter at the boundary. A robot deeper than ``hysteresis`` inside its
+  cycle stays in avoidance, which pushes it out; a target inside an obstacle's cycle keeps
+  the robot on the cycle until the target leaves it.
+* *Against oscillation.* While it avoids, the robot keeps its direction m, also when the
+  obstacle it avoids changes (the nearest dangerous one), as ref. [24] does for obstacles
+  close to each other; it chooses m again only after it returned to attraction.
+
+The kernels are what the closed loop runs.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .jit import kernel
+
+#: The kinds of limit cycle (:class:`~formation_lib.parameters.AvoidanceParams`); the
+#: position is the code inside the compiled loop.
+CYCLES = ("elliptic", "circular")
+#: The controller a robot applies, logged per sample (``controller``).
+CONTROLLERS = ("attraction", "avoidance")
+ATTRACTION, AVOIDANCE = range(2)
+
+
+@kernel
+def cycle_axes(a, b, clearance, circular):
+    """The semi-axes (A, B) [m] of the limit cycle about an obstacle ellipse of semi-axes a >= b."""
+    if circular:
+        return a + clearance, a + clearance
+    return a + clearance, b + clearance
+
+
+@kernel
+def cycle_field(x, y, A, B, m, mu):
+    """The elliptic limit cycle of ref. [25] at ``(x, y)`` in the cycle's own frame: ``(x', y')``."""
+    r = 1.0 - (x * x) / (A * A) - (y * y) / (B * B)
+    return m * y + mu * x * r, -m * x + mu * y * r
+
+
+@kernel
+def cycle_heading(px, py, h, k, angle, A, B, m, mu):
+    """The world heading [rad] the cycle about ellipse (h, k, angle; A, B) gives at ``(px, py)``."""
+    c, s = math.cos(angle), math.sin(angle)
+    dx, dy = px - h, py - k
+    x = c * dx + s * dy
+    y = -s * dx + c * dy
+    fx, fy = cycle_field(x, y, A, B, m, mu)
+    return math.atan2(s * fx + c * fy, c * fx - s * fy)
+
+
+@kernel
+def segment_nearest(x0, y0, x1, y1, h, k, angle, A, B):
+    """The segment from ``(x0, y0)`` to ``(x1, y1)`` in the frame where the ellipse (h, k, angle;
+    semi-axes A, B) is the unit circle: the squared distance of its nearest point to the centre
+    and where that point lies, ``u`` in [0, 1] from the first end."""
+    c, s = math.cos(angle), math.sin(angle)
+    ax = (c * (x0 - h) + s * (y0 - k)) / A
+    ay = (-s * (x0 - h) + c * (y0 - k)) / B
+    bx = (c * (x1 - h) + s * (y1 - k)) / A
+    by = (-s * (x1 - h) + c * (y1 - k)) / B
+    ex, ey = bx - ax, by - ay
+    length2 = ex * ex + ey * ey
+    u = 0.0 if length2 == 0.0 else min(max(-(ax * ex + ay * ey) / length2, 0.0), 1.0)
+    qx, qy = ax + u * ex, ay + u * ey
+    return qx * qx + qy * qy, u
+
+
+@kernel
+def direction(rx, ry, tx, ty, h, k):
+    """m of the cycle: +1 (clockwise) if the robot at ``(rx, ry)`` lies left of the line through
+    the obstacle's centre ``(h, k)`` along the robot-to-target direction, else -1."""
+    ux, uy = tx - rx, ty - ry
+    return 1.0 if ux * (ry - k) - uy * (rx - h) > 0.0 else -1.0
+
+
+@kernel
+def select(rx, ry, tx, ty, ell, parts, first, last, clearance, circular, influence, hysteresis, avoiding):
+    """The obstacle ellipse a robot must avoid now, as ``(store, part)``, or ``(-1, -1)``.
+
+    ``ell`` (stores, parts, 5) and ``parts`` (stores,) are the objects' ellipses
+    (:mod:`formation_lib.segmentation`); the robot's objects are the stores ``first`` to
+    ``last - 1``. The robot is at ``(rx, ry)``, its target at ``(tx, ty)``, and ``avoiding``
+    says whether it avoided an obstacle in the last sample: the entry and exit rules of the
+    module notes. The nearest dangerous ellipse is returned.
+    """
+    best = math.inf
+    bs, bp = -1, -1
+    for s in range(first, last):
+        for e in range(parts[s]):
+            A, B = cycle_axes(ell[s, e, 2], ell[s, e, 3], clearance, circular)
+            h, k, angle = ell[s, e, 0], ell[s, e, 1], ell[s, e, 4]
+            near, _ = segment_nearest(rx, ry, rx, ry, h, k, angle, A + influence, B + influence)
+            if near > 1.0:
+                continue  # outside the ellipse of influence
+            inner = max(A - hysteresis, 1e-9), max(B - hysteresis, 1e-9)
+            deep, _ = segment_nearest(rx, ry, rx, ry, h, k, angle, inner[0], inner[1])
+            if avoiding:
+                d2, u = segment_nearest(rx, ry, tx, ty, h, k, angle, A, B)
+                danger = deep < 1.0 or (u > 0.0 and d2 < 1.0)
+            else:  # deep inside the cycle, or the way cuts it deep
+                d2, _ = segment_nearest(rx, ry, tx, ty, h, k, angle, inner[0], inner[1])
+                danger = deep < 1.0 or d2 < 1.0
+            if danger:
+                d = math.hypot(rx - h, ry - k)
+                if d < best:
+                    best, bs, bp = d, s, e
+    return bs, bp

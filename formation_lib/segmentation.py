@@ -1,0 +1,278 @@
+"""Segmentation of range data into objects, the paper's future work (sections IV and VI).
+
+The paper assumes that every range point belongs to the one object it detects, the leader;
+it names "the segmentation method of the set of points ... to the detection of more than
+one object at a time" as future work. In a world with obstacles (:mod:`formation_lib.world`)
+the robots here do it in three steps each sample, from their readings alone:
+
+1. **Distance-gap clustering** (:func:`gap_clusters`): single linkage, two points closer
+   than ``gap`` belong to one object. Choice: ``gap`` is a robot's diameter, 2 R_R = 0.13 m,
+   because a robot cannot pass between two bodies closer than that, so treating them as one
+   object loses no path; at the sensors' 30 deg spacing two beams on one face 0.25 m away
+   land about 0.13 m apart, so one face may first come as two clusters, which step 3 joins
+   as soon as the points between them are seen.
+2. **The leader's clusters** (:func:`mark_leader`): the robots know the leader's motion and
+   carry their estimate of its position with it (:mod:`formation_lib.detection`); a cluster
+   with a point within ``gate`` of that prediction is the leader's. Choice: ``gate`` 0.2 m,
+   the leader's half-diagonal (0.092 m) plus the radius of the initial guess (0.1 m), so the
+   leader's own points always pass before its first detection. Every other cluster is an
+   obstacle. A static obstacle closer than ``gate`` to the leader's centre would be taken for
+   part of it: the segmentation's limit, scored (``mislabelled``) rather than hidden.
+3. **Objects with sequential data** (:func:`add_to_objects`): obstacles are static, so their
+   points are kept in the world frame, each object in a store of its own (the leader's are
+   carried with its motion instead). A cluster joins the object whose ellipse, grown by
+   ``gap``, holds one of its points; one that touches several objects joins them into one; one
+   that touches none starts a new object. Each object is enclosed by the heuristic ellipse
+   (:mod:`formation_lib.ellipse`), or, with ``many``, by several (:func:`split_ellipses`): the
+   paper's "one big ellipse or many". Choice: an object's ellipses are computed again only
+   when a new point falls outside them (or objects join). Ellipses that still enclose every
+   point are all the avoidance needs, and the heuristic is at its slowest on the round hulls
+   a robot gathers when it circles an obstacle (many tied farthest pairs).
+
+The kernels are what the closed loop runs. The simulator knows what each beam really hit
+(:func:`formation_lib.sensing.sense`'s labels); it only scores the segmentation with it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .detection import store_add
+from .ellipse import heuristic
+from .jit import kernel
+from .parameters import METHODS
+
+#: The enclosing method of obstacles: the paper's heuristic ellipse (as in its ref. [26]).
+HEURISTIC = METHODS.index("heuristic")
+
+#: Most ellipses one object is enclosed by with ``many`` (three halvings).
+MAX_PARTS = 8
+#: Most objects a robot (or, pooled, the group) keeps apart; a cluster beyond that joins the
+#: nearest object, so no data is ever dropped.
+MAX_OBJECTS = 32
+#: A split of an ellipse into two is kept only if the two, grown by the robot's clearance,
+#: cover less than this fraction of the one grown alike: the free space it gives back must be
+#: worth a second cycle. Choice: 10 % less.
+SPLIT_GAIN = 0.9
+#: [m] with ``many`` every point is kept, but one within this of a kept point adds nothing:
+#: a static object's faces are seen again every sample. Choice: 3 mm, under the sensors'
+#: spacing on a face and far under the robots' clearance.
+DEDUP = 0.003
+
+
+@kernel
+def gap_clusters(px, py, m, gap, cluster):
+    """Single-linkage clusters of the ``m`` points ``px, py``: points closer than ``gap`` [m] are
+    linked. Writes each point's cluster (0, 1, ... in order of first appearance) into
+    ``cluster`` and returns the number of clusters."""
+    parent = np.arange(m)
+    for a in range(m):
+        for b in range(a + 1, m):
+            if math.hypot(px[a] - px[b], py[a] - py[b]) < gap:
+                ra = a
+                while parent[ra] != ra:
+                    ra = parent[ra]
+                rb = b
+                while parent[rb] != rb:
+                    rb = parent[rb]
+                if ra != rb:
+                    parent[max(ra, rb)] = min(ra, rb)
+    count = 0
+    label = np.full(m, -1)
+    for a in range(m):
+        r = a
+        while parent[r] != r:
+            r = parent[r]
+        if label[r] < 0:
+            label[r] = count
+            count += 1
+        cluster[a] = label[r]
+    return count
+
+
+@kernel
+def mark_leader(px, py, m, cluster, count, cx, cy, gate, leader):
+    """Which of ``count`` clusters are the leader's: those with a point within ``gate`` [m] of
+    the predicted centre ``(cx, cy)``. Writes a flag per point into ``leader`` (bool, m)."""
+    near = np.zeros(count, dtype=np.bool_)
+    for a in range(m):
+        if math.hypot(px[a] - cx, py[a] - cy) <= gate:
+            near[cluster[a]] = True
+    for a in range(m):
+        leader[a] = near[cluster[a]]
+
+
+@kernel
+def in_grown_ellipse(x, y, ell, grow_by):
+    """Whether ``(x, y)`` lies in the ellipse ``ell`` (h, k, a, b, angle) grown by ``grow_by`` [m]
+    on both semi-axes."""
+    c, s = math.cos(ell[4]), math.sin(ell[4])
+    dx, dy = x - ell[0], y - ell[1]
+    u = (c * dx + s * dy) / (ell[2] + grow_by)
+    v = (-s * dx + c * dy) / (ell[3] + grow_by)
+    return u * u + v * v <= 1.0
+
+
+@kernel
+def object_ellipse(x, y, n, eps, out):
+    """The heuristic ellipse of an object's ``n`` points (any n >= 1, hull or not) into ``out``."""
+    pts = np.empty((n, 2))
+    for i in range(n):
+        pts[i, 0], pts[i, 1] = x[i], y[i]
+    e = heuristic(pts, eps)
+    for q in range(5):
+        out[q] = e[q]
+
+
+@kernel
+def _grown_area(ell, clearance):
+    return (ell[2] + clearance) * (ell[3] + clearance)
+
+
+@kernel
+def split_ellipses(x, y, n, eps, clearance, out):
+    """Enclose ``n`` points by up to ``MAX_PARTS`` ellipses ("many"); returns how many, in ``out``.
+
+    Start from the heuristic ellipse of all the points; halve a part across its major axis
+    at its centre while the two halves' ellipses, grown by ``clearance`` (R_R plus the cycle's
+    margin, what a robot must keep away), cover less than ``SPLIT_GAIN`` of the part's grown
+    ellipse; every part keeps at least one point. Deterministic.
+    """
+    part = np.zeros(n, dtype=np.int64)
+    bx = np.empty(n)
+    by = np.empty(n)
+    e1 = np.empty(5)
+    e2 = np.empty(5)
+    count = 1
+    object_ellipse(x, y, n, eps, out[0])
+    p = 0
+    while p < count and count < MAX_PARTS:
+        c, s = math.cos(out[p, 4]), math.sin(out[p, 4])
+        n1 = 0
+        n2 = 0
+        for i in range(n):  # the part's first half in bx[:n1], its second from the end
+            if part[i] == p:
+                if c * (x[i] - out[p, 0]) + s * (y[i] - out[p, 1]) < 0.0:
+                    bx[n1], by[n1] = x[i], y[i]
+                    n1 += 1
+                else:
+                    n2 += 1
+                    bx[n - n2], by[n - n2] = x[i], y[i]
+        if n1 == 0 or n2 == 0:
+            p += 1
+            continue
+        object_ellipse(bx, by, n1, eps, e1)
+        object_ellipse(bx[n - n2 :], by[n - n2 :], n2, eps, e2)
+        if _grown_area(e1, clearance) + _grown_area(e2, clearance) < SPLIT_GAIN * _grown_area(out[p], clearance):
+            for i in range(n):
+                if part[i] == p and c * (x[i] - out[p, 0]) + s * (y[i] - out[p, 1]) >= 0.0:
+                    part[i] = count
+            for q in range(5):
+                out[p, q] = e1[q]
+                out[count, q] = e2[q]
+            count += 1  # try the same part again: its first half may split further
+        else:
+            p += 1
+    return count
+
+
+@kernel
+def add_to_objects(
+    base, hx, hy, hn, hs, npts, px, py, sel, m, cluster, count, ell, parts, gap, keep_all, eps, clearance, ws
+):
+    """Add one sample's obstacle clusters to a robot's (or the group's) objects.
+
+    The objects are the stores ``base .. base + MAX_OBJECTS - 1`` of ``hx, hy, hn, npts``
+    (:mod:`formation_lib.detection`'s store arrays: each object's hull, or every point with
+    ``keep_all``, the "many" ellipses' mode); ``ell`` (stores, MAX_PARTS, 5) and ``parts``
+    (stores,) their ellipses (0 parts: an unused slot). Points ``a`` with ``sel[a]`` False
+    (the leader's) are skipped.
+    Returns ``(hx, hy, ws, changed)``: the arrays grow when needed.
+    """
+    changed = False
+    xs = np.empty(m)
+    ys = np.empty(m)
+    hits = np.empty(MAX_OBJECTS, dtype=np.int64)
+    for cl in range(count):
+        k = 0
+        for a in range(m):
+            if sel[a] and cluster[a] == cl:
+                xs[k], ys[k] = px[a], py[a]
+                k += 1
+        if k == 0:
+            continue
+        nh = 0
+        free = -1
+        for q in range(MAX_OBJECTS):
+            s = base + q
+            if parts[s] == 0:
+                if free < 0:
+                    free = q
+                continue
+            touched = False
+            for e in range(parts[s]):
+                for a in range(k):
+                    if in_grown_ellipse(xs[a], ys[a], ell[s, e], gap):
+                        touched = True
+                        break
+                if touched:
+                    break
+            if touched:
+                hits[nh] = q
+                nh += 1
+        if nh == 0:
+            if free >= 0:
+                hits[0] = free
+            else:  # every slot in use: the nearest object's
+                best = math.inf
+                for q in range(MAX_OBJECTS):
+                    d = math.hypot(ell[base + q, 0, 0] - xs[0], ell[base + q, 0, 1] - ys[0])
+                    if d < best:
+                        best, hits[0] = d, q
+            nh = 1
+        s = base + hits[0]
+        if keep_all:
+            kept = 0
+            for a in range(k):
+                new = True
+                for i in range(hn[s]):
+                    if math.hypot(hx[s, i] - xs[a], hy[s, i] - ys[a]) < DEDUP:
+                        new = False
+                        break
+                if new:
+                    xs[kept], ys[kept] = xs[a], ys[a]
+                    kept += 1
+            k = kept
+            if k == 0:
+                continue
+        outside = parts[s] == 0  # a new object, or one of these points lies outside its ellipses
+        for a in range(k):
+            if outside:
+                break
+            within = False
+            for e in range(parts[s]):
+                if in_grown_ellipse(xs[a], ys[a], ell[s, e], 0.0):
+                    within = True
+                    break
+            outside = not within
+        hx, hy, ws, _ = store_add(s, hx, hy, hn, hs, npts, xs, ys, k, False, keep_all, 1, ws)
+        for h in range(1, nh):  # the cluster bridges several objects: they are one
+            o = base + hits[h]
+            mx = hx[o, : hn[o]].copy()
+            my = hy[o, : hn[o]].copy()
+            hx, hy, ws, _ = store_add(s, hx, hy, hn, hs, npts, mx, my, len(mx), False, keep_all, 1, ws)
+            hn[o] = 0
+            npts[o] = 0
+            parts[o] = 0
+            outside = True
+        if not outside:
+            continue  # its ellipses still enclose every point: they stand (module notes)
+        if keep_all:  # "many": every point is kept, to split the object where it is not convex
+            parts[s] = split_ellipses(hx[s], hy[s], hn[s], eps, clearance, ell[s])
+        else:
+            object_ellipse(hx[s], hy[s], hn[s], eps, ell[s, 0])
+            parts[s] = 1
+        changed = True
+    return hx, hy, ws, changed
