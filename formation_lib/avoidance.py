@@ -28,6 +28,11 @@ The heading set-point is the flow's direction, ``theta_d = atan2(y', x')`` back 
 world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p theta_tilde``
 (:func:`formation_lib.controller.turn_rate`), at the speed of eq. (16).
 
+**Speed.** Under avoidance the turn comes first (choice): a robot on two wheels drives at
+the speed eq. (16) gives, but no faster than its wheels allow while they turn at the rate the
+cycle asks (:func:`turning_speed`); otherwise a robot at top speed could turn at only a
+fraction of a radian per second and would cut the cycle. The unicycle has no such bound.
+
 **Action selection** (:func:`select`), per robot and sample. Choices, each after ref. [24]'s
 rules:
 
@@ -46,9 +51,11 @@ rules:
   the robot back: no chatter at the boundary. A robot deeper than ``hysteresis`` inside its
   cycle stays in avoidance, which pushes it out; a target inside an obstacle's cycle keeps
   the robot on the cycle until the target leaves it.
-* *Against oscillation.* While it avoids, the robot keeps its direction m, also when the
-  obstacle it avoids changes (the nearest dangerous one), as ref. [24] does for obstacles
-  close to each other; it chooses m again only after it returned to attraction.
+* *Against oscillation.* While it avoids one obstacle, the robot keeps its direction m. When
+  another obstacle becomes the nearest dangerous one (two cycles that touch, ref. [24]'s
+  conflicting obstacles), it takes the direction of the new cycle whose flow lies nearer its
+  own heading (:func:`continued_direction`), so it goes on its way between the two instead of
+  turning back; it chooses m by the geometric rule again only after it returned to attraction.
 
 The kernels are what the closed loop runs.
 """
@@ -58,6 +65,7 @@ from __future__ import annotations
 import math
 
 from .jit import kernel
+from .kinematics import wrap
 
 #: The kinds of limit cycle (:class:`~formation_lib.parameters.AvoidanceParams`); the
 #: position is the code inside the compiled loop.
@@ -119,6 +127,22 @@ def direction(rx, ry, tx, ty, h, k):
 
 
 @kernel
+def turning_speed(v, omega, wheel_base, wheel_speed_max):
+    """The speed [m/s] at most ``v`` at which both wheels can turn at ``omega`` [rad/s]:
+    ``wheel_speed_max - |omega| wheel_base / 2``, not below 0."""
+    return min(v, max(wheel_speed_max - 0.5 * abs(omega) * wheel_base, 0.0))
+
+
+@kernel
+def continued_direction(px, py, theta, h, k, angle, A, B, mu):
+    """m for a cycle the robot switches to while avoiding: the direction whose heading at
+    ``(px, py)`` lies nearer the robot's heading ``theta`` [rad]."""
+    cw = cycle_heading(px, py, h, k, angle, A, B, 1.0, mu)
+    ccw = cycle_heading(px, py, h, k, angle, A, B, -1.0, mu)
+    return 1.0 if abs(wrap(cw - theta)) <= abs(wrap(ccw - theta)) else -1.0
+
+
+@kernel
 def select(rx, ry, tx, ty, ell, parts, first, last, clearance, circular, influence, hysteresis, avoiding):
     """The obstacle ellipse a robot must avoid now, as ``(store, part)``, or ``(-1, -1)``.
 
@@ -126,7 +150,7 @@ def select(rx, ry, tx, ty, ell, parts, first, last, clearance, circular, influen
     (:mod:`formation_lib.segmentation`); the robot's objects are the stores ``first`` to
     ``last - 1``. The robot is at ``(rx, ry)``, its target at ``(tx, ty)``, and ``avoiding``
     says whether it avoided an obstacle in the last sample: the entry and exit rules of the
-    module notes. The nearest dangerous ellipse is returned.
+    module notes. The nearest dangerous ellipse, in the cycles' measure, is returned.
     """
     best = math.inf
     bs, bp = -1, -1
@@ -145,8 +169,8 @@ def select(rx, ry, tx, ty, ell, parts, first, last, clearance, circular, influen
             else:  # deep inside the cycle, or the way cuts it deep
                 d2, _ = segment_nearest(rx, ry, tx, ty, h, k, angle, inner[0], inner[1])
                 danger = deep < 1.0 or d2 < 1.0
-            if danger:
-                d = math.hypot(rx - h, ry - k)
-                if d < best:
-                    best, bs, bp = d, s, e
+            if danger:  # nearest in the cycle's own measure: the cycle the robot is deepest in
+                r2, _ = segment_nearest(rx, ry, rx, ry, h, k, angle, A, B)
+                if r2 < best:
+                    best, bs, bp = r2, s, e
     return bs, bp

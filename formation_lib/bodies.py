@@ -58,6 +58,13 @@ def polygon_distance(x, y, poly, n):
 
 
 @kernel
+def polygon_distances(points, poly, n, out):
+    """:func:`polygon_distance` of every row of ``points`` (k, 2) into ``out`` (k,)."""
+    for i in range(points.shape[0]):
+        out[i] = polygon_distance(points[i, 0], points[i, 1], poly, n)
+
+
+@kernel
 def obstacle_distance(x, y, circles, poly, poly_n):
     """Signed distance [m] from ``(x, y)`` to the nearest obstacle, and its id (circles first,
     then polygons, as :func:`formation_lib.world.pack` orders them); ``(inf, -1)`` if none."""

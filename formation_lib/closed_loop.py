@@ -39,7 +39,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .avoidance import AVOIDANCE, cycle_axes, cycle_heading, direction, select
+from .avoidance import (
+    AVOIDANCE,
+    continued_direction,
+    cycle_axes,
+    cycle_heading,
+    direction,
+    select,
+    turning_speed,
+)
 from .bodies import overlaps
 from .controller import setpoint, speed, turn_rate
 from .detection import carry_estimate, store_add, store_carry, store_ellipse
@@ -308,11 +316,13 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
     owner = np.empty(N * M, dtype=np.int64)  # the robot behind each pooled point
     truth = np.empty(N * M, dtype=np.int64)  # what it really hit, to score the segmentation
     cluster = np.empty(N * M, dtype=np.int64)
+    parent = np.empty(N * M, dtype=np.int64)
     theirs = np.empty(N * M, dtype=np.bool_)  # the leader's
     others = np.empty(N * M, dtype=np.bool_)
     wrong = np.zeros(N, dtype=np.int64)
     ctrl = np.zeros(N, dtype=np.int8)  # the controller each robot applied last
     spin = np.zeros(N)
+    avoided = np.full((N, 2), -1, dtype=np.int64)  # the (store, part) of the cycle each robot follows
     beams = p.sensing or p.obstacles
 
     for k in range(T):
@@ -344,7 +354,7 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                                 owner[m], truth[m] = i, labels[i, j]
                                 m += 1
                 if p.obstacles and m > 0:
-                    count = gap_clusters(px, py, m, p.gap, cluster)
+                    count = gap_clusters(px, py, m, p.gap, cluster, parent)
                     cx, cy = (est[st, 0], est[st, 1]) if p.sensing else (lx, ly)
                     mark_leader(px, py, m, cluster, count, cx, cy, p.gate, theirs)
                     for a in range(m):
@@ -398,9 +408,12 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                 if s_av >= 0:
                     applied = AVOIDANCE
                     h, kk, ang = obj_ell[s_av, e_av, 0], obj_ell[s_av, e_av, 1], obj_ell[s_av, e_av, 4]
+                    A, B = cycle_axes(obj_ell[s_av, e_av, 2], obj_ell[s_av, e_av, 3], p.clearance, p.circular)
                     if ctrl[i] != AVOIDANCE:  # the direction is chosen on entry and kept
                         spin[i] = direction(rx, ry, wx, wy, h, kk)
-                    A, B = cycle_axes(obj_ell[s_av, e_av, 2], obj_ell[s_av, e_av, 3], p.clearance, p.circular)
+                    elif s_av != avoided[i, 0] or e_av != avoided[i, 1]:  # another obstacle, on the way
+                        spin[i] = continued_direction(rx, ry, th, h, kk, ang, A, B, p.mu)
+                    avoided[i, 0], avoided[i, 1] = s_av, e_av
                     spi = wrap(cycle_heading(rx, ry, h, kk, ang, A, B, spin[i], p.mu) - th)
                     sat = False
                     log.cycle[k, i, 0], log.cycle[k, i, 1], log.cycle[k, i, 4] = h, kk, ang
@@ -410,6 +423,8 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                 ctrl[i] = applied
             w = turn_rate(spi, sp_prev[i], w_prev[i], p.dt, p.k_p)
             limited = False
+            if p.drive == 0 and applied == AVOIDANCE:
+                v = turning_speed(v, w, p.wheel_base, p.wheel_speed_max)
             if p.drive == 0:
                 v, w, limited = wheel_limits(v, w, p.wheel_base, p.wheel_speed_max)
             sp[i], vcmd[i], wcmd[i] = spi, v, w

@@ -63,11 +63,12 @@ DEDUP = 0.003
 
 
 @kernel
-def gap_clusters(px, py, m, gap, cluster):
+def gap_clusters(px, py, m, gap, cluster, parent):
     """Single-linkage clusters of the ``m`` points ``px, py``: points closer than ``gap`` [m] are
     linked. Writes each point's cluster (0, 1, ... in order of first appearance) into
-    ``cluster`` and returns the number of clusters."""
-    parent = np.arange(m)
+    ``cluster`` and returns the number of clusters; ``parent`` (>= m) is scratch space."""
+    for a in range(m):
+        parent[a] = a
     for a in range(m):
         for b in range(a + 1, m):
             if math.hypot(px[a] - px[b], py[a] - py[b]) < gap:
@@ -80,15 +81,15 @@ def gap_clusters(px, py, m, gap, cluster):
                 if ra != rb:
                     parent[max(ra, rb)] = min(ra, rb)
     count = 0
-    label = np.full(m, -1)
-    for a in range(m):
+    for a in range(m):  # roots come first in their cluster (parent[r] <= r), so r <= a
         r = a
         while parent[r] != r:
             r = parent[r]
-        if label[r] < 0:
-            label[r] = count
+        if r == a:
+            cluster[a] = count
             count += 1
-        cluster[a] = label[r]
+        else:
+            cluster[a] = cluster[r]
     return count
 
 
@@ -96,12 +97,13 @@ def gap_clusters(px, py, m, gap, cluster):
 def mark_leader(px, py, m, cluster, count, cx, cy, gate, leader):
     """Which of ``count`` clusters are the leader's: those with a point within ``gate`` [m] of
     the predicted centre ``(cx, cy)``. Writes a flag per point into ``leader`` (bool, m)."""
-    near = np.zeros(count, dtype=np.bool_)
+    for a in range(m):
+        leader[a] = False
     for a in range(m):
         if math.hypot(px[a] - cx, py[a] - cy) <= gate:
-            near[cluster[a]] = True
-    for a in range(m):
-        leader[a] = near[cluster[a]]
+            for b in range(m):
+                if cluster[b] == cluster[a]:
+                    leader[b] = True
 
 
 @kernel
@@ -165,7 +167,9 @@ def split_ellipses(x, y, n, eps, clearance, out):
             continue
         object_ellipse(bx, by, n1, eps, e1)
         object_ellipse(bx[n - n2 :], by[n - n2 :], n2, eps, e2)
-        if _grown_area(e1, clearance) + _grown_area(e2, clearance) < SPLIT_GAIN * _grown_area(out[p], clearance):
+        if _grown_area(e1, clearance) + _grown_area(e2, clearance) < SPLIT_GAIN * _grown_area(
+            out[p], clearance
+        ):
             for i in range(n):
                 if part[i] == p and c * (x[i] - out[p, 0]) + s * (y[i] - out[p, 1]) >= 0.0:
                     part[i] = count

@@ -49,6 +49,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from . import _validate as check
+from .bodies import polygon_distances
 from .files import atomic_write, read_bounded
 
 __all__ = [
@@ -92,7 +93,6 @@ SHAPE_KINDS = ("circle", "rectangle", "polygon")
 #: [-] a polygon's turn at a vertex must have a sine above this (relative to its edges): lower
 #: is a repeated or collinear vertex, which a beam's ray cast would treat as a zero-length side.
 _TURN_TOL = 1e-9
-_CHUNK = 1 << 15  # points per block in the vectorised polygon distance (bounds its memory)
 _NAME_LENGTH = 100  # characters of a world's name
 
 
@@ -122,25 +122,22 @@ def _edges(v: np.ndarray) -> np.ndarray:
     return np.roll(v, -1, axis=0) - v
 
 
+def _signed_distance(v: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Signed distance [m] from each point of ``p`` (n, 2) to the CCW convex polygon ``v`` (V, 2),
+    negative inside: :func:`formation_lib.bodies.polygon_distance`, the loop's own kernel."""
+    out = np.empty(len(p))
+    polygon_distances(np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(v, dtype=float), len(v), out)
+    return out
+
+
 def _polygon_contains(v: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Whether each point of ``p`` (n, 2) lies in the closed CCW convex polygon ``v`` (V, 2)."""
-    e = _edges(v)
-    cross = e[:, 0] * (p[:, None, 1] - v[:, 1]) - e[:, 1] * (p[:, None, 0] - v[:, 0])
-    return np.all(cross >= 0.0, axis=1)
+    return _signed_distance(v, p) <= 0.0
 
 
 def _polygon_distance(v: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Distance [m] from each point of ``p`` (n, 2) to the closed CCW convex polygon ``v``."""
-    e = _edges(v)
-    ee = (e * e).sum(axis=1)
-    out = np.empty(len(p))
-    for lo in range(0, len(p), _CHUNK):
-        q = p[lo : lo + _CHUNK]
-        rel = q[:, None, :] - v[None, :, :]
-        t = np.clip((rel * e).sum(axis=2) / ee, 0.0, 1.0)
-        d = np.hypot(rel[..., 0] - t * e[:, 0], rel[..., 1] - t * e[:, 1]).min(axis=1)
-        out[lo : lo + _CHUNK] = np.where(_polygon_contains(v, q), 0.0, d)
-    return out
+    return np.maximum(_signed_distance(v, p), 0.0)
 
 
 def _bounds_of(v: np.ndarray) -> tuple[float, float, float, float]:
