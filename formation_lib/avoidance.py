@@ -17,12 +17,17 @@ controller, after
 **The cycle.** An obstacle is known by the ellipse (h, k, a, b, angle) enclosing its range
 data (:mod:`formation_lib.segmentation`). In that ellipse's frame, the limit cycle
 
-    x' = m y + mu x (1 - x^2/A^2 - y^2/B^2),    y' = -m x + mu y (1 - x^2/A^2 - y^2/B^2)
+    x' = m (A/B) y + mu x (1 - x^2/A^2 - y^2/B^2),    y' = -m (B/A) x + mu y (1 - x^2/A^2 - y^2/B^2)
 
 (:func:`cycle_field`) has the ellipse of semi-axes A = a + c and B = b + c as its attracting
 orbit, where the clearance c = R_R + margin keeps the robot's disc off the obstacle's
 ellipse; m = +1 turns clockwise, m = -1 counter-clockwise, and mu > 0 sets how fast the
-flow joins the orbit. The *circular* cycle of ref. [24], the comparison of ref. [25], is the
+flow joins the orbit. With V = x^2/A^2 + y^2/B^2 the flow gives V' = 2 mu V (1 - V): the
+ellipse V = 1 is the orbit, reached from inside and outside. The rotation is scaled by A/B
+and B/A so that it runs along the ellipse: written as ``m y`` and ``-m x`` alone, as the
+circular cycle of ref. [24] is, it adds ``2 m x y (1/A^2 - 1/B^2)`` to V', and the orbit
+is then another oval that cuts inside the ellipse wherever x y has the wrong sign (tested
+by integrating both). For A = B the two forms are the same circular cycle. The *circular* cycle of ref. [24], the comparison of ref. [25], is the
 same with A = B = a + c (the circle about the ellipse's centre through its far ends).
 The heading set-point is the flow's direction, ``theta_d = atan2(y', x')`` back in the
 world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p theta_tilde``
@@ -85,9 +90,9 @@ def cycle_axes(a, b, clearance, circular):
 
 @kernel
 def cycle_field(x, y, A, B, m, mu):
-    """The elliptic limit cycle of ref. [25] at ``(x, y)`` in the cycle's own frame: ``(x', y')``."""
+    """The elliptic limit cycle at ``(x, y)`` in the cycle's own frame: ``(x', y')`` (module notes)."""
     r = 1.0 - (x * x) / (A * A) - (y * y) / (B * B)
-    return m * y + mu * x * r, -m * x + mu * y * r
+    return m * (A / B) * y + mu * x * r, -m * (B / A) * x + mu * y * r
 
 
 @kernel
@@ -102,11 +107,8 @@ def cycle_heading(px, py, h, k, angle, A, B, m, mu):
 
 
 @kernel
-def segment_nearest(x0, y0, x1, y1, h, k, angle, A, B):
-    """The segment from ``(x0, y0)`` to ``(x1, y1)`` in the frame where the ellipse (h, k, angle;
-    semi-axes A, B) is the unit circle: the squared distance of its nearest point to the centre
-    and where that point lies, ``u`` in [0, 1] from the first end."""
-    c, s = math.cos(angle), math.sin(angle)
+def _nearest(x0, y0, x1, y1, h, k, c, s, A, B):
+    """:func:`segment_nearest` with the ellipse's angle given by its cosine and sine."""
     ax = (c * (x0 - h) + s * (y0 - k)) / A
     ay = (-s * (x0 - h) + c * (y0 - k)) / B
     bx = (c * (x1 - h) + s * (y1 - k)) / A
@@ -116,6 +118,14 @@ def segment_nearest(x0, y0, x1, y1, h, k, angle, A, B):
     u = 0.0 if length2 == 0.0 else min(max(-(ax * ex + ay * ey) / length2, 0.0), 1.0)
     qx, qy = ax + u * ex, ay + u * ey
     return qx * qx + qy * qy, u
+
+
+@kernel
+def segment_nearest(x0, y0, x1, y1, h, k, angle, A, B):
+    """The segment from ``(x0, y0)`` to ``(x1, y1)`` in the frame where the ellipse (h, k, angle;
+    semi-axes A, B) is the unit circle: the squared distance of its nearest point to the centre
+    and where that point lies, ``u`` in [0, 1] from the first end."""
+    return _nearest(x0, y0, x1, y1, h, k, math.cos(angle), math.sin(angle), A, B)
 
 
 @kernel
@@ -154,23 +164,25 @@ def select(rx, ry, tx, ty, ell, parts, first, last, clearance, circular, influen
     """
     best = math.inf
     bs, bp = -1, -1
-    for s in range(first, last):
-        for e in range(parts[s]):
-            A, B = cycle_axes(ell[s, e, 2], ell[s, e, 3], clearance, circular)
-            h, k, angle = ell[s, e, 0], ell[s, e, 1], ell[s, e, 4]
-            near, _ = segment_nearest(rx, ry, rx, ry, h, k, angle, A + influence, B + influence)
-            if near > 1.0:
-                continue  # outside the ellipse of influence
-            inner = max(A - hysteresis, 1e-9), max(B - hysteresis, 1e-9)
-            deep, _ = segment_nearest(rx, ry, rx, ry, h, k, angle, inner[0], inner[1])
+    for st in range(first, last):
+        for e in range(parts[st]):
+            A, B = cycle_axes(ell[st, e, 2], ell[st, e, 3], clearance, circular)
+            h, k = ell[st, e, 0], ell[st, e, 1]
+            c, s = math.cos(ell[st, e, 4]), math.sin(ell[st, e, 4])
+            r2, _ = _nearest(rx, ry, rx, ry, h, k, c, s, A, B)  # the robot in the cycle's measure
+            reach = (A + influence) / A if A <= B else (B + influence) / B
+            if r2 > reach * reach and r2 > 1.0:
+                near, _ = _nearest(rx, ry, rx, ry, h, k, c, s, A + influence, B + influence)
+                if near > 1.0:
+                    continue  # outside the ellipse of influence
+            inner_a, inner_b = max(A - hysteresis, 1e-9), max(B - hysteresis, 1e-9)
+            deep, _ = _nearest(rx, ry, rx, ry, h, k, c, s, inner_a, inner_b)
             if avoiding:
-                d2, u = segment_nearest(rx, ry, tx, ty, h, k, angle, A, B)
+                d2, u = _nearest(rx, ry, tx, ty, h, k, c, s, A, B)
                 danger = deep < 1.0 or (u > 0.0 and d2 < 1.0)
             else:  # deep inside the cycle, or the way cuts it deep
-                d2, _ = segment_nearest(rx, ry, tx, ty, h, k, angle, inner[0], inner[1])
+                d2, _ = _nearest(rx, ry, tx, ty, h, k, c, s, inner_a, inner_b)
                 danger = deep < 1.0 or d2 < 1.0
-            if danger:  # nearest in the cycle's own measure: the cycle the robot is deepest in
-                r2, _ = segment_nearest(rx, ry, rx, ry, h, k, angle, A, B)
-                if r2 < best:
-                    best, bs, bp = r2, s, e
+            if danger and r2 < best:  # nearest in the cycle's own measure: the one it is deepest in
+                best, bs, bp = r2, st, e
     return bs, bp

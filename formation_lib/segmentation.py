@@ -134,13 +134,53 @@ def _grown_area(ell, clearance):
 
 
 @kernel
+def _two_means(x, y, n, part, p, ell, bx, by):
+    """Split part ``p`` of the points in two by 2-means seeded at the two ends of its ellipse's
+    major axis (the farthest pair); returns the sizes (n1, n2), the halves in ``bx, by``
+    (first ``n1`` from the start, then ``n2`` from the end) and the side of each point of the
+    part in ``part`` (``p`` stays, -1 goes)."""
+    c, s = math.cos(ell[4]), math.sin(ell[4])
+    ax, ay = ell[0] - ell[2] * c, ell[1] - ell[2] * s
+    bx0, by0 = ell[0] + ell[2] * c, ell[1] + ell[2] * s
+    for _ in range(8):
+        sx1 = sy1 = sx2 = sy2 = 0.0
+        c1 = c2 = 0
+        for i in range(n):
+            if part[i] == p or part[i] == -1:
+                if (x[i] - ax) ** 2 + (y[i] - ay) ** 2 <= (x[i] - bx0) ** 2 + (y[i] - by0) ** 2:
+                    part[i] = p
+                    sx1 += x[i]
+                    sy1 += y[i]
+                    c1 += 1
+                else:
+                    part[i] = -1
+                    sx2 += x[i]
+                    sy2 += y[i]
+                    c2 += 1
+        if c1 == 0 or c2 == 0:
+            break
+        ax, ay, bx0, by0 = sx1 / c1, sy1 / c1, sx2 / c2, sy2 / c2
+    n1 = 0
+    n2 = 0
+    for i in range(n):
+        if part[i] == p:
+            bx[n1], by[n1] = x[i], y[i]
+            n1 += 1
+        elif part[i] == -1:
+            n2 += 1
+            bx[n - n2], by[n - n2] = x[i], y[i]
+    return n1, n2
+
+
+@kernel
 def split_ellipses(x, y, n, eps, clearance, out):
     """Enclose ``n`` points by up to ``MAX_PARTS`` ellipses ("many"); returns how many, in ``out``.
 
-    Start from the heuristic ellipse of all the points; halve a part across its major axis
-    at its centre while the two halves' ellipses, grown by ``clearance`` (R_R plus the cycle's
-    margin, what a robot must keep away), cover less than ``SPLIT_GAIN`` of the part's grown
-    ellipse; every part keeps at least one point. Deterministic.
+    Start from the heuristic ellipse of all the points; split a part in two by 2-means seeded
+    at the ends of its ellipse's major axis (the two arms of an L go apart) while the two
+    halves' ellipses, grown by ``clearance`` (R_R plus the cycle's margin, what a robot must
+    keep away), cover less than ``SPLIT_GAIN`` of the part's grown ellipse (the sum of their
+    areas, an upper bound of their union). Deterministic.
     """
     part = np.zeros(n, dtype=np.int64)
     bx = np.empty(n)
@@ -151,18 +191,11 @@ def split_ellipses(x, y, n, eps, clearance, out):
     object_ellipse(x, y, n, eps, out[0])
     p = 0
     while p < count and count < MAX_PARTS:
-        c, s = math.cos(out[p, 4]), math.sin(out[p, 4])
-        n1 = 0
-        n2 = 0
-        for i in range(n):  # the part's first half in bx[:n1], its second from the end
-            if part[i] == p:
-                if c * (x[i] - out[p, 0]) + s * (y[i] - out[p, 1]) < 0.0:
-                    bx[n1], by[n1] = x[i], y[i]
-                    n1 += 1
-                else:
-                    n2 += 1
-                    bx[n - n2], by[n - n2] = x[i], y[i]
+        n1, n2 = _two_means(x, y, n, part, p, out[p], bx, by)
         if n1 == 0 or n2 == 0:
+            for i in range(n):
+                if part[i] == -1:
+                    part[i] = p
             p += 1
             continue
         object_ellipse(bx, by, n1, eps, e1)
@@ -171,13 +204,16 @@ def split_ellipses(x, y, n, eps, clearance, out):
             out[p], clearance
         ):
             for i in range(n):
-                if part[i] == p and c * (x[i] - out[p, 0]) + s * (y[i] - out[p, 1]) >= 0.0:
+                if part[i] == -1:
                     part[i] = count
             for q in range(5):
                 out[p, q] = e1[q]
                 out[count, q] = e2[q]
             count += 1  # try the same part again: its first half may split further
         else:
+            for i in range(n):
+                if part[i] == -1:
+                    part[i] = p
             p += 1
     return count
 

@@ -329,10 +329,14 @@ def warnings_of(result: SimResult) -> list[tuple[type, str]]:
                 )))  # fmt: skip
             elif seen[i] == 0.0:
                 last = np.flatnonzero(result.hits[:, i] > 0)
-                out.append((InformationWarning, (
-                    f"robot {i + 1} saw the leader last at t = {result.t[last[-1]]:.2f} s; its estimate "
-                    f"is then carried from the data it had ({1e3 * off[i]:.1f} mm off at the end)"
-                )))  # fmt: skip
+                if not len(last):  # pooled detection: it steered by the other robots' data alone
+                    text = f"robot {i + 1} never saw the leader itself: it steered by the other robots' detections"
+                else:
+                    text = (
+                        f"robot {i + 1} saw the leader last at t = {result.t[last[-1]]:.2f} s; its estimate "
+                        f"is then carried from the data it had"
+                    )
+                out.append((InformationWarning, f"{text} ({1e3 * off[i]:.1f} mm off at the end)"))
     for row in result.collisions().itertuples():
         out.append((CollisionWarning, (
             f"robot {row.robot + 1} overlaps {_OTHER[row.other]} "

@@ -1,0 +1,339 @@
+"""Obstacles in the loop: beams against obstacles, segmentation, the limit cycle, action selection.
+
+Each kernel is checked against a different method: ray casting against marching along the
+beam with matplotlib's point-in-path test, clustering against SciPy's single linkage, the
+limit cycle against an ODE solver, the segment test against dense sampling. The closed loop
+is checked on distributions of seeded random worlds, and an obstacle out of every robot's
+reach must leave the paper's run exactly as it is.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from matplotlib.path import Path as MplPath
+from scipy.cluster.hierarchy import fcluster, linkage
+from scipy.integrate import solve_ivp
+
+from formation_lib import scenarios, simulate
+from formation_lib.avoidance import (
+    continued_direction,
+    cycle_axes,
+    cycle_field,
+    cycle_heading,
+    direction,
+    segment_nearest,
+    turning_speed,
+)
+from formation_lib.segmentation import MAX_PARTS, gap_clusters, mark_leader, split_ellipses
+from formation_lib.sensing import cast_rays
+from formation_lib.simulation import CollisionWarning, _leader
+from formation_lib.world import Circle, Polygon, Rectangle, World, obstacle_order, random_world
+
+RNG = np.random.default_rng(20261215)
+
+
+def _random_world(rng):
+    shapes = []
+    for _ in range(int(rng.integers(1, 5))):
+        x, y = rng.uniform(-0.5, 0.5, 2)
+        kind = rng.integers(3)
+        if kind == 0:
+            shapes.append(Circle(x, y, rng.uniform(0.02, 0.15)))
+        elif kind == 1:
+            shapes.append(Rectangle(x, y, rng.uniform(0.02, 0.3), rng.uniform(0.02, 0.2), rng.uniform(-3, 3)))
+        else:
+            a = np.sort(rng.uniform(0, 2 * np.pi, int(rng.integers(3, 8))))
+            r = rng.uniform(0.03, 0.15)
+            pts = np.column_stack([x + r * np.cos(a), y + r * np.sin(a)])
+            try:
+                shapes.append(Polygon(tuple(map(tuple, pts))))
+            except ValueError:  # three nearly collinear angles: not strictly convex
+                continue
+    return World(tuple(shapes))
+
+
+STEP = 2e-4  # [m] of the marching along a beam
+
+
+def _marched_range(world, origin, u, max_range, step):
+    """The first point along the beam inside any obstacle, by marching (matplotlib paths)."""
+    paths = []
+    for shape in world.obstacles:
+        if isinstance(shape, Circle):
+            a = np.linspace(0.0, 2.0 * np.pi, 4001)  # a polygon 0.2 um inside the circle at most
+            paths.append(
+                MplPath(
+                    np.column_stack([shape.x + shape.radius * np.cos(a), shape.y + shape.radius * np.sin(a)])
+                )
+            )
+        else:
+            paths.append(MplPath(shape.polygon()))
+    ts = np.arange(0.0, max_range + step, step)
+    pts = origin + ts[:, None] * u
+    inside = np.zeros(len(ts), dtype=bool)
+    for path in paths:
+        inside |= path.contains_points(pts)
+    hit = np.flatnonzero(inside)
+    return ts[hit[0]] if len(hit) else np.nan
+
+
+@pytest.mark.parametrize("case", range(30))
+def test_a_beam_stops_at_the_nearest_obstacle(case):
+    rng = np.random.default_rng([20261215, case])
+    world = _random_world(rng)
+    poses = np.column_stack([rng.uniform(-0.8, 0.8, (3, 2)), rng.uniform(-3, 3, 3)])
+    directions = np.linspace(-1.3, 1.3, 7)
+    far_leader = (50.0, 50.0, 0.0)  # out of reach: only obstacles can be hit
+    points, ranges, labels = cast_rays(
+        poses, 0.065, directions, 0.6, far_leader, 0.13, world=world, labels=True
+    )
+    order = obstacle_order(world)
+    for i, (x, y, th) in enumerate(poses):
+        for j, a in enumerate(directions):
+            u = np.array([math.cos(th + a), math.sin(th + a)])
+            origin = np.array([x, y]) + 0.065 * u
+            want = _marched_range(world, origin, u, 0.6, STEP)
+            if np.isnan(ranges[i, j]):
+                assert np.isnan(want) and labels[i, j] == -1  # marching finds nothing either
+                continue
+            # the kernel's hit is on the boundary of the body it names, and marching finds no
+            # point inside any body before it (it may find the first one later: a grazing beam
+            # crosses a sliver thinner than its step, or misses it)
+            hit = origin + ranges[i, j] * u
+            assert np.allclose(points[i, j], hit, atol=1e-12)
+            shape = world.obstacles[order[labels[i, j] - 1]]
+            assert abs(shape.distance(hit)) < 1e-9 or ranges[i, j] == 0.0
+            assert np.isnan(want) or want >= ranges[i, j] - STEP - 1e-9
+            assert np.isnan(want) or want <= ranges[i, j] + STEP or _grazing(shape, hit, u)
+
+
+def _grazing(shape, hit, u):
+    """Whether the beam through ``hit`` along ``u`` stays within 1 mm of the body's rim for 2 cm."""
+    ts = np.linspace(0.0, 0.02, 41)
+    return bool(np.all(np.abs(shape.distance(hit + ts[:, None] * u)) < 1e-3))
+
+
+def test_the_leader_in_front_of_an_obstacle_is_what_a_beam_sees():
+    world = World((Circle(1.0, 0.0, 0.1),))
+    pts, ranges, labels = cast_rays(
+        [[0.0, 0.0, 0.0]], 0.065, [0.0], 2.0, (0.5, 0.0, 0.0), 0.13, world=world, labels=True
+    )
+    assert labels[0, 0] == 0 and np.isclose(ranges[0, 0], 0.5 - 0.065 - 0.065)
+    pts, ranges, labels = cast_rays(
+        [[0.0, 0.0, 0.0]], 0.065, [0.0], 2.0, (1.5, 0.0, 0.0), 0.13, world=world, labels=True
+    )
+    assert labels[0, 0] == 1 and np.isclose(ranges[0, 0], 0.9 - 0.065)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_gap_clusters_are_single_linkage(seed):
+    rng = np.random.default_rng(seed)
+    m = int(rng.integers(2, 40))
+    pts = rng.uniform(0, 1, (m, 2)) * rng.uniform(0.1, 2.0)
+    gap = rng.uniform(0.05, 0.4)
+    cluster = np.empty(m, dtype=np.int64)
+    count = gap_clusters(pts[:, 0].copy(), pts[:, 1].copy(), m, gap, cluster, np.empty(m, dtype=np.int64))
+    want = fcluster(linkage(pts, "single"), gap, criterion="distance")  # merge below gap
+    # the same partition: a bijection between labels
+    pairs = set(zip(cluster.tolist(), want.tolist()))
+    assert count == len(set(want.tolist())) == len(pairs)
+    assert cluster[0] == 0 and all(cluster[a] <= max(cluster[:a], default=-1) + 1 for a in range(m))
+
+
+def test_the_leader_clusters_are_those_near_its_prediction():
+    px = np.array([0.0, 0.05, 1.0, 1.05, 0.35])
+    py = np.zeros(5)
+    cluster = np.array([0, 0, 1, 1, 2])
+    flags = np.empty(5, dtype=bool)
+    mark_leader(px, py, 5, cluster, 3, 0.1, 0.0, 0.2, flags)
+    assert flags.tolist() == [True, True, False, False, False]
+
+
+def _ellipse_holds(e, pts, tol=1e-9):
+    c, s = math.cos(e[4]), math.sin(e[4])
+    d = pts - e[:2]
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        u = (c * d[:, 0] + s * d[:, 1]) / e[2]
+        v = (-s * d[:, 0] + c * d[:, 1]) / e[3]
+        inside = u * u + v * v <= 1.0 + 1e-7
+    on_axis = (np.abs(-s * d[:, 0] + c * d[:, 1]) <= tol) & (np.abs(c * d[:, 0] + s * d[:, 1]) <= e[2] + tol)
+    return inside | on_axis
+
+
+def _l_points(step=0.005):
+    """The outline of an L: a 0.8 x 0.06 bar along x and a 0.06 x 0.6 bar up from its left end."""
+    xs = np.arange(0.0, 0.8 + 1e-9, step)
+    ys = np.arange(0.0, 0.6 + 1e-9, step)
+    return np.vstack(
+        [
+            np.column_stack([xs, np.zeros_like(xs)]),
+            np.column_stack([xs[xs >= 0.06], np.full((xs >= 0.06).sum(), 0.06)]),
+            np.column_stack([np.zeros_like(ys), ys]),
+            np.column_stack([np.full((ys >= 0.06).sum(), 0.06), ys[ys >= 0.06]]),
+        ]
+    )
+
+
+def test_many_ellipses_enclose_an_l_shape_in_less_space_and_a_disc_in_one():
+    clearance = 0.095
+    pts = _l_points()
+    out = np.empty((MAX_PARTS, 5))
+    n = split_ellipses(pts[:, 0].copy(), pts[:, 1].copy(), len(pts), 1e-9, clearance, out)
+    assert 2 <= n <= MAX_PARTS
+    covered = np.zeros(len(pts), dtype=bool)
+    for e in out[:n]:
+        covered |= _ellipse_holds(e, pts)
+    assert covered.all()  # every point in one of the ellipses
+    one = np.empty((1, 5))
+    split_ellipses(pts[:, 0].copy(), pts[:, 1].copy(), len(pts), 1e-9, 1e3, one)  # no split pays
+    grown = lambda e: (e[2] + clearance) * (e[3] + clearance)  # noqa: E731
+    assert sum(grown(e) for e in out[:n]) < 0.9 * grown(one[0])
+    a = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    disc = np.column_stack([0.1 * np.cos(a), 0.1 * np.sin(a)])
+    assert split_ellipses(disc[:, 0].copy(), disc[:, 1].copy(), 200, 1e-9, clearance, out) == 1
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_the_elliptic_cycle_attracts_every_start_to_its_orbit(seed):
+    rng = np.random.default_rng(seed)
+    A, B = rng.uniform(0.1, 0.5, 2)
+    m = rng.choice([-1.0, 1.0])
+    start = rng.uniform(-2, 2, 2) * [A, B]
+
+    def field(_, z):
+        return cycle_field(z[0], z[1], A, B, m, 1.0)
+
+    sol = solve_ivp(field, (0.0, 60.0), start, rtol=1e-10, atol=1e-12, dense_output=True)
+    late = sol.sol(np.linspace(30.0, 60.0, 400))  # a whole turn or more, long after the start
+    assert np.abs(late[0] ** 2 / A**2 + late[1] ** 2 / B**2 - 1.0).max() < 1e-6  # on the ellipse
+    # clockwise for m = +1: the angular momentum x y' - y x' has the sign of -m
+    x, y = sol.y[:, -1]
+    fx, fy = field(0, (x, y))
+    assert np.sign(x * fy - y * fx) == -m
+
+
+def test_the_unscaled_rotation_would_cut_inside_the_ellipse():
+    # the form with m y and -m x alone: its orbit is another oval, inside the ellipse in places
+    A, B = 0.4, 0.15
+
+    def field(_, z):
+        r = 1.0 - z[0] ** 2 / A**2 - z[1] ** 2 / B**2
+        return z[1] + z[0] * r, -z[0] + z[1] * r
+
+    sol = solve_ivp(field, (0.0, 80.0), [A, 0.0], rtol=1e-10, atol=1e-12, dense_output=True)
+    late = sol.sol(np.linspace(40.0, 80.0, 800))
+    assert (late[0] ** 2 / A**2 + late[1] ** 2 / B**2).min() < 0.9
+
+
+def test_cycle_heading_is_the_field_turned_back_into_the_world():
+    h, k, ang, A, B = 0.3, -0.2, 0.7, 0.3, 0.15
+    for px, py in RNG.uniform(-1, 1, (20, 2)):
+        c, s = math.cos(ang), math.sin(ang)
+        x, y = c * (px - h) + s * (py - k), -s * (px - h) + c * (py - k)
+        fx, fy = cycle_field(x, y, A, B, 1.0, 1.0)
+        want = math.atan2(s * fx + c * fy, c * fx - s * fy)  # the field's direction, turned back
+        assert math.isclose(cycle_heading(px, py, h, k, ang, A, B, 1.0, 1.0), want, abs_tol=1e-12)
+        # on a circle the cycle's flow at the orbit is the tangent, clockwise for m = +1
+    t = cycle_heading(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0)
+    assert math.isclose(t, -math.pi / 2, abs_tol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_segment_nearest_against_dense_sampling(seed):
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1, h, k = rng.uniform(-1, 1, 6)
+    ang = rng.uniform(-3, 3)
+    A, B = rng.uniform(0.05, 0.6, 2)
+    d2, u = segment_nearest(x0, y0, x1, y1, h, k, ang, A, B)
+    us = np.linspace(0, 1, 20001)
+    px, py = x0 + us * (x1 - x0), y0 + us * (y1 - y0)
+    c, s = math.cos(ang), math.sin(ang)
+    q = ((c * (px - h) + s * (py - k)) / A) ** 2 + ((-s * (px - h) + c * (py - k)) / B) ** 2
+    assert d2 <= q.min() + 1e-12 and d2 >= q.min() - 1e-6
+    assert abs(u - us[q.argmin()]) < 2e-3 or abs(q[int(round(u * 20000))] - q.min()) < 1e-6
+
+
+def test_direction_passes_on_the_robots_own_side():
+    # target far ahead along +x, obstacle at the origin: a robot above the line passes above
+    assert direction(-1.0, 0.05, 5.0, 0.05, 0.0, 0.0) == 1.0  # clockwise: over the top
+    assert direction(-1.0, -0.05, 5.0, -0.05, 0.0, 0.0) == -1.0
+    # moving right above a circle of radius 1 is clockwise; a robot heading right keeps m = +1
+    assert continued_direction(0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0) == 1.0
+    assert continued_direction(0.0, 1.0, math.pi, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0) == -1.0
+    assert cycle_axes(0.3, 0.1, 0.1, False) == (0.4, 0.2)
+    assert cycle_axes(0.3, 0.1, 0.1, True) == (0.4, 0.4)
+
+
+def test_turning_speed_leaves_the_wheels_room_to_turn():
+    b, w_max = 0.0916, 0.405
+    for omega in (0.0, 2.0, 8.0, 9.0):
+        v = turning_speed(0.4, omega, b, w_max)
+        assert 0.0 <= v <= 0.4
+        assert v + 0.5 * abs(omega) * b <= w_max + 1e-12 or v == 0.0
+
+
+def test_an_obstacle_out_of_reach_leaves_the_paper_run_as_it_is():
+    sc = scenarios.paper("cooperative", duration=12.0)
+    free = simulate(sc)
+    far = simulate(sc.replace(world=World((Circle(40.0, 40.0, 0.1),))))
+    for name in ("pose", "estimate", "d_S", "omega", "ellipse", "hits"):
+        assert np.array_equal(getattr(free, name), getattr(far, name), equal_nan=True), name
+    assert (far.controller == 0).all() and far.mislabelled.sum() == 0
+    assert np.isinf(free.clearance).all() and free.detected is None
+    assert len(far.detected.ellipses[0]) == 0
+
+
+def _cluttered(seed, count=10):
+    base = scenarios.paper("cooperative", seed=seed)
+    keep = np.vstack([_leader(base).pose[::20, :2], np.asarray(base.initial_poses)[:, :2]])
+    world = random_world(
+        seed, count, region=(-0.8, -0.8, 2.2, 2.0), size=(0.03, 0.1), keep_clear=keep, clearance=0.3
+    )
+    return base.replace(world=world)
+
+
+WORLDS = 40
+
+
+@pytest.fixture(scope="module")
+def cluttered_runs():
+    return [simulate(_cluttered(seed), warn=False) for seed in range(WORLDS)]
+
+
+def test_avoidance_keeps_the_formation_clear_in_random_worlds(cluttered_runs):
+    # measured: 40 of 40 worlds free of any obstacle overlap, the smallest clearance 4 mm
+    free = [not (r.collision & 4).any() for r in cluttered_runs]
+    assert np.mean(free) >= 0.95
+    assert min(r.clearance.min() for r in cluttered_runs) > -0.02  # at worst a graze
+    # the formation re-forms: median final distance error (measured 0.3 mm)
+    assert np.median([r.d_S[-1].max() for r in cluttered_runs]) < 0.005
+    # obstacles kept 0.3 m from the leader's path are never taken for the leader, nor it for them
+    assert sum(int(r.mislabelled.sum()) for r in cluttered_runs) == 0
+    # and every robot avoided something somewhere: the worlds are cluttered where it drives
+    assert np.mean([(r.controller == 1).any() for r in cluttered_runs]) > 0.5
+
+
+def test_every_obstacle_struck_becomes_an_object(cluttered_runs):
+    for r in cluttered_runs:
+        order = obstacle_order(r.scenario.world)
+        struck = np.flatnonzero(r.detected.struck > 20)
+        ell = r.detected.ellipses[0]
+        for q in struck:
+            shape = r.scenario.world.obstacles[order[q]]
+            cx, cy = (
+                (shape.x, shape.y)
+                if isinstance(shape, Circle | Rectangle)
+                else np.mean(shape.vertices, axis=0)
+            )
+            x0, y0, x1, y1 = shape.bounds()
+            size = 0.5 * math.hypot(x1 - x0, y1 - y0)  # the shape's half-diagonal: a partial view's
+            assert np.min(np.hypot(ell[:, 0] - cx, ell[:, 1] - cy)) < size  # ellipse is off by less
+
+
+def test_a_collision_with_an_obstacle_is_named():
+    sc = scenarios.paper("exact", duration=1.0)
+    x, y, _ = sc.initial_poses[0]  # a post where robot 1 starts
+    with pytest.warns(CollisionWarning, match="robot 1 overlaps an obstacle"):
+        r = simulate(sc.replace(world=World((Circle(x, y, 0.05),))))
+    assert r.collisions().query("other == 'obstacle'").first_t.iloc[0] == 0.0
