@@ -27,8 +27,9 @@ ellipse V = 1 is the orbit, reached from inside and outside. The rotation is sca
 and B/A so that it runs along the ellipse: written as ``m y`` and ``-m x`` alone, as the
 circular cycle of ref. [24] is, it adds ``2 m x y (1/A^2 - 1/B^2)`` to V', and the orbit
 is then another oval that cuts inside the ellipse wherever x y has the wrong sign (tested
-by integrating both). For A = B the two forms are the same circular cycle. The *circular* cycle of ref. [24], the comparison of ref. [25], is the
-same with A = B = a + c (the circle about the ellipse's centre through its far ends).
+by integrating both). For A = B the two forms are the same circular cycle. The *circular*
+cycle of ref. [24], the comparison of ref. [25], is the same with A = B = a + c (the circle
+about the ellipse's centre through its far ends).
 The heading set-point is the flow's direction, ``theta_d = atan2(y', x')`` back in the
 world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p theta_tilde``
 (:func:`formation_lib.controller.turn_rate`), at the speed of eq. (16).

@@ -330,7 +330,10 @@ def warnings_of(result: SimResult) -> list[tuple[type, str]]:
             elif seen[i] == 0.0:
                 last = np.flatnonzero(result.hits[:, i] > 0)
                 if not len(last):  # pooled detection: it steered by the other robots' data alone
-                    text = f"robot {i + 1} never saw the leader itself: it steered by the other robots' detections"
+                    text = (
+                        f"robot {i + 1} never saw the leader itself: it steered by the other robots' "
+                        "detections"
+                    )
                 else:
                     text = (
                         f"robot {i + 1} saw the leader last at t = {result.t[last[-1]]:.2f} s; its estimate "
