@@ -29,8 +29,9 @@ from .files import atomic_write, read_bounded
 from .parameters import Scenario
 
 FORMAT = "formation-lab log"
-#: 3: one file (header line + CSV); 2 and 1 were a CSV with a JSON side file.
-FORMAT_VERSION = 3
+#: 4: the scenario's world and avoidance, the obstacle columns (clearance, controller, cycle,
+#: spin, mislabelled); 3: one file (header line + CSV); 2 and 1 were a CSV with a JSON side file.
+FORMAT_VERSION = 4
 HEADER = b"#formation-lab-log "
 MAX_LOG_BYTES = 1 << 30  # [bytes] 1 GiB: a 3000 s run of 50 robots; larger runs: reduce them first
 MAX_HEADER_BYTES = 1 << 20  # [bytes] the parameters and summary of any run fit many times over

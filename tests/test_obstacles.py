@@ -25,6 +25,7 @@ from formation_lib.avoidance import (
     segment_nearest,
     turning_speed,
 )
+from formation_lib.parameters import AvoidanceParams
 from formation_lib.segmentation import MAX_PARTS, gap_clusters, mark_leader, split_ellipses
 from formation_lib.sensing import cast_rays
 from formation_lib.simulation import CollisionWarning, _leader
@@ -337,3 +338,17 @@ def test_a_collision_with_an_obstacle_is_named():
     with pytest.warns(CollisionWarning, match="robot 1 overlaps an obstacle"):
         r = simulate(sc.replace(world=World((Circle(x, y, 0.05),))))
     assert r.collisions().query("other == 'obstacle'").first_t.iloc[0] == 0.0
+
+
+def test_a_cluttered_run_is_logged_with_its_world(tmp_path):
+    from formation_lib.logs import load_log, write_log
+    from formation_lib.parameters import Scenario
+
+    sc = _cluttered(3).replace(duration=4.0, avoidance=AvoidanceParams(cycle="circular", ellipses="many"))
+    assert Scenario.from_dict(sc.to_dict()) == sc
+    r = simulate(sc, warn=False)
+    frame = r.to_dataframe()
+    back = load_log(write_log(frame, sc, tmp_path / "run.csv"))
+    assert back.scenario == sc
+    for column in ("clearance", "controller", "cycle_A", "spin", "mislabelled"):
+        assert np.array_equal(back.frame[column].to_numpy(), frame[column].to_numpy(), equal_nan=True), column

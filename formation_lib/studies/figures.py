@@ -23,7 +23,7 @@ from ..files import atomic_write as _atomic_write
 from ..parameters import Scenario
 from ..view.figures import save_figure
 from ..view.styles import DEFAULT_STYLE, FigureStyle, figure_style, get_style
-from . import methods, montecarlo, real_sensor, robots, robustness, validity
+from . import methods, montecarlo, obstacles, real_sensor, robots, robustness, validity
 
 #: environment variable that selects the short sizes (set by the test harness)
 SHORT_ENV = "FORMATION_LAB_SHORT"
@@ -45,6 +45,8 @@ class StudySizes:
     ranges: tuple[float, ...] = (0.20, 0.30, 0.40)  # [m] sensor ranges of the robots study
     validity_starts: int = validity.STARTS  # random starts per cell of the validity map (>= 20)
     real_sensor_runs: int = 40  # random starts per formation of the real-sensor study (>= 20)
+    obstacle_worlds: int = obstacles.N_WORLDS  # random cluttered worlds of the obstacle study
+    many_orientations: int = len(obstacles.ORIENTATIONS)  # object turns of "one ellipse or many"
     duration: float = 30.0  # [s] every run: the paper scenario's
 
     @classmethod
@@ -58,6 +60,8 @@ class StudySizes:
             ranges=(0.30,),
             validity_starts=2,
             real_sensor_runs=2,
+            obstacle_worlds=3,
+            many_orientations=1,
             duration=6.0,
         )
 
@@ -98,7 +102,7 @@ def make_study_figures(
     bars: bool = False,
     style: str | FigureStyle = DEFAULT_STYLE,
 ) -> list[Path]:
-    """Run the six studies and write their figures (and tables if ``data_dir``).
+    """Run the studies and write their figures (and tables if ``data_dir``).
 
     Parameters
     ----------
@@ -240,6 +244,54 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
     figure(real_sensor.plot_response(response, axes=_column(style, 3, 2.2)), "study_real_sensor_response")
     table(real.runs, "study_real_sensor.csv")
     table(real_sensor.real_sensor_table(real).set_index("D_RR"), "study_real_sensor.md")
+
+    written += _obstacle_studies(sizes, executor, say, bars, style, figure, table, data)
+    return written
+
+
+def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) -> list[Path]:
+    """The obstacle studies (:mod:`formation_lib.studies.obstacles`): cluttered worlds, one
+    ellipse or many, the corridor. Returns the Markdown files written here; ``figure`` and
+    ``table`` record their own."""
+    written: list[Path] = []
+    base = Scenario(duration=sizes.duration)
+    variants = len(obstacles.VARIANTS)
+    say(f"obstacles: {sizes.obstacle_worlds} random worlds, {variants} variants and the free run each")
+    study = obstacles.obstacle_study(sizes.obstacle_worlds, base=base, executor=executor, progress=bars)
+    figure(obstacles.plot_obstacle_study(study, axes=_column(style, 4, 2.2)), "study_obstacles")
+    table(study.runs, "study_obstacles.csv")
+    table(study.centres, "study_obstacles_centres.csv")
+    if data is not None:
+        text = (
+            f"Per variant, {study.n_worlds} random worlds of {study.count} obstacles "
+            "(formation_lib.studies.obstacles.summary_table)\n\n"
+            + markdown_table(obstacles.summary_table(study).T)
+            + "\nThe claim of ref. [25]: the elliptic cycle loses less path than the circular one at equal "
+            f"safety (collision-free rates within {100 * obstacles.SAFETY_TOLERANCE:g} points; "
+            "formation_lib.studies.obstacles.headline)\n\n" + markdown_table(obstacles.headline(study).T)
+        )
+        _atomic_write(data / "study_obstacles.md", text.encode())
+        written.append(data / "study_obstacles.md")
+
+    say("obstacles: one big ellipse or many")
+    turns = obstacles.ORIENTATIONS[: sizes.many_orientations]
+    many = obstacles.many_ellipses_study(orientations=turns, executor=executor, progress=bars)
+    kinds = len(obstacles.OBJECT_KINDS)
+    figure(obstacles.plot_many_ellipses(many, axes=_column(style, kinds + 1, 2.6)), "study_many_ellipses")
+    table(many.runs, "study_many_ellipses.csv")
+    table(obstacles.many_ellipses_table(many).T, "study_many_ellipses.md")
+
+    say("obstacles: the corridor")
+    runs = obstacles.corridor_runs()
+    shown = runs[obstacles.variant_name("elliptic", "one")]
+    figure(obstacles.plot_corridor(shown, ax=_column(style, 1, 5.0, single=True)), "study_corridor")
+    figure(
+        obstacles.plot_corridor_errors(shown, axes=_column(style, 2, 2.2, sharex=True)),
+        "study_corridor_errors",
+    )
+    corridor = obstacles.corridor_table(runs)
+    table(corridor, "study_corridor.csv")
+    table(corridor, "study_corridor.md")
     return written
 
 

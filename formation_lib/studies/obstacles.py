@@ -65,6 +65,7 @@ from ..parameters import CYCLES, OBJECT_ELLIPSES, AvoidanceParams, LeaderParams,
 from ..segmentation import object_ellipse, split_ellipses
 from ..simulation import SimResult, _leader, simulate
 from ..world import Circle, Polygon, Rectangle, World, corridor, obstacle_order, random_world
+from ..world import gap as world_gap
 
 # ---- the cluttered worlds ------------------------------------------------------------------
 
@@ -177,8 +178,10 @@ class ObstacleRun:
     (inf without obstacles), ``error_last`` and ``error_run`` (mean d_S over the last 30 % and
     over the run) [m], ``cross_time`` [s] (NaN: never within 5 cm for good),
     ``avoid_time`` [s], ``entries`` (times it switched to avoidance) and ``mislabelled``
-    (points). Per group of the world: ``objects`` (objects detected), ``struck`` (the world
-    indices of the obstacles the beams hit), ``centre_error`` [m] (of each of those).
+    (points). For the world: ``objects`` (objects detected), ``struck`` (the world indices of
+    the obstacles the beams hit), ``groups`` (those obstacles joined where closer than the
+    segmentation's gap: the objects its design asks for) and ``centre_error`` [m] (of each
+    struck obstacle).
     """
 
     path: tuple
@@ -193,6 +196,7 @@ class ObstacleRun:
     mislabelled: tuple
     objects: int = 0
     struck: tuple = ()
+    groups: int = 0
     centre_error: tuple = ()
 
 
@@ -216,14 +220,33 @@ def cross_times(result: SimResult, near: float = NEAR_NODE) -> np.ndarray:
     return out
 
 
-def segmentation_score(result: SimResult) -> tuple[int, np.ndarray, np.ndarray]:
-    """``(objects, struck, centre_error)``: the objects the robots detected (summed over store
-    groups), the world indices of the obstacles their beams hit, and for each of those the
-    distance [m] from its true centre to the nearest centre of a detected ellipse (NaN if none)."""
+def gap_groups(shapes, gap: float) -> int:
+    """How many groups ``shapes`` form when two closer than ``gap`` [m] (:func:`formation_lib.world.gap`)
+    are joined: the objects the segmentation's distance-gap rule makes of them, seen whole."""
+    gap = check.positive("gap", gap)
+    parent = list(range(len(shapes)))
+
+    def root(a):
+        while parent[a] != a:
+            a = parent[a]
+        return a
+
+    for a in range(len(shapes)):
+        for b in range(a + 1, len(shapes)):
+            if world_gap(shapes[a], shapes[b]) < gap:
+                parent[root(a)] = root(b)
+    return len({root(a) for a in range(len(shapes))})
+
+
+def segmentation_score(result: SimResult) -> tuple[int, np.ndarray, int, np.ndarray]:
+    """``(objects, struck, groups, centre_error)``: the objects the robots detected (summed over
+    store groups), the world indices of the obstacles their beams hit, the groups those form
+    under the segmentation's gap (:func:`gap_groups`), and for each struck obstacle the distance
+    [m] from its true centre to the nearest centre of a detected ellipse (NaN if none)."""
     det = result.detected
     world = result.scenario.world
     if det is None:
-        return 0, np.zeros(0, dtype=np.int64), np.zeros(0)
+        return 0, np.zeros(0, dtype=np.int64), 0, np.zeros(0)
     objects = int(sum(len(np.unique(ids)) for ids in det.objects))
     order = obstacle_order(world)
     struck = np.sort(order[np.flatnonzero(det.struck > 0)])
@@ -233,7 +256,8 @@ def segmentation_score(result: SimResult) -> tuple[int, np.ndarray, np.ndarray]:
         if len(centres):
             cx, cy = obstacle_centre(world.obstacles[q])
             errors[j] = float(np.hypot(centres[:, 0] - cx, centres[:, 1] - cy).min())
-    return objects, struck, errors
+    groups = gap_groups([world.obstacles[q] for q in struck], result.scenario.avoidance.gap)
+    return objects, struck, groups, errors
 
 
 def obstacle_summary(result: SimResult) -> ObstacleRun:
@@ -243,7 +267,7 @@ def obstacle_summary(result: SimResult) -> ObstacleRun:
     dt = result.scenario.dt
     avoiding = result.controller == 1
     entries = (np.diff(avoiding.astype(np.int8), axis=0) == 1).sum(axis=0) + avoiding[0]
-    objects, struck, centre = segmentation_score(result)
+    objects, struck, groups, centre = segmentation_score(result)
 
     def row(values, kind=float):
         return tuple(kind(v) for v in values)
@@ -261,6 +285,7 @@ def obstacle_summary(result: SimResult) -> ObstacleRun:
         mislabelled=row(result.mislabelled.sum(axis=0), int),
         objects=objects,
         struck=row(struck, int),
+        groups=groups,
         centre_error=row(centre),
     )
 
@@ -299,11 +324,13 @@ class ObstacleStudy:
     worlds : DataFrame
         One row per world and variant: ``collision_free`` (every robot), ``apart``,
         ``cross_time`` [s] (the robots' latest, NaN if any never), ``objects``, ``struck``
-        (distinct obstacles hit), ``centre_error`` (median over the struck obstacles) [m].
+        (distinct obstacles hit), ``groups`` (those joined where closer than the gap),
+        ``centre_error`` (median over the struck obstacles) [m].
     centres : DataFrame
         One row per world, variant and struck obstacle: ``obstacle`` (world index), ``kind``,
         ``centre_error`` [m].
-    n_worlds, seed : int
+    n_worlds, seed, count : int
+        Worlds, the first world's seed, obstacles per world.
     seconds : float
         Wall time of the runs [s] (a measurement of the machine; in no table or figure).
     """
@@ -313,6 +340,7 @@ class ObstacleStudy:
     centres: pd.DataFrame
     n_worlds: int
     seed: int
+    count: int = COUNT
     seconds: float = field(default=float("nan"), compare=False)
 
     @property
@@ -379,7 +407,7 @@ def obstacle_study(
     start = time.perf_counter()
     summaries = _summaries(todo, executor, progress, "obstacle worlds")
     seconds = time.perf_counter() - start
-    return _tabulate(worlds, todo, keys, summaries, n_worlds, seed, seconds)
+    return _tabulate(worlds, todo, keys, summaries, n_worlds, seed, count, seconds)
 
 
 _PER_ROBOT = (
@@ -396,7 +424,7 @@ _PER_ROBOT = (
 )
 
 
-def _tabulate(worlds, todo, keys, summaries, n_worlds, seed, seconds) -> ObstacleStudy:
+def _tabulate(worlds, todo, keys, summaries, n_worlds, seed, count, seconds) -> ObstacleStudy:
     rows, per_world, centres = [], [], []
     for (i, variant, cycle, ellipses), sc, s in zip(keys, todo, summaries):
         key = {"world": i, "seed": sc.seed, "variant": variant, "cycle": cycle, "ellipses": ellipses}
@@ -411,6 +439,7 @@ def _tabulate(worlds, todo, keys, summaries, n_worlds, seed, seconds) -> Obstacl
                 "cross_time": float(cross.max()) if np.isfinite(cross).all() else math.nan,
                 "objects": s.objects,
                 "struck": len(s.struck),
+                "groups": s.groups,
                 "centre_error": float(np.median(s.centre_error)) if len(s.centre_error) else math.nan,
             }
         )
@@ -428,6 +457,7 @@ def _tabulate(worlds, todo, keys, summaries, n_worlds, seed, seconds) -> Obstacl
         centres=pd.DataFrame(centres, columns=[*key, "obstacle", "kind", "centre_error"]),
         n_worlds=n_worlds,
         seed=seed,
+        count=count,
         seconds=seconds,
     )
 
@@ -459,8 +489,9 @@ def summary_table(study: ObstacleStudy) -> pd.DataFrame:
     that avoided at all) and the median extra path of those; the median and IQR of the time to
     cross [s] (a robot that never settles counts as the slowest; ``never [%]``) and of the
     formation error over the last 30 % [mm], its run mean [mm], the least clearance (median and
-    5 %) [mm], the mean time in avoidance [s], the mislabelled points (all runs), and the median
-    objects detected, distinct obstacles struck and centre error [mm].
+    5 %) [mm], the mean time in avoidance [s], the mislabelled points (all runs), the median
+    objects detected and distinct obstacles struck, the worlds whose object count is the
+    gap groups' of the struck obstacles [%], and the median centre error [mm].
     """
     mm = 1000.0
     out = []
@@ -504,6 +535,9 @@ def summary_table(study: ObstacleStudy) -> pd.DataFrame:
             "mislabelled": int(r["mislabelled"].sum()),
             "objects median": float(w["objects"].median()),
             "struck median": float(w["struck"].median()),
+            "objects = groups [%]": 100.0 * float((w["objects"] == w["groups"]).mean())
+            if variant != FREE
+            else math.nan,
             "centre error median [mm]": float(
                 study.centres.loc[study.centres["variant"] == variant, "centre_error"].median() * mm
             )
@@ -574,10 +608,11 @@ def plot_obstacle_study(study: ObstacleStudy, axes=None):
     """The distributions, variants side by side: extra path, time to cross, formation error,
     collision-free rate (with its 95 % interval).
 
-    Box plots (whiskers 5-95 %, the median red) over every robot of every world: the extra
-    path on a symmetric-log axis (linear within 1 mm), the time to cross with the free
-    reference (a robot that never settles is drawn at the run's end), the formation error over
-    the last 30 % on a log axis. ``axes``: four Axes, or None for a 2 x 2 figure.
+    Box plots (whiskers 5-95 %, the median red): the extra path of the robots that avoided at
+    all (the others' is within millimetres of 0; their share under each box), on a log axis
+    from 1 mm; over every robot of every world the time to cross with the free reference (a
+    robot that never settles is drawn at the run's end) and the formation error over the last
+    30 % on a log axis. ``axes``: four Axes, or None for a 2 x 2 figure.
     """
     if axes is None:
         import matplotlib.pyplot as plt
@@ -593,7 +628,7 @@ def plot_obstacle_study(study: ObstacleStudy, axes=None):
     everyone = [FREE, *variants]
     end = float(study.runs["cross_time"].max()) if study.runs["cross_time"].notna().any() else 30.0
     panels = (
-        (variants, "extra_path", 1000.0, "extra path per robot [mm]", "symlog"),
+        (variants, "extra_path", 1000.0, "extra path of a robot that avoided [mm]", "log"),
         (
             everyone,
             "cross_time",
@@ -606,17 +641,24 @@ def plot_obstacle_study(study: ObstacleStudy, axes=None):
     for ax, (names, column, scale, label, yscale) in zip(axes, panels):
         data = []
         for v in names:
-            x = study.runs.loc[study.runs["variant"] == v, column].to_numpy(dtype=float) * scale
+            rows = study.runs[study.runs["variant"] == v]
+            if column == "extra_path":
+                rows = rows[rows["avoid_time"] > 0]
+            x = rows[column].to_numpy(dtype=float) * scale
             if column == "cross_time":
                 x = np.where(np.isnan(x), end, x)
             if yscale == "log":
-                x = np.maximum(x, 1e-3)
-            data.append(x)
+                x = np.maximum(x, 1e-3 if column == "error_last" else 1.0)
+            data.append(x if len(x) else np.array([np.nan]))
         ax.boxplot(data, whis=(5, 95), showfliers=False, widths=0.55, medianprops={"color": "tab:red"})
-        ax.set_xticks(range(1, len(names) + 1), [_SHORT_NAMES.get(v, v) for v in names])
-        if yscale == "symlog":
-            ax.set_yscale("symlog", linthresh=1.0)
-        elif yscale == "log":
+        ticks = [_SHORT_NAMES.get(v, v) for v in names]
+        if column == "extra_path":
+            share = [
+                float((study.runs.loc[study.runs["variant"] == v, "avoid_time"] > 0).mean()) for v in names
+            ]
+            ticks = [f"{t}\n{100 * f:.0f} % avoid" for t, f in zip(ticks, share)]
+        ax.set_xticks(range(1, len(names) + 1), ticks)
+        if yscale == "log":
             ax.set_yscale("log")
         ax.set_ylabel(label)
         ax.grid(True, axis="y", lw=0.3, alpha=0.6)
@@ -636,7 +678,7 @@ def plot_obstacle_study(study: ObstacleStudy, axes=None):
     ax.set_ylim(low, 100.0)
     ax.set_ylabel("worlds collision-free [%] (95 % CI)")
     ax.grid(True, axis="y", lw=0.3, alpha=0.6)
-    axes[0].set_title(f"{study.n_worlds} random worlds of {COUNT} obstacles", fontsize=10)
+    axes[0].set_title(f"{study.n_worlds} random worlds of {study.count} obstacles", fontsize=10)
     return fig
 
 
@@ -677,10 +719,14 @@ def avoidance_episodes(result: SimResult) -> pd.DataFrame:
 
 #: The objects of the "one or many" study, in the frame of the object (x along its length).
 OBJECT_KINDS = ("bar", "L")
-#: [m] the bar: 0.30 x 0.04 m, a bench or a low wall segment.
-BAR = (0.30, 0.04)
-#: [m] the L: two arms of 0.24 m, 0.05 m thick, that touch (a corner of shelves).
-L_ARM, L_THICKNESS = 0.24, 0.05
+#: [m] the bar: 0.60 x 0.05 m, a bench or a low wall segment. choice: long against the
+#: clearance (0.095 m), since only there can several ellipses give space back: a split must
+#: save 10 % of the grown area (``segmentation.SPLIT_GAIN``), and for a bar of 0.30 m two
+#: grown halves cover 96 % of the one grown ellipse (measured with :func:`enclose`).
+BAR = (0.60, 0.05)
+#: [m] the L: two arms of 0.45 m, 0.05 m thick, that touch (a corner of shelves); about as
+#: long as the bar, for the same reason.
+L_ARM, L_THICKNESS = 0.45, 0.05
 #: [deg] orientations of the object about its centre.
 ORIENTATIONS = tuple(range(0, 360, 45))
 #: [m] distance from the leader's path (y = 0) to the object's nearest point: at least
@@ -1115,14 +1161,15 @@ def plot_corridor(result: SimResult, ax=None, snapshots: int = 6):
     """The formation through the corridor, like Figs. 7-12: trajectories, formation snapshots,
     the obstacles, the obstacle ellipses the robots detected (red), the limit cycles they
     followed (dashed, each robot's colour, :func:`avoidance_episodes`) and the samples under
-    avoidance (the pale band along the paths)."""
+    avoidance (the pale band along the paths); the legend below the map."""
+    import matplotlib.pyplot as plt
+
     from ..view.plotting import TrajectoryPlot
     from ..view.world_plot import draw_cycles, draw_detected, draw_world, mark_controller
 
-    plot = TrajectoryPlot(
-        result, ax, snapshots=snapshots, legend={"loc": "upper left", "fontsize": 7, "ncols": 2}
-    )
-    ax = plot.ax
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8.0, 7.2), layout="constrained")
+    plot = TrajectoryPlot(result, ax, snapshots=snapshots)
     draw_world(ax, result.scenario.world)
     if result.detected is not None:
         draw_detected(ax, result.detected)
@@ -1130,8 +1177,9 @@ def plot_corridor(result: SimResult, ax=None, snapshots: int = 6):
     mark_controller(ax, result)
     sc = result.scenario
     name = variant_name(sc.avoidance.cycle, sc.avoidance.ellipses)
-    ax.set_title(f"Through the corridor, {name} ({len(sc.world)} obstacles)")
-    ax.legend(loc="upper left", fontsize=7, ncols=2, framealpha=0.9)
+    ax.set_title(f"Through the corridor, cooperative detection, {name} avoidance", fontsize=10)
+    narrow = ax.figure.get_figwidth() < 5.0  # one column of a paper: the legend in two columns
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncols=2 if narrow else 4, fontsize=7)
     return plot.figure
 
 
@@ -1145,5 +1193,5 @@ def plot_corridor_errors(result: SimResult, axes=None):
     for row in episodes.itertuples():
         for ax in plot.axes:
             ax.axvspan(row.start, row.end, color=robot_color(int(row.robot)), alpha=0.15, lw=0)
-    plot.axes[0].set_title("Distance and orientation error through the corridor (shaded: avoidance)")
+    plot.axes[0].set_title("Errors through the corridor (shaded: avoidance)", fontsize=10)
     return plot.figure
