@@ -1,4 +1,4 @@
-"""Benchmark of formation-lab: the figures P1-P6 and F of the performance issues, and a peer.
+"""Benchmark of formation-lab: the figures P1-P6, O and F of the performance issues, and a peer.
 
 Run ``python benchmarks/run.py`` (``make bench``); it prints a table and writes
 ``benchmarks/results.json``. Every figure is the median of at least five runs, with the
@@ -34,6 +34,8 @@ P5  Slider round trip of notebook 05_interactive: ``FormationExplorer.update`` (
 P6  Cold start: a new Python process that imports formation_lib and simulates the paper's
     cooperative scenario: with the compiled kernels in the disk cache, the first run ever on
     a machine (an empty numba cache: compiling), and interpreted. Goal: <= 3 s.
+O   The paper's cooperative run in the obstacle study's cluttered worlds (10 obstacles each)
+    over the same run in the empty world, interleaved; the goal is at most 3x.
 F   ``make figures`` (the paper's figures and every study, into a temporary folder), and
     every notebook run top to bottom headless (nbclient, full length). Goals: <= 90 s and
     <= 30 s a notebook.
@@ -83,6 +85,7 @@ GOALS = {
     "P6": 3.0,
     "F": 90.0,
     "F_nb": 30.0,
+    "O": 3.0,
 }
 
 
@@ -164,6 +167,36 @@ def baseline(reps):
     if done.returncode != 0:
         return {"skipped": "the baseline failed: " + done.stderr.strip().splitlines()[-1]}
     return {"commit": BASELINE, **json.loads(done.stdout.strip().splitlines()[-1])}
+
+
+# --------------------------------------------------------------------------- O
+
+
+def o_cluttered(reps, n_worlds=10):
+    """The paper's cooperative run in cluttered worlds against the empty one, interleaved.
+
+    The worlds are the obstacle study's (:func:`formation_lib.studies.obstacles.cluttered_worlds`,
+    10 obstacles each); every repetition times the free run and each world's run once, in
+    turn, so that a change of the machine's load touches both alike. The figure is the ratio
+    of the medians: a cluttered run over a free one.
+    """
+    from formation_lib.studies.obstacles import cluttered_worlds
+
+    base = scenarios.paper("cooperative")
+    worlds = [base.replace(world=w) for w in cluttered_worlds(n_worlds)]
+    fl.simulate(worlds[0], warn=False)  # compiled already; warm the caches
+    free, cluttered = [], []
+    for _ in range(max(reps, 5)):
+        for sc in worlds:
+            t0 = time.perf_counter()
+            fl.simulate(base, warn=False)
+            free.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            fl.simulate(sc, warn=False)
+            cluttered.append(time.perf_counter() - t0)
+    out = {"free": stats(free), "cluttered": stats(cluttered), "worlds": n_worlds}
+    out["ratio"] = ratio(out["cluttered"], out["free"])
+    return out
 
 
 # --------------------------------------------------------------------------- P2
@@ -593,6 +626,13 @@ def table(res) -> str:
             "| ≤ 2 s | "
             f"{met(v['library']['median'] <= GOALS['P3_1e6'])} |"
         )
+    if "O" in res:
+        obs = res["O"]
+        rows.append(
+            f"| O | one paper run, cooperative, in {obs['worlds']} cluttered worlds (10 obstacles) ÷ "
+            f"the empty world | {ms(obs['cluttered'])} ÷ {ms(obs['free'])} = {obs['ratio']:.2f}× | "
+            f"≤ {GOALS['O']:g}× | {met(obs['ratio'] <= GOALS['O'])} |"
+        )
     P4 = res["P4"]
     for name in ("default: threads", "processes", "processes, reduced", "one process"):
         v = P4[name]
@@ -683,6 +723,7 @@ def main(argv=None):
     steps = [
         ("P1", lambda: p1(reps)),
         ("baseline", lambda: baseline(reps)),
+        ("O", lambda: o_cluttered(reps)),
         ("P2", lambda: p2(reps)),
         ("P3", lambda: p3(reps)),
         ("P4", lambda: p4(reps, 100 if args.quick else 400)),
