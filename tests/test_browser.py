@@ -318,7 +318,7 @@ def _check_layout(page) -> None:
         )
         assert p["box"][0] >= 0 and p["box"][2] <= width, f"{name} reaches outside the window"
     parts = seen["parts"]
-    assert len(parts) >= 3 * 6 + 3 + 2  # label, track and readout of six sliders, three modes, two lines
+    assert len(parts) >= 3 * 8 + 3 + 2  # label, track and readout of eight sliders, three modes, two lines
     for part in parts:
         name, box = part["name"], part["box"]
         assert box[0] >= 0 and box[2] <= width, f"{name} reaches outside the window: {box}"

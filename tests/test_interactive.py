@@ -1,6 +1,8 @@
 """The slider explorer of notebook 05, its fast redraw and the animation beside it."""
 
 import base64
+import dataclasses
+import functools
 import html
 import io
 import time
@@ -13,7 +15,10 @@ from matplotlib.text import Text
 from PIL import Image
 
 from formation_lib import scenarios, simulate
+from formation_lib.avoidance import AVOIDANCE
+from formation_lib.bodies import WITH_OBSTACLE
 from formation_lib.parameters import ControllerParams
+from formation_lib.studies import obstacles as study
 from formation_lib.view.animation import FormationAnimation
 from formation_lib.view.interactive import (
     ANIMATION_SIZE,
@@ -22,6 +27,7 @@ from formation_lib.view.interactive import (
     PLOT_MIN_WIDTH,
     PLOT_WIDTH,
     RANGES,
+    WORLD_SEED,
     FormationExplorer,
     timing_summary,
 )
@@ -29,6 +35,10 @@ from formation_lib.view.plotting import ErrorsPlot, TrajectoryPlot
 from formation_lib.view.rendering import BlitRenderer
 
 DURATION = 6.0  # [s] short runs: the explorer's behaviour does not depend on the length
+#: 15 obstacles of half-size up to 15 cm: in a 10 s run robot 1 avoids one for 0.6 s and the
+#: group detects two (none within 6 s).
+CLUTTER = {"obstacles": 15, "obstacle_size": 0.15}
+CLUTTER_DURATION = 10.0  # [s]
 
 
 @pytest.fixture(autouse=True)
@@ -100,7 +110,38 @@ def test_bad_input_is_named_and_changes_nothing(explorer):
         explorer.update(mode="joint")
     with pytest.raises(ValueError, match="D2 must be a finite number"):
         explorer.update(D2=float("nan"))
+    # the obstacles' ranges are enforced: a whole number 0 to 20, a half-size 0.03 to 0.15 m
+    for bad in (2.5, -1, 21, True):
+        with pytest.raises(ValueError, match=r"^obstacles must be an integer >= 0 and <= 20, got"):
+            explorer.update(obstacles=bad)
+    for bad in (0.02, 0.2, float("inf")):
+        with pytest.raises(ValueError, match=r"^obstacle_size must be (in \[0.03, 0.15\]|a finite number)"):
+            explorer.update(obstacle_size=bad)
+    with pytest.raises(
+        ValueError, match="parameter must be one of D1, phi1, D2, phi2, sigma, k_p, got 'obstacles'"
+    ):
+        explorer.measure(parameter="obstacles")
     assert explorer.values == before
+    with pytest.raises(ValueError, match="scenario must have an empty world"):
+        FormationExplorer(scenarios.paper().replace(world=study.cluttered_worlds(1)[0]))
+
+
+def test_obstacles_are_the_study_s_world_clear_of_the_paths(explorer):
+    # the paper's empty world by default
+    assert explorer.values["obstacles"] == 0 and explorer.values["obstacle_size"] == 0.1
+    for formation in ({"D1": 0.325, "phi1": -120.0}, {"D1": 0.5, "phi1": -60.0}):
+        result = explorer.update(obstacles=10, obstacle_size=0.12, **formation)
+        sc = result.scenario
+        want = study.cluttered_worlds(
+            1, WORLD_SEED, 10, (0.03, 0.12), base=sc.replace(world=type(sc.world)())
+        )
+        assert sc.world == want[0] and len(sc.world) == 10
+        # clear of this formation's starts and of the leader's path, by the study's margin
+        keep = study.keep_clear_points(sc)
+        assert sc.world.distance(keep).min() >= study.KEEP_CLEAR
+        assert result.detected is not None
+    assert len(explorer.update(obstacles=0, D1=0.325, phi1=-120.0).scenario.world) == 0
+    assert explorer.result.detected is None and explorer.world_artists["obstacles"] == []
 
 
 def test_sliders_drive_the_explorer():
@@ -108,7 +149,11 @@ def test_sliders_drive_the_explorer():
     ui = ex.ui
     assert ui is ex.ui  # built once
     sliders = [w for key, w in ex.controls.items() if key != "mode"]
-    assert len(sliders) == 6 and all(s.continuous_update is False for s in sliders)
+    assert len(sliders) == 8 and all(s.continuous_update is False for s in sliders)
+    count, size = ex.controls["obstacles"], ex.controls["obstacle_size"]
+    assert (count.min, count.max, count.step) == RANGES["obstacles"] == (0, 20, 1)
+    assert isinstance(count.value, int) and count.value == 0
+    assert (size.min, size.max, size.value) == (0.03, 0.15, 0.1)
     for key, value in (("sigma", 0.1), ("phi1", -90.0), ("mode", "cooperative"), ("D2", 0.45)):
         png, path = ex.image.value, ex.trajectory.robot_paths[0].get_xydata().copy()
         node = ex.trajectory.node_paths[1].get_xydata().copy()
@@ -120,6 +165,22 @@ def test_sliders_drive_the_explorer():
             and np.array_equal(node, ex.trajectory.node_paths[1].get_xydata())
         )
     assert ex.result.scenario.formation.phi_deg[0] == -90.0
+    # the obstacle sliders: a new world, drawn
+    for key, value, shown in (("obstacles", 12, "12"), ("obstacle_size", 0.06, "0.06")):
+        png = ex.image.value
+        ex.controls[key].value = value
+        assert ex.values[key] == value and ex.readouts[key].value == shown and ex.image.value != png
+        assert len(ex.world_artists["obstacles"]) == len(ex.result.scenario.world) == 12
+    assert (
+        ex.result.scenario.world
+        == study.cluttered_worlds(
+            1,
+            WORLD_SEED,
+            12,
+            (0.03, 0.06),
+            base=ex.result.scenario.replace(world=type(ex.result.scenario.world)()),
+        )[0]
+    )
     assert "update" in ex.status.value and "simulation" in ex.status.value
     # and code moves the sliders without simulating twice
     runs = len(ex.timings)
@@ -162,10 +223,81 @@ def test_updated_plots_equal_fresh_ones():
         kept.update(simulate(scenarios.paper("exact", duration=1.0)))
 
 
+def drawn(ex) -> dict:
+    """What the explorer's trajectory shows, in data coordinates, and its status lines but the time."""
+    ax = ex.trajectory.ax
+    return {
+        # a line's colour where it shows: a legend key (no line style) shows its marker alone
+        "lines": [
+            (
+                x.get_label(),
+                x.get_xydata(),
+                x.get_color() if x.get_linestyle() != "None" else None,
+                x.get_linewidth(),
+            )
+            + (x.get_markeredgecolor(),)
+            for x in ax.lines
+        ],
+        "patches": [
+            (type(p).__name__, p.get_patch_transform().transform(p.get_path().vertices), p.get_edgecolor())
+            for p in ax.patches
+        ],
+        "legend": [t.get_text() for t in ax.get_legend().get_texts()],
+        "status": ex.status.value.split("<br>")[1:],
+    }
+
+
+def assert_same_drawing(got: dict, want: dict) -> None:
+    assert got["legend"] == want["legend"] and got["status"] == want["status"]
+    assert len(got["lines"]) == len(want["lines"]) and len(got["patches"]) == len(want["patches"])
+    for (label, xy, *style), (label2, xy2, *style2) in zip(got["lines"], want["lines"]):
+        assert (label, style) == (label2, style2) and np.array_equal(xy, xy2, equal_nan=True)
+    for (kind, xy, edge), (kind2, xy2, edge2) in zip(got["patches"], want["patches"]):
+        assert kind == kind2 and edge == edge2 and np.array_equal(xy, xy2)
+
+
+def test_an_updated_explorer_equals_a_fresh_one_with_obstacles_and_without():
+    ex = FormationExplorer(duration=CLUTTER_DURATION, mode="separate", D1=0.4)
+    ex.update(mode="cooperative", D1=0.325, **CLUTTER)
+    fresh = FormationExplorer(duration=CLUTTER_DURATION, **CLUTTER)
+    assert ex.ui is not None and fresh.ui is not None
+    assert ex.values == fresh.values
+    assert_same_drawing(drawn(ex), drawn(fresh))
+    # the world is drawn: every obstacle, the obstacle ellipses detected, the avoidance bands
+    art = ex.world_artists
+    assert len(art["obstacles"]) == CLUTTER["obstacles"]
+    assert len(art["ellipses"]) == sum(len(e) for e in ex.result.detected.ellipses) + 1 > 1  # and the key
+    assert len(art["avoidance"]) == 1 + (ex.result.controller == AVOIDANCE).any(axis=0).sum() > 1
+    assert {"obstacles", "obstacle ellipses", "under avoidance"} <= set(drawn(ex)["legend"])
+    # the limits held show all of it
+    box = fresh.trajectory.ax.dataLim
+    (x0, x1), (y0, y1) = ex.trajectory.ax.get_xlim(), ex.trajectory.ax.get_ylim()
+    assert x0 <= box.x0 and x1 >= box.x1 and y0 <= box.y0 and y1 >= box.y1
+    # and back to the empty world: nothing of it is left
+    ex.update(obstacles=0)
+    empty = FormationExplorer(duration=CLUTTER_DURATION, obstacle_size=0.15)
+    assert empty.ui is not None
+    assert_same_drawing(drawn(ex), drawn(empty))
+    assert all(not artists for artists in ex.world_artists.values())
+
+
 def test_fast_redraw_shows_what_a_full_draw_shows():
-    ex = FormationExplorer(duration=DURATION)
-    for change in ({"sigma": 0.07}, {"mode": "separate"}, {"phi1": -100.0}, {"mode": "exact"}, {"D1": 0.4}):
+    ex = FormationExplorer(duration=CLUTTER_DURATION)
+    for change in (
+        {"sigma": 0.07},
+        {"mode": "separate"},
+        {"phi1": -100.0},
+        {"mode": "exact"},
+        {"D1": 0.4},
+        # obstacles come and go; the same world under a new sigma; back to the paper's formation
+        {"mode": "cooperative", "D1": 0.325, "phi1": -120.0, **CLUTTER},
+        {"sigma": 0.05},
+        {"obstacle_size": 0.1},
+        {"obstacles": 0},
+        {"obstacles": 15, "obstacle_size": 0.15},
+    ):
         ex.update(**change)
+    assert ex.world_artists["avoidance"] and ex.world_artists["ellipses"]  # all of the world is drawn
     figures = {
         "trajectory": ex.trajectory.figure,
         "errors": ex.errors.figure,
@@ -298,6 +430,52 @@ def test_a_failed_update_is_said_and_the_sliders_go_back(monkeypatch):
         ex.controls["sigma"].value = 0.2
     assert ex.values == before and ex.controls["sigma"].value == before["sigma"]
     assert "σ = 0.2 was not simulated: RuntimeError: no run" in shown(ex)
+
+
+def test_obstacles_that_do_not_fit_are_said_and_the_sliders_go_back(monkeypatch):
+    ex = FormationExplorer(duration=DURATION, obstacles=5)
+    assert ex.ui is not None
+    before, world = ex.values, ex.result.scenario.world
+    # in 20 draws random_world places fewer than 20 obstacles here: some come too near the paths
+    monkeypatch.setattr(study, "random_world", functools.partial(study.random_world, max_tries=20))
+    ex.controls["obstacles"].value = 20
+    assert (
+        ex.values == before and ex.controls["obstacles"].value == 5 and ex.readouts["obstacles"].value == "5"
+    )
+    assert ex.result.scenario.world is world
+    said = shown(ex)
+    assert said.count("\n") == 0 and said.count("<br>") == 0  # one line
+    assert "obstacles = 20 was not simulated: ValueError: 20 obstacles of half-size 0.03 to 0.1 m" in said
+    assert "lower the number or the size" in said
+    # a typed count must be whole; it is kept otherwise
+    ex.readouts["obstacles"].value = "2.5"
+    assert (
+        ex.values == before
+        and "obstacles: typed '2.5' is not a whole number; the slider takes 0 to 20" in (shown(ex))
+    )
+    ex.readouts["obstacle_size"].value = "0.5"
+    assert ex.values["obstacle_size"] == 0.15 and "set to 0.15 m" in shown(ex)
+
+
+def test_the_status_says_the_obstacles_touches_and_time_under_avoidance():
+    ex = FormationExplorer(duration=CLUTTER_DURATION)
+    assert ex.ui is not None
+    assert "obstacles: none (the paper's empty world)" in ex.status.value
+    r = ex.update(**CLUTTER)
+    avoiding = (r.controller == AVOIDANCE).sum(axis=0) * r.scenario.dt
+    assert avoiding[0] > 0.5  # robot 1 goes round an obstacle
+    status = html.unescape(ex.status.value)
+    assert "15 obstacles, half-size 3 to 15 cm: no robot touched one" in status
+    assert f"under avoidance (pale bands), per robot [s]: {avoiding[0]:.2f}, {avoiding[1]:.2f}" in status
+    assert "bodies: no overlap" in status
+    # a robot's body on an obstacle (collision bit 4) is said apart from overlaps of bodies
+    collision = r.collision.copy()
+    collision[300:, 1] |= WITH_OBSTACLE
+    ex.result = dataclasses.replace(r, log=r.log._replace(collision=collision))
+    ex._refresh_status()
+    status = html.unescape(ex.status.value)
+    assert "<b>touched</b> (red x on the plot) by robot 2 from 3.00 s" in status
+    assert "bodies: no overlap" in status
 
 
 def test_the_display_carries_the_widgets_and_a_still(explorer):

@@ -21,6 +21,13 @@ narrower window but never enlarges it. Their text is 8 pt or more, 11 CSS pixels
 which draws only the data while the axes' limits stand, and
 :func:`~formation_lib.view.rendering.hold_limits` keeps them standing through small changes.
 
+Beyond the paper, two sliders put obstacles in the formation's way: their number and their
+largest half-size. The world is a cluttered world of the obstacle study
+(:func:`formation_lib.studies.obstacles.cluttered_worlds`, seed :data:`WORLD_SEED`, the sliders'
+number and sizes), clear of the current run's leader path and followers' starts; the trajectory
+shows the obstacles, the ellipses the robots detected about them and, as a pale band along
+each path, where a robot was under the avoidance controller.
+
 Displayed, the explorer carries both its live widgets and a PNG still of what it shows
 (:meth:`FormationExplorer._repr_mimebundle_`): JupyterLab and Voila show the widgets, a
 renderer without a kernel (a static HTML book) shows the still.
@@ -43,22 +50,41 @@ from matplotlib.figure import Figure
 
 from .. import _validate as check
 from .. import scenarios
+from ..avoidance import AVOIDANCE
 from ..parameters import MODES, ControllerParams, Formation, Scenario, default_initial_poses
 from ..simulation import SimResult, simulate
+from ..studies import obstacles as study
+from ..world import World
 from .animation import FormationAnimation
 from .plotting import MODE_TITLES, ErrorsPlot, TrajectoryPlot
 from .rendering import BlitRenderer, hold_limits, side_by_side_png
+from .world_plot import draw_detected, draw_world, ellipse_key, mark_controller
 
 #: Slider ranges ``(min, max, step)``. D_i stays above the leader's half diagonal plus a
 #: robot's radius (0.157 m) so that no node lies inside the leader's body; sigma and K_p span
-#: the paper scenario's values (0.05 m, 5 1/s) by a factor of about five either way.
+#: the paper scenario's values (0.05 m, 5 1/s) by a factor of about five either way. The
+#: obstacles: 0 (the paper's empty world) to twice the study's 10, each of half-size uniform
+#: from the study's 3 cm up to ``obstacle_size``, at most 15 cm (more than twice R_R). These
+#: two are the only ranges :meth:`FormationExplorer.update` enforces.
 RANGES = {
     "D": (0.20, 0.60, 0.005),  # [m]
     "phi": (-180.0, 180.0, 5.0),  # [deg]
     "sigma": (0.01, 0.30, 0.005),  # [m]
     "k_p": (0.5, 20.0, 0.5),  # [1/s]
+    "obstacles": (0, 20, 1),  # [-] a count
+    "obstacle_size": (study.SIZE[0], 0.15, 0.005),  # [m] the largest half-size
 }
-UNITS = {"D": "m", "phi": "deg", "sigma": "m", "k_p": "1/s"}
+UNITS = {"D": "m", "phi": "deg", "sigma": "m", "k_p": "1/s", "obstacles": "", "obstacle_size": "m"}
+#: Seed of the explorer's world: the obstacle study's (world 0 of ``cluttered_worlds``), so that
+#: 10 obstacles of half-size up to 10 cm are the study's first world for the paper's formation.
+WORLD_SEED = study.SEED
+#: Starting values of the obstacle sliders: no obstacle (the paper's world), the study's sizes.
+OBSTACLE_DEFAULTS = {"obstacles": 0, "obstacle_size": study.SIZE[1]}
+#: Colour of the ellipses the robots detected about obstacles: apart from the leader's red
+#: pooled ellipse, which shares the trajectory plot.
+OBSTACLE_ELLIPSE_COLOR = "tab:purple"
+#: Worlds kept for reuse, so that moving a slider back and forth generates no world twice.
+WORLD_CACHE = 64
 
 PLAY_INTERVAL = 100  # [ms] between two frames of the animation
 PLAY_STEP = 0.2  # [s] of simulated time per frame: twice real time
@@ -97,12 +123,17 @@ def _fmt(value: float) -> str:
 
 
 def _label(key: str) -> str:
-    """A parameter's name as the widgets show it: D1, Φ1, σ, K_p."""
-    return {"sigma": "σ", "k_p": "K_p"}.get(key, key.replace("phi", "Φ"))
+    """A parameter's name as the widgets show it: D1, Φ1, σ, K_p, obstacles, obstacle size."""
+    names = {"sigma": "σ", "k_p": "K_p", "obstacle_size": "obstacle size"}
+    return names.get(key, key.replace("phi", "Φ"))
+
+
+def _with_unit(text: str, unit: str) -> str:
+    return f"{text} {unit}" if unit else text
 
 
 class FormationExplorer:
-    """The paper's scenario under sliders: D_i, Phi_i, sigma, K_p and the detection mode.
+    """The paper's scenario under sliders: D_i, Phi_i, sigma, K_p, the detection mode and obstacles.
 
     Parameters
     ----------
@@ -110,6 +141,7 @@ class FormationExplorer:
         The starting point; default: :func:`formation_lib.scenarios.paper` in the
         cooperative mode. Its initial poses, if they are the documented default ones, follow
         the formation as it changes (:func:`~formation_lib.parameters.default_initial_poses`).
+        Its world must be empty: the explorer places the obstacles (``obstacles``).
     duration : float, optional
         Simulated time [s]; default: the scenario's.
     pixel_ratio : float, optional
@@ -125,6 +157,10 @@ class FormationExplorer:
         The run shown.
     trajectory : TrajectoryPlot
         The trajectories, on a figure of their own (``trajectory.figure``).
+    world_artists : dict of str to list
+        What the trajectory shows of the world: ``obstacles`` (a patch each), ``ellipses``
+        (the obstacle ellipses detected, :attr:`SimResult.detected`, and their legend key) and
+        ``avoidance`` (each robot's samples under the avoidance controller, and their key).
     errors : ErrorsPlot
         The distance and orientation errors, on a figure of their own (``errors.figure``).
     animation : FormationAnimation
@@ -149,6 +185,11 @@ class FormationExplorer:
         base = scenarios.paper("cooperative") if scenario is None else scenario
         if not isinstance(base, Scenario):
             raise ValueError(f"scenario must be a Scenario, got {type(base).__name__}")
+        if len(base.world):
+            raise ValueError(
+                f"scenario must have an empty world (the explorer places the obstacles), got "
+                f"{len(base.world)} obstacles"
+            )
         if duration is not None:
             base = base.replace(duration=check.positive("duration", duration))
         self.pixel_ratio = check.in_range("pixel_ratio", pixel_ratio, 1.0, 4.0)
@@ -159,6 +200,8 @@ class FormationExplorer:
         for i in range(n):
             self._values[f"D{i + 1}"] = base.formation.D[i]
             self._values[f"phi{i + 1}"] = base.formation.phi_deg[i]
+        self._values.update(OBSTACLE_DEFAULTS)
+        self._worlds: dict = {}  # (count, size, what the world keeps clear of) -> World
         self._values = self._checked(initial)
         self.timings: list[UpdateTiming] = []
         self.warnings: list[str] = []
@@ -183,6 +226,11 @@ class FormationExplorer:
             "ncol": 3,
         }
         self.trajectory = TrajectoryPlot(self.result, ax_traj, snapshots=5, ellipses=6, legend=below)
+        self.world_artists = {"obstacles": [], "ellipses": [], "avoidance": []}
+        self._world_shown = None
+        self._show_world(self.result)
+        # Once more, as an update does: the limits and the legend take in the world's artists.
+        self.trajectory.update(self.result)
         err_fig = self._figure(PLOT_WIDTH, PLOT_HEIGHT)
         grid = err_fig.add_gridspec(2, 1, left=0.16, right=0.97, bottom=0.11, top=0.89, hspace=0.1)
         ax_d = err_fig.add_subplot(grid[0])
@@ -225,14 +273,16 @@ class FormationExplorer:
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
-        """The keys :meth:`update` accepts: D1, phi1, D2, phi2, ..., sigma, k_p, mode."""
+        """The keys :meth:`update` accepts: D1, phi1, D2, phi2, ..., sigma, k_p, mode,
+        obstacles, obstacle_size."""
         n = self._base.n_robots
         per_robot = tuple(f"{p}{i + 1}" for i in range(n) for p in ("D", "phi"))
-        return (*per_robot, "sigma", "k_p", "mode")
+        return (*per_robot, "sigma", "k_p", "mode", *OBSTACLE_DEFAULTS)
 
     @property
     def values(self) -> dict:
-        """The current parameters: D_i [m], phi_i [deg], sigma [m], k_p [1/s], mode."""
+        """The current parameters: D_i [m], phi_i [deg], sigma [m], k_p [1/s], mode,
+        obstacles (a count), obstacle_size [m]."""
         return dict(self._values)
 
     def _checked(self, changes: dict) -> dict:
@@ -244,6 +294,12 @@ class FormationExplorer:
         for key, value in changes.items():
             if key == "mode":
                 values[key] = check.choice("mode", value, MODES)
+            elif key == "obstacles":
+                lo, hi, _ = RANGES[key]
+                values[key] = check.integer(key, value, minimum=lo, maximum=hi)
+            elif key == "obstacle_size":
+                lo, hi, _ = RANGES[key]
+                values[key] = check.in_range(key, value, lo, hi)
             elif key.startswith("phi"):
                 values[key] = check.finite(key, value)
             else:
@@ -263,14 +319,68 @@ class FormationExplorer:
         }
         if self._default_poses:
             changes["initial_poses"] = default_initial_poses(formation, self._base.leader)
-        return self._base.replace(**changes)
+        scenario = self._base.replace(**changes)
+        return scenario.replace(world=self._world(scenario))
+
+    def _world(self, scenario: Scenario) -> World:
+        """The obstacles of the current values, clear of ``scenario``'s leader path and starts."""
+        count, size = self._values["obstacles"], self._values["obstacle_size"]
+        if count == 0:
+            return World()
+        # what cluttered_worlds reads of the scenario: the leader's path and the starts
+        key = (count, size, scenario.leader, scenario.duration, scenario.dt, scenario.initial_poses)
+        world = self._worlds.get(key)
+        if world is None:
+            low = RANGES["obstacle_size"][0]
+            try:
+                world = study.cluttered_worlds(1, WORLD_SEED, count, (low, size), base=scenario)[0]
+            except ValueError as exc:
+                if "random_world placed only" not in str(exc):
+                    raise
+                raise ValueError(
+                    f"{count} obstacles of half-size {_fmt(low)} to {_fmt(size)} m do not fit clear of "
+                    f"the leader's path and the followers' starts; lower the number or the size"
+                ) from None
+            if len(self._worlds) >= WORLD_CACHE:
+                self._worlds.pop(next(iter(self._worlds)))
+            self._worlds[key] = world
+        return world
 
     def _simulate(self) -> SimResult:
+        scenario = self.scenario()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            result = simulate(self.scenario())
+            result = simulate(scenario)
         self.warnings = [str(w.message) for w in caught]
         return result
+
+    def _show_world(self, result: SimResult) -> None:
+        """Draw ``result``'s obstacles, detected obstacle ellipses and avoidance on the trajectory.
+
+        Artists of the axes' own lists, as the paths are: :class:`BlitRenderer` draws them
+        with the data at every render. The obstacles are drawn anew only when the world
+        changes; the rest with every run. Called before :meth:`TrajectoryPlot.update`, which
+        fits the limits and the legend to every artist.
+        """
+        ax, shown = self.trajectory.ax, self.world_artists
+        world = result.scenario.world
+        if world is not self._world_shown:
+            for artist in shown["obstacles"]:
+                artist.remove()
+            shown["obstacles"] = draw_world(ax, world) if len(world) else []
+            self._world_shown = world
+        for artist in shown["ellipses"] + shown["avoidance"]:
+            artist.remove()
+        ellipses = []
+        if result.detected is not None:
+            ellipses = draw_detected(ax, result.detected, label=None, ec=OBSTACLE_ELLIPSE_COLOR, lw=0.9)
+        if ellipses:
+            ellipses += ellipse_key(ax, OBSTACLE_ELLIPSE_COLOR, "obstacle ellipses")
+        avoidance = mark_controller(ax, result, label=None)
+        if avoidance:
+            # one key for every robot's band: a pale grey band
+            avoidance += ax.plot([], [], color="0.55", lw=5.0, alpha=0.5, label="under avoidance")
+        shown["ellipses"], shown["avoidance"] = ellipses, avoidance
 
     # -- updates -----------------------------------------------------------------------------
 
@@ -282,8 +392,13 @@ class FormationExplorer:
         **changes
             Any of :attr:`parameter_names`: ``D1``, ``D2`` [m] and ``phi1``, ``phi2`` [deg] of
             the virtual structure (eq. 1), ``sigma`` [m] of eq. (16), ``k_p`` [1/s] of eq. (17),
-            ``mode`` in ``exact``, ``separate``, ``cooperative``. Values outside the sliders'
-            ranges are simulated as given; the sliders then stand at their nearest end.
+            ``mode`` in ``exact``, ``separate``, ``cooperative``; ``obstacles``, an integer 0 to
+            20, and ``obstacle_size`` [m], 0.03 to 0.15 (:data:`RANGES`): that many obstacles of
+            half-size uniform from 0.03 m to ``obstacle_size`` (seed :data:`WORLD_SEED`), clear
+            of the current leader path and starts
+            (:func:`~formation_lib.studies.obstacles.cluttered_worlds`). Values of the other
+            parameters outside the sliders' ranges are simulated as given; the sliders then
+            stand at their nearest end.
 
         Returns
         -------
@@ -293,7 +408,8 @@ class FormationExplorer:
         Raises
         ------
         ValueError
-            For an unknown parameter or a value out of its domain (nothing is changed then).
+            For an unknown parameter or a value out of its domain, or obstacles that do not fit
+            clear of the paths (nothing is changed then).
         """
         previous = self._values
         self._values = self._checked(changes)
@@ -307,6 +423,7 @@ class FormationExplorer:
         self.result = result
         axes = [self.trajectory.ax, *self.errors.axes]
         shown = [(ax.get_xlim(), ax.get_ylim()) for ax in axes]
+        self._show_world(result)
         self.trajectory.update(result)
         self.errors.update(result)
         for ax, limits in zip(axes, shown):
@@ -345,8 +462,9 @@ class FormationExplorer:
         """
         if not isinstance(repeats, int) or repeats < 1:
             raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
-        if parameter not in self.parameter_names or parameter == "mode":
-            raise ValueError(f"parameter must be a numeric one of {', '.join(self.parameter_names[:-1])}")
+        numeric = [k for k in self.parameter_names if k != "mode" and k not in OBSTACLE_DEFAULTS]
+        if parameter not in numeric:
+            raise ValueError(f"parameter must be one of {', '.join(numeric)}, got {parameter!r}")
         start = self._values[parameter]
         rows = []
         for j in range(repeats):
@@ -360,7 +478,10 @@ class FormationExplorer:
 
     def __repr__(self) -> str:
         v = self._values
-        shown = [f"{k}={v[k]!r}" if k == "mode" else f"{k}={_fmt(v[k])}" for k in self.parameter_names]
+        shown = [
+            f"{k}={v[k]!r}" if k in ("mode", "obstacles") else f"{k}={_fmt(v[k])}"
+            for k in self.parameter_names
+        ]
         return f"FormationExplorer({', '.join(shown)})"
 
     def _repr_mimebundle_(self, include=None, exclude=None):
@@ -404,10 +525,11 @@ class FormationExplorer:
         self.controls, self.readouts = {}, {}
         rows = {}
 
-        def control(key, kind, description):
+        def control(key, kind, description, tooltip=None):
             lo, hi, step = RANGES[kind]
-            slider = w.FloatSlider(
-                value=float(np.clip(v[key], lo, hi)),
+            counted = kind == "obstacles"  # a whole number
+            slider = (w.IntSlider if counted else w.FloatSlider)(
+                value=int(v[key]) if counted else float(np.clip(v[key], lo, hi)),
                 min=lo,
                 max=hi,
                 step=step,
@@ -417,6 +539,7 @@ class FormationExplorer:
                 readout=False,  # the text box beside it is the readout, and takes typed values
                 style={"description_width": "66px"},
                 layout=w.Layout(width="244px"),
+                tooltip=tooltip,
             )
             readout = w.Text(value=_fmt(v[key]), continuous_update=False, layout=w.Layout(width="66px"))
             readout.add_class("formation-readout")
@@ -431,6 +554,11 @@ class FormationExplorer:
             control(f"phi{i + 1}", "phi", f"Φ<sub>{i + 1}</sub> [deg]")
         control("sigma", "sigma", "σ [m]")
         control("k_p", "k_p", "K<sub>p</sub> [1/s]")
+        low = _fmt(RANGES["obstacle_size"][0])
+        control("obstacles", "obstacles", "number", "number of obstacles, 0: the paper's empty world")
+        control(
+            "obstacle_size", "obstacle_size", "size [m]", f"largest half-size of an obstacle (from {low} m)"
+        )
         mode = w.ToggleButtons(
             options=list(MODES),
             value=v["mode"],
@@ -475,6 +603,9 @@ class FormationExplorer:
                 rows["k_p"],
                 w.HTML("<b>Detection of the leader</b>"),
                 mode,
+                w.HTML("<b>Obstacles</b> (beyond the paper)"),
+                rows["obstacles"],
+                rows["obstacle_size"],
                 self.message,
             ],
             layout=w.Layout(width="330px", **card),
@@ -526,14 +657,18 @@ class FormationExplorer:
         slider = self.controls[key]
         self.messages = []
         self.message.value = ""
-        if not math.isfinite(typed):
+        counted = isinstance(lo, int)  # the number of obstacles: a whole number
+        if not math.isfinite(typed) or (counted and typed != round(typed)):
             self._show_readout(key, self._values[key])
+            what = "a whole number" if counted else "a number"
             self._say(
-                f"{name}: typed {text!r} is not a number; the slider takes {_fmt(lo)} to {_fmt(hi)} {unit}; "
-                f"kept {_fmt(self._values[key])} {unit}"
+                f"{name}: typed {text!r} is not {what}; the slider takes {_fmt(lo)} to "
+                f"{_with_unit(_fmt(hi), unit)}; kept {_with_unit(_fmt(self._values[key]), unit)}"
             )
             return
         value = min(max(typed, lo), hi)
+        if counted:
+            value = int(value)
         if value == self._values[key]:
             self._show_readout(key, value)  # nothing to simulate: show the value as it stands
         elif value == slider.value:
@@ -542,8 +677,8 @@ class FormationExplorer:
             slider.value = value  # the slider's event runs the update
         if value != typed:
             self._say(
-                f"{name}: typed {_fmt(typed)} {unit} is outside the slider's range {_fmt(lo)} to "
-                f"{_fmt(hi)} {unit}; set to {_fmt(value)} {unit}"
+                f"{name}: typed {_with_unit(_fmt(typed), unit)} is outside the slider's range {_fmt(lo)} "
+                f"to {_with_unit(_fmt(hi), unit)}; set to {_with_unit(_fmt(value), unit)}"
             )
 
     def _show_readout(self, key, value):
@@ -566,7 +701,7 @@ class FormationExplorer:
                 lo_hi = RANGES.get(key.rstrip("0123456789"))
                 shown = self._values[key]
                 if lo_hi is not None:
-                    shown = float(np.clip(shown, lo_hi[0], lo_hi[1]))
+                    shown = type(lo_hi[0])(np.clip(shown, lo_hi[0], lo_hi[1]))
                     self.readouts[key].value = _fmt(self._values[key])
                 if widget.value != shown:
                     widget.value = shown
@@ -594,17 +729,39 @@ class FormationExplorer:
             f"wheel limits cut the command, per robot: {cut} of the run",
         ]
         touching = r.collisions()
-        if len(touching):
+        bodies = touching[touching["other"] != "obstacle"]
+        if len(bodies):
             what = "; ".join(
                 f"robot {row.robot + 1} with {'a robot' if row.other == 'robot' else 'the leader'} "
                 f"from {row.first_t:.2f} s"
-                for row in touching.itertuples()
+                for row in bodies.itertuples()
             )
             lines.append(f"<span style='color:#c00'><b>bodies overlap</b> (red x on the plot): {what}</span>")
         else:
             lines.append("bodies: no overlap")
+        lines += self._world_status(touching[touching["other"] == "obstacle"])
         lines += [f"<span style='color:#b60'>warning: {html.escape(m)}</span>" for m in self.warnings]
         self.status.value = f"<div style='line-height:1.45'>{'<br>'.join(lines)}</div>"
+
+    def _world_status(self, hits: pd.DataFrame) -> list[str]:
+        """The status lines on the obstacles: how many, whether a robot touched one (collision
+        bit 4, ``hits``: :meth:`SimResult.collisions`' obstacle rows), the time under avoidance."""
+        r = self.result
+        count = len(r.scenario.world)
+        if count == 0:
+            return ["obstacles: none (the paper's empty world)"]
+        low, high = RANGES["obstacle_size"][0], self._values["obstacle_size"]
+        head = (
+            f"{count} obstacle{'s' if count > 1 else ''}, half-size {100 * low:.3g} to {100 * high:.3g} cm: "
+        )
+        if len(hits):
+            what = "; ".join(f"robot {row.robot + 1} from {row.first_t:.2f} s" for row in hits.itertuples())
+            head += f"<span style='color:#c00'><b>touched</b> (red x on the plot) by {what}</span>"
+        else:
+            head += "no robot touched one"
+        avoiding = (r.controller == AVOIDANCE).sum(axis=0) * r.scenario.dt
+        under = ", ".join(f"{a:.2f}" for a in avoiding)
+        return [head, f"under avoidance (pale bands), per robot [s]: {under}"]
 
 
 def timing_summary(timing: pd.DataFrame) -> str:
