@@ -171,11 +171,12 @@ def select(rx, ry, tx, ty, ell, parts, first, last, clearance, circular, influen
             h, k = ell[st, e, 0], ell[st, e, 1]
             c, s = math.cos(ell[st, e, 4]), math.sin(ell[st, e, 4])
             r2, _ = _nearest(rx, ry, rx, ry, h, k, c, s, A, B)  # the robot in the cycle's measure
-            reach = (A + influence) / A if A <= B else (B + influence) / B
-            if r2 > reach * reach and r2 > 1.0:
-                near, _ = _nearest(rx, ry, rx, ry, h, k, c, s, A + influence, B + influence)
-                if near > 1.0:
-                    continue  # outside the ellipse of influence
+            reach = (min(A, B) + influence) / min(A, B)  # the grown ellipse lies within the cycle
+            if r2 > reach * reach:  # scaled by this: beyond it, outside for sure (no more work)
+                continue
+            near, _ = _nearest(rx, ry, rx, ry, h, k, c, s, A + influence, B + influence)
+            if near > 1.0:
+                continue  # outside the ellipse of influence
             inner_a, inner_b = max(A - hysteresis, 1e-9), max(B - hysteresis, 1e-9)
             deep, _ = _nearest(rx, ry, rx, ry, h, k, c, s, inner_a, inner_b)
             if avoiding:

@@ -101,7 +101,7 @@ class Feasibility:
 def node_speeds(scenario: Scenario, leader: LeaderTrajectory | None = None) -> np.ndarray:
     """Speed v_S of every secondary target at every sample, shape (T+1, N) [m/s]."""
     if leader is None:
-        leader = _leader(scenario)
+        leader = leader_motion(scenario)
     return _node_track(scenario, leader)[0]
 
 
@@ -110,7 +110,8 @@ def _node_track(scenario: Scenario, leader: LeaderTrajectory):
     return node_track(leader.v, leader.omega, D, np.ascontiguousarray(scenario.formation.phi))
 
 
-def _leader(scenario: Scenario) -> LeaderTrajectory:
+def leader_motion(scenario: Scenario) -> LeaderTrajectory:
+    """The leader's motion in ``scenario``: its poses (T+1, 3) and commands, as the run uses them."""
     return leader_trajectory(scenario.leader.profile, scenario.leader.start_pose, scenario.dt, scenario.steps)
 
 
@@ -123,7 +124,7 @@ def check_feasibility(scenario: Scenario, leader: LeaderTrajectory | None = None
     if leader is not None:
         check.instance("leader", leader, LeaderTrajectory)
     if leader is None:
-        leader = _leader(scenario)
+        leader = leader_motion(scenario)
     return _feasibility(node_speeds(scenario, leader), leader.t, scenario.robot.v_max)
 
 
@@ -270,7 +271,7 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
     check.flag("warn", warn)
     sc = scenario
     check_log_size(sc.steps + 1, sc.n_robots)  # before any work
-    leader = _leader(sc)
+    leader = leader_motion(sc)
     node_v, node_beta = _node_track(sc, leader)
     if warn:
         feas = _feasibility(node_v, leader.t, sc.robot.v_max)

@@ -28,7 +28,7 @@ from formation_lib.avoidance import (
 from formation_lib.parameters import AvoidanceParams
 from formation_lib.segmentation import MAX_PARTS, gap_clusters, mark_leader, split_ellipses
 from formation_lib.sensing import cast_rays
-from formation_lib.simulation import CollisionWarning, _leader
+from formation_lib.simulation import CollisionWarning, leader_motion
 from formation_lib.world import Circle, Polygon, Rectangle, World, obstacle_order, random_world
 
 RNG = np.random.default_rng(20261215)
@@ -287,7 +287,7 @@ def test_an_obstacle_out_of_reach_leaves_the_paper_run_as_it_is():
 
 def _cluttered(seed, count=10):
     base = scenarios.paper("cooperative", seed=seed)
-    keep = np.vstack([_leader(base).pose[::20, :2], np.asarray(base.initial_poses)[:, :2]])
+    keep = np.vstack([leader_motion(base).pose[::20, :2], np.asarray(base.initial_poses)[:, :2]])
     world = random_world(
         seed, count, region=(-0.8, -0.8, 2.2, 2.0), size=(0.03, 0.1), keep_clear=keep, clearance=0.3
     )
@@ -316,20 +316,16 @@ def test_avoidance_keeps_the_formation_clear_in_random_worlds(cluttered_runs):
 
 
 def test_every_obstacle_struck_becomes_an_object(cluttered_runs):
+    # every obstacle hit by more than 20 beams lies within reach of an object's ellipse: its
+    # body comes within the ellipse's semi-major axis plus the gap of that ellipse's centre
+    # (obstacles closer than the gap to each other are one object, by design)
     for r in cluttered_runs:
         order = obstacle_order(r.scenario.world)
-        struck = np.flatnonzero(r.detected.struck > 20)
         ell = r.detected.ellipses[0]
-        for q in struck:
+        gap = r.scenario.avoidance.gap
+        for q in np.flatnonzero(r.detected.struck > 20):
             shape = r.scenario.world.obstacles[order[q]]
-            cx, cy = (
-                (shape.x, shape.y)
-                if isinstance(shape, Circle | Rectangle)
-                else np.mean(shape.vertices, axis=0)
-            )
-            x0, y0, x1, y1 = shape.bounds()
-            size = 0.5 * math.hypot(x1 - x0, y1 - y0)  # the shape's half-diagonal: a partial view's
-            assert np.min(np.hypot(ell[:, 0] - cx, ell[:, 1] - cy)) < size  # ellipse is off by less
+            assert np.any(shape.distance(ell[:, :2]) <= ell[:, 2] + gap)
 
 
 def test_a_collision_with_an_obstacle_is_named():

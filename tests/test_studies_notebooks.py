@@ -13,6 +13,8 @@ from nbclient import NotebookClient
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 STUDIES = sorted(p for p in NOTEBOOKS.glob("*.ipynb") if re.match(r"(0[6-9]|[1-9]\d)_", p.name))
 TIMEOUT = 120  # [s] per cell
+#: Notebooks that write nothing at all to standard error (no progress bar either).
+QUIET = ("11_obstacle_detection", "12_avoidance_in_formation")
 
 
 def test_every_study_has_a_notebook():
@@ -23,6 +25,8 @@ def test_every_study_has_a_notebook():
         "08_enclosing_methods",
         "09_more_robots",
         "10_validity_map",
+        "11_obstacle_detection",
+        "12_avoidance_in_formation",
     ):
         assert f"{stem}.ipynb" in names
 
@@ -49,5 +53,7 @@ def test_notebook_runs(path, monkeypatch):
     assert not [
         o for o in outputs if o.get("name") == "stderr" and "Warning" in o.get("text", "")
     ]  # no warning
+    if path.stem in QUIET:
+        assert not [o.get("text", "") for o in outputs if o.get("name") == "stderr"]
     images = [o for o in outputs if "image/png" in o.get("data", {})]
     assert images, "the notebook shows its figures"

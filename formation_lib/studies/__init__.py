@@ -6,7 +6,11 @@ that take that data and an optional ``ax``:
 * :mod:`~formation_lib.studies.montecarlo`: random initial conditions, all three modes;
 * :mod:`~formation_lib.studies.robustness`: range noise and outliers, and a robust detector;
 * :mod:`~formation_lib.studies.methods`: enclosing methods side by side on the same data;
-* :mod:`~formation_lib.studies.robots`: N = 2 to 6 followers, sensor count and range.
+* :mod:`~formation_lib.studies.robots`: N = 2 to 6 followers, sensor count and range;
+* :mod:`~formation_lib.studies.real_sensor`: the Khepera III's infrared sensors;
+* :mod:`~formation_lib.studies.validity`: where the paper's claims hold, over D and range;
+* :mod:`~formation_lib.studies.obstacles`: cluttered worlds (segmentation, elliptic against
+  circular limit cycles), one ellipse or many, the corridor.
 
 :mod:`~formation_lib.studies.batch` runs many scenarios on any
 ``concurrent.futures.Executor``; ``python -m formation_lib.studies figures`` writes every

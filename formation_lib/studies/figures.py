@@ -251,9 +251,15 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
 
 def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) -> list[Path]:
     """The obstacle studies (:mod:`formation_lib.studies.obstacles`): cluttered worlds, one
-    ellipse or many, the corridor. Returns the Markdown files written here; ``figure`` and
-    ``table`` record their own."""
+    ellipse or many, the corridor. Returns the Markdown files written here (to four significant
+    digits: the tables hold counts of 1000); ``figure`` and ``table`` record their own."""
     written: list[Path] = []
+
+    def markdown(text: str, name: str) -> None:
+        if data is not None:
+            _atomic_write(data / name, text.encode())
+            written.append(data / name)
+
     base = Scenario(duration=sizes.duration)
     variants = len(obstacles.VARIANTS)
     say(f"obstacles: {sizes.obstacle_worlds} random worlds, {variants} variants and the free run each")
@@ -261,17 +267,16 @@ def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) ->
     figure(obstacles.plot_obstacle_study(study, axes=_column(style, 4, 2.2)), "study_obstacles")
     table(study.runs, "study_obstacles.csv")
     table(study.centres, "study_obstacles_centres.csv")
-    if data is not None:
-        text = (
-            f"Per variant, {study.n_worlds} random worlds of {study.count} obstacles "
-            "(formation_lib.studies.obstacles.summary_table)\n\n"
-            + markdown_table(obstacles.summary_table(study).T)
-            + "\nThe claim of ref. [25]: the elliptic cycle loses less path than the circular one at equal "
-            f"safety (collision-free rates within {100 * obstacles.SAFETY_TOLERANCE:g} points; "
-            "formation_lib.studies.obstacles.headline)\n\n" + markdown_table(obstacles.headline(study).T)
-        )
-        _atomic_write(data / "study_obstacles.md", text.encode())
-        written.append(data / "study_obstacles.md")
+    markdown(
+        f"Per variant, {study.n_worlds} random worlds of {study.count} obstacles "
+        "(formation_lib.studies.obstacles.summary_table)\n\n"
+        + markdown_table(obstacles.summary_table(study).T, digits=4)
+        + "\nThe claim of ref. [25]: the elliptic cycle loses less path than the circular one at equal "
+        f"safety (collision-free rates within {100 * obstacles.SAFETY_TOLERANCE:g} points; "
+        "formation_lib.studies.obstacles.headline)\n\n"
+        + markdown_table(obstacles.headline(study).T, digits=4),
+        "study_obstacles.md",
+    )
 
     say("obstacles: one big ellipse or many")
     turns = obstacles.ORIENTATIONS[: sizes.many_orientations]
@@ -279,7 +284,7 @@ def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) ->
     kinds = len(obstacles.OBJECT_KINDS)
     figure(obstacles.plot_many_ellipses(many, axes=_column(style, kinds + 1, 2.6)), "study_many_ellipses")
     table(many.runs, "study_many_ellipses.csv")
-    table(obstacles.many_ellipses_table(many).T, "study_many_ellipses.md")
+    markdown(markdown_table(obstacles.many_ellipses_table(many).T, digits=4), "study_many_ellipses.md")
 
     say("obstacles: the corridor")
     runs = obstacles.corridor_runs()
@@ -291,7 +296,7 @@ def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) ->
     )
     corridor = obstacles.corridor_table(runs)
     table(corridor, "study_corridor.csv")
-    table(corridor, "study_corridor.md")
+    markdown(markdown_table(corridor, digits=4), "study_corridor.md")
     return written
 
 

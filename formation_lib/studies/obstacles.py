@@ -43,9 +43,10 @@ Definitions (per run and robot):
 * **mislabelled**: range points its segmentation put in the wrong class (leader or obstacle),
   summed over the run, scored against the beams' ground truth;
 * **segmentation score** (per world): the objects the group detected against the distinct
-  obstacles its beams struck (their difference: over- or under-segmentation), and for every
-  struck obstacle the centre error, the distance from its true centre (:func:`obstacle_centre`)
-  to the nearest centre of a detected ellipse.
+  obstacles its beams struck, and against those obstacles' gap groups (joined where two lie
+  closer than the segmentation's gap, 0.13 m: the objects its rule asks for,
+  :func:`gap_groups`); and for every struck obstacle the centre error, the distance from its
+  true centre (:func:`obstacle_centre`) to the nearest centre of a detected ellipse.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ from .. import scenarios
 from ..batch import simulate_many
 from ..parameters import CYCLES, OBJECT_ELLIPSES, AvoidanceParams, LeaderParams, LeaderProfile, Scenario
 from ..segmentation import object_ellipse, split_ellipses
-from ..simulation import SimResult, _leader, simulate
+from ..simulation import SimResult, leader_motion, simulate
 from ..world import Circle, Polygon, Rectangle, World, corridor, obstacle_order, random_world
 from ..world import gap as world_gap
 
@@ -74,11 +75,11 @@ from ..world import gap as world_gap
 SEED = 0
 #: Worlds of the full study.
 N_WORLDS = 1000
-#: Obstacles per world. choice: 10, about one obstacle per 0.8 m^2 of the region: the
-#: formation meets a few of them on its 3-4 m path, and most runs still pass some of them by.
+#: Obstacles per world. choice: 10, one per 0.84 m^2 of the region: the beams strike 5 of them
+#: in the median world, and about half the robots avoid at least one (the full study).
 COUNT = 10
 #: [m] range of an obstacle's half-size (random_world's ``size``). choice: 3-10 cm, posts to
-#: crates, from a quarter to one and a half of a follower's radius R_R = 6.5 cm.
+#: crates, from half a follower's radius (R_R = 6.5 cm) to one and a half.
 SIZE = (0.03, 0.1)
 #: [m] (xmin, ymin, xmax, ymax) of the region holding the obstacles. choice: the free paper
 #: run's bodies span x in [-0.6, 1.83] m and y in [-0.45, 1.66] m; the region extends that box
@@ -104,7 +105,7 @@ NEAR_NODE = 0.05
 LAST_FRACTION = 0.3
 #: Two-sided 95 % normal quantile, for the Wilson interval.
 Z95 = 1.959963984540054
-#: [m] the headline's "equal safety": collision-free rates within 2 percentage points.
+#: [-] the headline's "equal safety": collision-free rates within 2 percentage points.
 SAFETY_TOLERANCE = 0.02
 
 
@@ -118,7 +119,7 @@ def keep_clear_points(scenario: Scenario, step: int = PATH_STEP) -> np.ndarray:
     samples (its last sample included) and the followers' start points, (K, 2) [m]."""
     check.instance("scenario", scenario, Scenario)
     step = check.integer("step", step, minimum=1)
-    path = _leader(scenario).pose[:, :2]
+    path = leader_motion(scenario).pose[:, :2]
     ks = np.unique(np.r_[np.arange(0, len(path), step), len(path) - 1])
     return np.vstack([path[ks], np.asarray(scenario.initial_poses)[:, :2]])
 
@@ -290,9 +291,9 @@ def obstacle_summary(result: SimResult) -> ObstacleRun:
     )
 
 
-def _summaries(todo, executor, progress, desc):
-    """``todo``'s runs reduced by :func:`obstacle_summary`, in order, with a progress bar, as
-    :func:`formation_lib.studies.batch.run_summaries` runs the other studies."""
+def _summaries(todo, executor, progress, desc, reduce=None):
+    """``todo``'s runs reduced by ``reduce`` (default :func:`obstacle_summary`), in order, with a
+    progress bar, as :func:`formation_lib.studies.batch.run_summaries` runs the other studies."""
     from tqdm.auto import tqdm
 
     if executor is not None and not isinstance(executor, Executor):
@@ -303,7 +304,7 @@ def _summaries(todo, executor, progress, desc):
             executor=executor,
             progress=lambda done, total: bar.update(done - bar.n),
             warn=False,
-            reduce=obstacle_summary,
+            reduce=obstacle_summary if reduce is None else reduce,
         )
 
 
@@ -473,7 +474,12 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
 
 
 def _quantiles(values, scale=1.0):
-    """Median, 25 % and 75 % of ``values`` times ``scale``; NaN (never) counts as +inf."""
+    """Median, 25 % and 75 % of ``values`` times ``scale``; NaN (never) counts as +inf.
+
+    Each is the order statistic at or below the quantile (numpy's ``method="lower"``), so a
+    robot that never settles counts as the slowest without making a quantile infinite unless
+    that many robots never settle.
+    """
     v = np.where(np.isnan(values), np.inf, np.asarray(values, dtype=float))
     if not len(v):
         return math.nan, math.nan, math.nan
@@ -572,10 +578,7 @@ def headline(study: ObstacleStudy, tolerance: float = SAFETY_TOLERANCE) -> pd.Da
         both = (r["elliptic"]["avoid_time"] > 0) & (r["circular"]["avoid_time"] > 0)
         ell, cir = r["elliptic"].loc[both, "extra_path"], r["circular"].loc[both, "extra_path"]
         rate = {c: float(w[c]["collision_free"].mean()) for c in CYCLES}
-        path_e, path_c = (
-            float(r["elliptic"]["extra_path"].median()),
-            float(r["circular"]["extra_path"].median()),
-        )
+        path_e, path_c = (_quantiles(r[c]["extra_path"])[0] for c in CYCLES)
         rows.append(
             {
                 "ellipses": ellipses,
@@ -583,8 +586,8 @@ def headline(study: ObstacleStudy, tolerance: float = SAFETY_TOLERANCE) -> pd.Da
                 "elliptic extra path median [mm]": 1000.0 * path_e,
                 "circular extra path median [mm]": 1000.0 * path_c,
                 "robots avoiding with both": int(both.sum()),
-                "elliptic, those [mm]": 1000.0 * float(ell.median()) if len(ell) else math.nan,
-                "circular, those [mm]": 1000.0 * float(cir.median()) if len(cir) else math.nan,
+                "elliptic, those [mm]": _quantiles(ell, 1000.0)[0],
+                "circular, those [mm]": _quantiles(cir, 1000.0)[0],
                 "elliptic shorter [%]": 100.0 * float((ell < cir).mean()) if len(ell) else math.nan,
                 "elliptic collision-free [%]": 100.0 * rate["elliptic"],
                 "circular collision-free [%]": 100.0 * rate["circular"],
@@ -939,7 +942,7 @@ def many_ellipses_study(
         else check.instance("base", base, Scenario)
     )
     clearance = base.robot.radius + base.avoidance.margin
-    todo, keys, shapes = [base], [None], {}
+    todo, keys, shapes = [base.replace(world=World())], [None], {}
     for kind in kinds:
         for angle in orientations:
             for inset in insets:
@@ -949,13 +952,7 @@ def many_ellipses_study(
                     av = replace(base.avoidance, ellipses=ellipses)
                     todo.append(base.replace(world=World(obj, f"{kind} at {angle:g} deg"), avoidance=av))
                     keys.append((kind, angle, inset, ellipses))
-    from tqdm.auto import tqdm
-
-    with tqdm(total=len(todo), desc="one or many", disable=not progress, leave=False) as bar:
-        out = simulate_many(
-            todo, executor=executor, progress=lambda done, total: bar.update(done - bar.n), warn=False,
-            reduce=_with_ellipses,
-        )  # fmt: skip
+    out = _summaries(todo, executor, progress, "one or many", reduce=_with_ellipses)
     free = out[0][0]
     rows, detected, paths = [], [], []
     for key, (s, ell, path) in zip(keys[1:], out[1:]):
@@ -1157,11 +1154,11 @@ def corridor_table(runs: dict[str, SimResult]) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index(["variant", "robot"])
 
 
-def plot_corridor(result: SimResult, ax=None, snapshots: int = 6):
-    """The formation through the corridor, like Figs. 7-12: trajectories, formation snapshots,
-    the obstacles, the obstacle ellipses the robots detected (red), the limit cycles they
-    followed (dashed, each robot's colour, :func:`avoidance_episodes`) and the samples under
-    avoidance (the pale band along the paths); the legend below the map."""
+def plot_world_run(result: SimResult, ax=None, snapshots: int = 6, title: str | None = None):
+    """A run in a world with obstacles, like Figs. 7-12: trajectories, formation snapshots, the
+    obstacles, the obstacle ellipses the robots detected (red), the limit cycles they followed
+    (dashed, each robot's colour, :func:`avoidance_episodes`) and the samples under avoidance
+    (the pale band along the paths); the legend below the map."""
     import matplotlib.pyplot as plt
 
     from ..view.plotting import TrajectoryPlot
@@ -1177,10 +1174,21 @@ def plot_corridor(result: SimResult, ax=None, snapshots: int = 6):
     mark_controller(ax, result)
     sc = result.scenario
     name = variant_name(sc.avoidance.cycle, sc.avoidance.ellipses)
-    ax.set_title(f"Through the corridor, cooperative detection, {name} avoidance", fontsize=10)
+    if title is None:
+        title = f"{len(sc.world)} obstacles, {sc.mode} detection, {name} avoidance"
+    ax.set_title(title, fontsize=10)
     narrow = ax.figure.get_figwidth() < 5.0  # one column of a paper: the legend in two columns
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncols=2 if narrow else 4, fontsize=7)
     return plot.figure
+
+
+def plot_corridor(result: SimResult, ax=None, snapshots: int = 6):
+    """The formation through the corridor (:func:`plot_world_run` with the corridor's title)."""
+    sc = result.scenario
+    name = variant_name(sc.avoidance.cycle, sc.avoidance.ellipses)
+    return plot_world_run(
+        result, ax, snapshots, f"Through the corridor, cooperative detection, {name} avoidance"
+    )
 
 
 def plot_corridor_errors(result: SimResult, axes=None):

@@ -1,0 +1,156 @@
+"""The obstacle studies: ref. [25]'s claim over seeded cluttered worlds, the segmentation's
+score, one ellipse or many on shapes whose answer is known, and the figures at short sizes.
+
+Measured on the study's first 200 worlds (seeds 0-199, the paper's cooperative run, 10
+obstacles each), elliptic / circular cycle, one ellipse per object: median extra path per
+robot 0.45 / 1.09 mm (over every robot; most never avoid); among the 179 robots that avoided
+with both cycles the elliptic path is the shorter for 79 % (medians 0.86 / 0.98 m); worlds
+collision-free 99.5 % / 99.5 %; no mislabelled point; the object count equals the struck
+obstacles' gap groups in 98 % of the worlds; median centre error 9.7 mm. The thresholds below
+leave a margin on each.
+"""
+
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from formation_lib import scenarios, simulate
+from formation_lib.parameters import GUESS_RADIUS
+from formation_lib.studies import SerialExecutor
+from formation_lib.studies import obstacles as ob
+from formation_lib.studies.figures import StudySizes
+from formation_lib.world import Circle, World
+
+WORLDS = 200  # seeded worlds of the headline test (about 8 s on two cores)
+SHARE_SHORTER = 0.65  # elliptic shorter than circular for this share of the robots avoiding with both (79 %)
+SAFE = 0.97  # least elliptic collision-free rate (99.5 %)
+SAFETY_TOLERANCE = 0.02  # elliptic at least circular's rate minus this ("equal safety")
+GROUPS_MATCH = 0.93  # worlds whose object count is the gap groups' of the struck obstacles (98 %)
+CENTRE = 0.02  # [m] median centre error of a struck obstacle's nearest ellipse (9.7 mm)
+DISC_AREA = 1e-3  # relative error of the grid estimate of a grown disc's area (0.07 %)
+BAR_GAIN = 0.6  # "many" keeps the whole bar's lost space under this share of one's (0.47)
+
+
+@pytest.fixture(scope="module")
+def study():
+    return ob.obstacle_study(WORLDS, variants=(("elliptic", "one"), ("circular", "one")))
+
+
+def test_elliptic_loses_less_path_at_equal_safety(study):
+    row = ob.headline(study).loc["one"]
+    assert row["worlds"] == WORLDS
+    assert row["elliptic extra path median [mm]"] < row["circular extra path median [mm]"]
+    assert row["robots avoiding with both"] >= 0.25 * 2 * WORLDS  # the claim is tested on many robots
+    assert row["elliptic shorter [%]"] >= 100.0 * SHARE_SHORTER
+    assert row["elliptic, those [mm]"] < row["circular, those [mm]"]
+    ell, cir = row["elliptic collision-free [%]"] / 100.0, row["circular collision-free [%]"] / 100.0
+    assert ell >= SAFE
+    assert ell >= cir - SAFETY_TOLERANCE
+    assert row["holds"]
+
+
+def test_segmentation_score_in_worlds_clear_of_the_gate(study):
+    """Obstacles 0.3 m from the leader's path (the gate, 0.2 m, plus the guess's 0.1 m): the
+    segmentation never mistakes an obstacle for the leader nor the leader for an obstacle."""
+    assert ob.KEEP_CLEAR >= scenarios.paper().avoidance.gate + GUESS_RADIUS - 1e-12
+    runs = study.runs[study.runs["variant"] != ob.FREE]
+    assert runs["mislabelled"].sum() == 0
+    worlds = study.worlds[study.worlds["variant"] != ob.FREE]
+    assert (worlds["struck"] > 0).all()  # every world's obstacles are seen
+    assert (worlds["objects"] == worlds["groups"]).mean() >= GROUPS_MATCH
+    assert study.centres["centre_error"].median() < CENTRE
+    table = ob.summary_table(study)
+    assert table.loc[ob.FREE, "collision-free [%]"] == 100.0 and table.loc[ob.FREE, "avoided [%]"] == 0.0
+
+
+def test_an_obstacle_within_the_gate_is_mislabelled():
+    """The score can fail: a post 0.16 m beside the leader's path is within the gate."""
+    world = World((Circle(0.6, -0.16, 0.03),))
+    r = simulate(scenarios.paper("cooperative", duration=12.0, world=world), warn=False)
+    assert r.mislabelled.sum() > 0
+
+
+def test_free_space_of_a_disc_is_exact_to_the_grid():
+    disc = (Circle(0.0, 0.0, 0.1),)
+    c = 0.095
+    ell = ob.enclose(ob.boundary_points(disc), "one", c)
+    fs = ob.free_space(ell, disc, c)
+    assert abs(fs.grown_object / (math.pi * (0.1 + c) ** 2) - 1.0) < DISC_AREA
+    assert fs.lost < DISC_AREA * fs.grown_object and fs.uncovered < DISC_AREA * fs.grown_object
+
+
+def test_one_or_many_where_the_answer_is_known():
+    c = 0.095
+    disc = (Circle(0.3, -0.2, 0.1),)
+    assert len(ob.enclose(ob.boundary_points(disc), "many", c)) == 1  # a disc is one part
+    for kind in ob.OBJECT_KINDS:
+        shapes = ob.object_shapes(kind)
+        pts = ob.boundary_points(shapes)
+        one, many = (ob.free_space(ob.enclose(pts, e, c), shapes, c) for e in ("one", "many"))
+        assert many.lost <= one.lost + 1e-9  # many never loses more than one
+        assert one.uncovered == 0.0 and many.uncovered == 0.0  # seen whole, every ellipse set encloses it
+    bar = ob.object_shapes("bar")
+    pts = ob.boundary_points(bar)
+    parts = ob.enclose(pts, "many", c)
+    assert len(parts) == 2
+    assert (
+        ob.free_space(parts, bar, c).lost < BAR_GAIN * ob.free_space(ob.enclose(pts, "one", c), bar, c).lost
+    )
+    with pytest.raises(ValueError, match="kind must be one of"):
+        ob.object_shapes("T")
+
+
+def test_the_l_is_one_object_of_two_touching_rectangles():
+    shapes = ob.object_shapes("L")
+    assert len(shapes) == 2
+    assert ob.gap_groups(shapes, scenarios.paper().avoidance.gap) == 1
+
+
+def test_figures_at_short_sizes():
+    sizes = StudySizes.short()
+    short = ob.obstacle_study(
+        sizes.obstacle_worlds, base=scenarios.paper(duration=sizes.duration), executor=SerialExecutor()
+    )
+    assert len(short.runs) == sizes.obstacle_worlds * (1 + len(ob.VARIANTS)) * 2
+    assert set(short.variants) == {ob.variant_name(*v) for v in ob.VARIANTS}
+    fig = ob.plot_obstacle_study(short)
+    assert len(fig.axes) == 4
+    plt.close(fig)
+    many = ob.many_ellipses_study(orientations=ob.ORIENTATIONS[: sizes.many_orientations])
+    assert len(many.runs) == len(ob.OBJECT_KINDS) * len(ob.INSETS) * 2
+    assert set(ob.many_ellipses_table(many).index.get_level_values("kind")) == set(ob.OBJECT_KINDS)
+    fig = ob.plot_many_ellipses(many)
+    assert len(fig.axes) == len(ob.OBJECT_KINDS) + 1
+    plt.close(fig)
+    runs = ob.corridor_runs(variants=(("elliptic", "one"),))
+    result = runs["elliptic/one"]
+    assert (result.controller == 1).any()  # the corridor's obstacles lie on the node rows
+    episodes = ob.avoidance_episodes(result)
+    assert len(episodes) and (episodes["end"] >= episodes["start"]).all()
+    for fig in (ob.plot_corridor(result), ob.plot_corridor_errors(result)):
+        assert fig.axes
+        plt.close(fig)
+    assert set(ob.corridor_table(runs).index.get_level_values("variant")) == {ob.FREE, "elliptic/one"}
+
+
+def test_time_to_cross_and_path_in_the_free_run():
+    r = simulate(scenarios.paper("cooperative"), warn=False)
+    cross = ob.cross_times(r)
+    assert np.all(cross < 3.0)  # the approach: within 5 cm of the nodes after 1.6 s, for good
+    assert np.all(r.d_S[r.t >= cross.max()] <= ob.NEAR_NODE)
+    assert np.all(ob.path_lengths(r) > 3.0)
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="n_worlds"):
+        ob.obstacle_study(0)
+    with pytest.raises(ValueError, match="cycle must be one of"):
+        ob.obstacle_study(1, variants=(("square", "one"),))
+    with pytest.raises(ValueError, match="variants must be"):
+        ob.obstacle_study(1, variants=("elliptic",))
+    with pytest.raises(ValueError, match="successes"):
+        ob.wilson_interval(5, 4)
+    lo, hi = ob.wilson_interval(0, 10)
+    assert lo == 0.0 and 0.25 < hi < 0.35  # the rule of three's neighbourhood: 0.278
