@@ -34,10 +34,20 @@ The heading set-point is the flow's direction, ``theta_d = atan2(y', x')`` back 
 world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p theta_tilde``
 (:func:`formation_lib.controller.turn_rate`), at the speed of eq. (16).
 
-**Speed.** Under avoidance the turn comes first (choice): a robot on two wheels drives at
-the speed eq. (16) gives, but no faster than its wheels allow while they turn at the rate the
-cycle asks (:func:`turning_speed`); otherwise a robot at top speed could turn at only a
-fraction of a radian per second and would cut the cycle. The unicycle has no such bound.
+**Speed.** Under avoidance a robot drives at the speed eq. (16) gives, with two choices:
+
+* *The target's pace inside the cycle* (:func:`paced_speed`). When the robot's secondary
+  target lies inside the cycle it avoids (the node passes over the obstacle), the robot
+  drives no faster than the target itself, so it keeps alongside while the node crosses and
+  leaves the cycle where the node comes out, instead of lapping the obstacle at top speed
+  until the node has left. Measured on the first 200 worlds of the obstacle study: a robot
+  that avoided drove 33 mm more than in the empty world (median) against 0.86 m without this
+  rule, and 2 % instead of 7 % of the robots were not back within 5 cm of their node at the
+  end.
+* *The turn comes first* (:func:`turning_speed`): a robot on two wheels drives no faster than
+  its wheels allow while they turn at the rate the cycle asks; otherwise a robot at top speed
+  could turn at only a fraction of a radian per second and would cut the cycle. The unicycle
+  has no such bound.
 
 **Action selection** (:func:`select`), per robot and sample. Choices, each after ref. [24]'s
 rules:
@@ -135,6 +145,14 @@ def direction(rx, ry, tx, ty, h, k):
     the obstacle's centre ``(h, k)`` along the robot-to-target direction, else -1."""
     ux, uy = tx - rx, ty - ry
     return 1.0 if ux * (ry - k) - uy * (rx - h) > 0.0 else -1.0
+
+
+@kernel
+def paced_speed(v, v_s, tx, ty, h, k, angle, A, B):
+    """The speed [m/s] at most ``v`` of a robot on the cycle (h, k, angle; A, B): no faster than
+    its target's speed ``v_s`` while the target ``(tx, ty)`` lies inside the cycle."""
+    inside, _ = segment_nearest(tx, ty, tx, ty, h, k, angle, A, B)
+    return min(v, v_s) if inside < 1.0 else v
 
 
 @kernel

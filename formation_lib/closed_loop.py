@@ -45,6 +45,7 @@ from .avoidance import (
     cycle_axes,
     cycle_heading,
     direction,
+    paced_speed,
     select,
     turning_speed,
 )
@@ -415,6 +416,7 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                         spin[i] = continued_direction(rx, ry, th, h, kk, ang, A, B, p.mu)
                     avoided[i, 0], avoided[i, 1] = s_av, e_av
                     spi = wrap(cycle_heading(rx, ry, h, kk, ang, A, B, spin[i], p.mu) - th)
+                    v = paced_speed(v, vs, wx, wy, h, kk, ang, A, B)
                     sat = False
                     log.cycle[k, i, 0], log.cycle[k, i, 1], log.cycle[k, i, 4] = h, kk, ang
                     log.cycle[k, i, 2], log.cycle[k, i, 3] = A, B

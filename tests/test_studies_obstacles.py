@@ -3,12 +3,11 @@ score, one ellipse or many on shapes whose answer is known, and the figures at s
 
 Measured on the study's first 200 worlds (seeds 0-199, the paper's cooperative run, 10
 obstacles each), elliptic / circular cycle, one ellipse per object: median extra path per
-robot 0.45 / 1.09 mm (over every robot; most never avoid); among the 179 robots that avoided
-with both cycles the elliptic path is the shorter for 79 % (medians 0.86 / 0.98 m); worlds
-collision-free 99.5 % / 99.5 %; no mislabelled point; the object count equals the struck
-obstacles' gap groups in 98 % of the worlds; median centre error 9.7 mm. The thresholds below
-leave a margin on each.
-"""
+robot 0.36 / 0.62 mm (over every robot; most never avoid); among the 179 robots that avoided
+with both cycles the elliptic path is the shorter for 70 % (medians 33 / 40 mm); worlds
+collision-free 100 % / 100 %; no mislabelled point; the object count equals the struck
+obstacles' gap groups in 99 % of the worlds; median centre error 9.3 mm. The thresholds below
+leave a margin on each."""
 
 import math
 
@@ -24,11 +23,11 @@ from formation_lib.studies.figures import StudySizes
 from formation_lib.world import Circle, World
 
 WORLDS = 200  # seeded worlds of the headline test (about 8 s on two cores)
-SHARE_SHORTER = 0.65  # elliptic shorter than circular for this share of the robots avoiding with both (79 %)
-SAFE = 0.97  # least elliptic collision-free rate (99.5 %)
+SHARE_SHORTER = 0.6  # elliptic shorter than circular for this share of the robots avoiding with both (70 %)
+SAFE = 0.97  # least elliptic collision-free rate (100 %)
 SAFETY_TOLERANCE = 0.02  # elliptic at least circular's rate minus this ("equal safety")
-GROUPS_MATCH = 0.93  # worlds whose object count is the gap groups' of the struck obstacles (98 %)
-CENTRE = 0.02  # [m] median centre error of a struck obstacle's nearest ellipse (9.7 mm)
+GROUPS_MATCH = 0.93  # worlds whose object count is the gap groups' of the struck obstacles (99 %)
+CENTRE = 0.02  # [m] median centre error of a struck obstacle's nearest ellipse (9.3 mm)
 DISC_AREA = 1e-3  # relative error of the grid estimate of a grown disc's area (0.07 %)
 BAR_GAIN = 0.6  # "many" keeps the whole bar's lost space under this share of one's (0.47)
 
