@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .jit import kernel
 from .kinematics import local_point
 
@@ -102,12 +104,15 @@ def overlaps(poses, radius, leader, half_x, half_y, circles, poly, poly_n, out, 
     (N, 3) into ``out`` (N,), and the gap [m] between its disc and the nearest obstacle into
     ``clearance`` (N,) (negative when they overlap, inf without obstacles)."""
     n = poses.shape[0]
+    obstacles = circles.shape[0] + poly.shape[0] > 0
     for i in range(n):
         flags = 0
-        gap, _ = obstacle_distance(poses[i, 0], poses[i, 1], circles, poly, poly_n)
-        clearance[i] = gap - radius
-        if gap < radius:
-            flags |= WITH_OBSTACLE
+        clearance[i] = np.inf
+        if obstacles:
+            gap, _ = obstacle_distance(poses[i, 0], poses[i, 1], circles, poly, poly_n)
+            clearance[i] = gap - radius
+            if gap < radius:
+                flags |= WITH_OBSTACLE
         for j in range(n):
             if j != i and discs_overlap(poses[i, 0], poses[i, 1], poses[j, 0], poses[j, 1], radius):
                 flags |= WITH_ROBOT

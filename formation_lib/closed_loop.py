@@ -325,6 +325,12 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
     spin = np.zeros(N)
     avoided = np.full((N, 2), -1, dtype=np.int64)  # the (store, part) of the cycle each robot follows
     beams = p.sensing or p.obstacles
+    if not p.obstacles:  # an empty world: the obstacle fields are the same at every sample
+        log.clearance[:] = np.inf
+        log.controller[:] = 0
+        log.cycle[:] = np.nan
+        log.spin[:] = 0
+        log.mislabelled[:] = 0
 
     for k in range(T):
         lx, ly, lth = leader_pose[k, 0], leader_pose[k, 1], leader_pose[k, 2]
@@ -343,7 +349,7 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                 wrong[i] = 0
                 for j in range(M):
                     seen[i] += 0 if math.isnan(ranges[i, j]) else 1
-                    if labels[i, j] > 0:
+                    if p.obstacles and labels[i, j] > 0:
                         struck[labels[i, j] - 1] += 1
             for st in range(S):
                 m = 0
@@ -352,7 +358,8 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                         for j in range(M):
                             if not math.isnan(ranges[i, j]):
                                 px[m], py[m] = hits[i, j, 0], hits[i, j, 1]
-                                owner[m], truth[m] = i, labels[i, j]
+                                if p.obstacles:
+                                    owner[m], truth[m] = i, labels[i, j]
                                 m += 1
                 if p.obstacles and m > 0:
                     count = gap_clusters(px, py, m, p.gap, cluster, parent)
@@ -398,9 +405,9 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
             v = speed(math.hypot(tx, ty), vs, p.v_max, p.sigma)
             spi, sat = setpoint(tx, ty, vs, theta_s, v)
             applied = 0
-            for q in range(5):
-                log.cycle[k, i, q] = np.nan
             if p.obstacles:  # the hierarchical action selection of section III
+                for q in range(5):
+                    log.cycle[k, i, q] = np.nan
                 wx, wy = world_point(tx, ty, rx, ry, th)  # the secondary target in the world
                 s_av, e_av = select(
                     rx, ry, wx, wy, obj_ell, parts, S + st * K, S + st * K + K, p.clearance, p.circular,
@@ -451,10 +458,11 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                 log.source[k, i] = GUESS if math.isnan(ell[st, 0]) else DETECTION
             log.hits[k, i] = seen[i] if beams else 0
             log.collision[k, i] = touching[i]
-            log.clearance[k, i] = gap_now[i]
-            log.controller[k, i] = applied
-            log.spin[k, i] = int(spin[i]) if applied == AVOIDANCE else 0
-            log.mislabelled[k, i] = wrong[i] if beams else 0
+            if p.obstacles:  # else filled once, before the loop
+                log.clearance[k, i] = gap_now[i]
+                log.controller[k, i] = applied
+                log.spin[k, i] = int(spin[i]) if applied == AVOIDANCE else 0
+                log.mislabelled[k, i] = wrong[i]
         if k == T - 1:
             break
 

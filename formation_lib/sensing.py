@@ -247,12 +247,13 @@ def sense(
         measure(ranges, rng)
     if noisy:
         corrupt(ranges, rng, max_range, noise_std, outlier_prob)
-    for i in range(N):
-        for j in range(M):
-            if math.isnan(ranges[i, j]):
-                labels[i, j] = -1
-            elif labels[i, j] == -1:
-                labels[i, j] = -2  # a reading where the beam met nothing: an outlier
+    if model == KHEPERA3 or noisy:  # a reading may have been lost, or made up
+        for i in range(N):
+            for j in range(M):
+                if math.isnan(ranges[i, j]):
+                    labels[i, j] = -1
+                elif labels[i, j] == -1:
+                    labels[i, j] = -2  # a reading where the beam met nothing: an outlier
     for i in range(N):
         for j in range(M):
             points[i, j, 0] = points[i, j, 0] + ranges[i, j] * ux[i, j]
