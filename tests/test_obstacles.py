@@ -303,11 +303,11 @@ def cluttered_runs():
 
 
 def test_avoidance_keeps_the_formation_clear_in_random_worlds(cluttered_runs):
-    # measured: 40 of 40 worlds free of any obstacle overlap, the smallest clearance 4 mm
+    # measured: 40 of 40 worlds free of any obstacle overlap, the smallest clearance 8.7 mm
     free = [not (r.collision & 4).any() for r in cluttered_runs]
     assert np.mean(free) >= 0.95
     assert min(r.clearance.min() for r in cluttered_runs) > -0.02  # at worst a graze
-    # the formation re-forms: median final distance error (measured 0.3 mm)
+    # the formation re-forms: median final distance error (measured 0.5 mm)
     assert np.median([r.d_S[-1].max() for r in cluttered_runs]) < 0.005
     # obstacles kept 0.3 m from the leader's path are never taken for the leader, nor it for them
     assert sum(int(r.mislabelled.sum()) for r in cluttered_runs) == 0
