@@ -311,7 +311,7 @@ def test_avoidance_keeps_the_formation_clear_in_random_worlds(cluttered_runs):
     assert np.median([r.d_S[-1].max() for r in cluttered_runs]) < 0.005
     # obstacles kept 0.3 m from the leader's path are never taken for the leader, nor it for them
     assert sum(int(r.mislabelled.sum()) for r in cluttered_runs) == 0
-    # and every robot avoided something somewhere: the worlds are cluttered where it drives
+    # and in most worlds a robot avoided something: the worlds are cluttered where they drive (65 %)
     assert np.mean([(r.controller == 1).any() for r in cluttered_runs]) > 0.5
 
 
