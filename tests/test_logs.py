@@ -20,7 +20,7 @@ from formation_lib import Scenario, scenarios, simulate
 from formation_lib import files as files_module
 from formation_lib.cli import main
 from formation_lib.files import TEMP_SUFFIX, atomic_write
-from formation_lib.logs import HEADER, _meta_digest, load_log, write_log
+from formation_lib.logs import FORMAT_VERSION, HEADER, _meta_digest, load_log, write_log
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +95,7 @@ DAMAGE = {
     "wrong-type": (lambda p: rewrite(p, lambda m: m.update(rows="10")), r"'rows' must be a JSON int"),
     "old-format": (
         lambda p: rewrite(p, lambda m: m.update(format_version=2)),
-        r"log format version 2, expected 3",
+        rf"log format version 2, expected {FORMAT_VERSION}",
     ),
     "bad-columns": (
         lambda p: rewrite(p, lambda m: m.update(columns=[1, 2])),

@@ -172,7 +172,10 @@ def _scenario_json(sc: Scenario, memo: dict) -> str:
         if is_dataclass(value):
             held = memo.get(id(value))
             if held is None:  # the memo holds the object too, so that its id is not reused
-                held = memo[id(value)] = (value, json.dumps(asdict(value), **_JSON))
+                data = (
+                    value.to_dict() if hasattr(value, "to_dict") else asdict(value)
+                )  # a world keeps its kinds
+                held = memo[id(value)] = (value, json.dumps(data, **_JSON))
             text = held[1]
         else:
             try:
