@@ -49,7 +49,7 @@ world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p 
   could turn at only a fraction of a radian per second and would cut the cycle. The unicycle
   has no such bound.
 
-**Action selection** (:func:`select`), per robot and sample. Choices, each after ref. [24]'s
+**Action selection** (:func:`avoided_cycle`), per robot and sample. Choices, each after ref. [24]'s
 rules:
 
 * *Entry.* An obstacle is dangerous when the robot is inside its ellipse of influence (the
@@ -172,7 +172,9 @@ def continued_direction(px, py, theta, h, k, angle, A, B, mu):
 
 
 @kernel
-def select(rx, ry, tx, ty, ell, parts, first, last, clearance, circular, influence, hysteresis, avoiding):
+def avoided_cycle(
+    rx, ry, tx, ty, ell, parts, first, last, clearance, circular, influence, hysteresis, avoiding
+):
     """The obstacle ellipse a robot must avoid now, as ``(store, part)``, or ``(-1, -1)``.
 
     ``ell`` (stores, parts, 5) and ``parts`` (stores,) are the objects' ellipses

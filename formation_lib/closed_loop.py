@@ -41,12 +41,12 @@ import numpy as np
 
 from .avoidance import (
     AVOIDANCE,
+    avoided_cycle,
     continued_direction,
     cycle_axes,
     cycle_heading,
     direction,
     paced_speed,
-    select,
     turning_speed,
 )
 from .bodies import overlaps
@@ -409,7 +409,7 @@ def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0
                 for q in range(5):
                     log.cycle[k, i, q] = np.nan
                 wx, wy = world_point(tx, ty, rx, ry, th)  # the secondary target in the world
-                s_av, e_av = select(
+                s_av, e_av = avoided_cycle(
                     rx, ry, wx, wy, obj_ell, parts, S + st * K, S + st * K + K, p.clearance, p.circular,
                     p.influence, p.hysteresis, ctrl[i] == AVOIDANCE,
                 )  # fmt: skip

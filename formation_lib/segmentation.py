@@ -39,10 +39,11 @@ import math
 
 import numpy as np
 
+from . import _validate as check
 from .detection import store_add
 from .ellipse import heuristic
 from .jit import kernel
-from .parameters import METHODS
+from .parameters import METHODS, OBJECT_ELLIPSES
 
 #: The enclosing method of obstacles: the paper's heuristic ellipse (as in its ref. [26]).
 HEURISTIC = METHODS.index("heuristic")
@@ -316,3 +317,20 @@ def add_to_objects(
             parts[s] = 1
         changed = True
     return hx, hy, ws, changed
+
+
+def object_ellipses(points, ellipses: str, clearance: float, eps: float = 1e-9) -> np.ndarray:
+    """The ellipses the segmentation puts on an object with ``points`` (n, 2) [m], (parts, 5):
+    one heuristic ellipse (:func:`object_ellipse`) or, with ``"many"``, the split of
+    :func:`split_ellipses` at ``clearance`` [m] (R_R plus the cycle's margin)."""
+    check.choice("ellipses", ellipses, OBJECT_ELLIPSES)
+    p = check.points_array("points", points, min_points=1)
+    x, y = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
+    clearance = check.non_negative("clearance", clearance)
+    if ellipses == "one":
+        out = np.empty((1, 5))
+        object_ellipse(x, y, len(p), float(eps), out[0])
+        return out
+    out = np.full((MAX_PARTS, 5), np.nan)
+    n = split_ellipses(x, y, len(p), float(eps), clearance, out)
+    return out[:n].copy()

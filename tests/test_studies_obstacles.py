@@ -60,7 +60,7 @@ def test_segmentation_score_in_worlds_clear_of_the_gate(study):
     assert (worlds["struck"] > 0).all()  # every world's obstacles are seen
     assert (worlds["objects"] == worlds["groups"]).mean() >= GROUPS_MATCH
     assert study.centres["centre_error"].median() < CENTRE
-    table = ob.summary_table(study)
+    table = ob.obstacle_table(study)
     assert table.loc[ob.FREE, "collision-free [%]"] == 100.0 and table.loc[ob.FREE, "avoided [%]"] == 0.0
 
 
@@ -74,7 +74,7 @@ def test_an_obstacle_within_the_gate_is_mislabelled():
 def test_free_space_of_a_disc_is_exact_to_the_grid():
     disc = (Circle(0.0, 0.0, 0.1),)
     c = 0.095
-    ell = ob.enclose(ob.boundary_points(disc), "one", c)
+    ell = ob.object_ellipses(ob.boundary_points(disc), "one", c)
     fs = ob.free_space(ell, disc, c)
     assert abs(fs.grown_object / (math.pi * (0.1 + c) ** 2) - 1.0) < DISC_AREA
     assert fs.lost < DISC_AREA * fs.grown_object and fs.uncovered < DISC_AREA * fs.grown_object
@@ -83,19 +83,20 @@ def test_free_space_of_a_disc_is_exact_to_the_grid():
 def test_one_or_many_where_the_answer_is_known():
     c = 0.095
     disc = (Circle(0.3, -0.2, 0.1),)
-    assert len(ob.enclose(ob.boundary_points(disc), "many", c)) == 1  # a disc is one part
+    assert len(ob.object_ellipses(ob.boundary_points(disc), "many", c)) == 1  # a disc is one part
     for kind in ob.OBJECT_KINDS:
         shapes = ob.object_shapes(kind)
         pts = ob.boundary_points(shapes)
-        one, many = (ob.free_space(ob.enclose(pts, e, c), shapes, c) for e in ("one", "many"))
+        one, many = (ob.free_space(ob.object_ellipses(pts, e, c), shapes, c) for e in ("one", "many"))
         assert many.lost <= one.lost + 1e-9  # many never loses more than one
         assert one.uncovered == 0.0 and many.uncovered == 0.0  # seen whole, every ellipse set encloses it
     bar = ob.object_shapes("bar")
     pts = ob.boundary_points(bar)
-    parts = ob.enclose(pts, "many", c)
+    parts = ob.object_ellipses(pts, "many", c)
     assert len(parts) == 2
     assert (
-        ob.free_space(parts, bar, c).lost < BAR_GAIN * ob.free_space(ob.enclose(pts, "one", c), bar, c).lost
+        ob.free_space(parts, bar, c).lost
+        < BAR_GAIN * ob.free_space(ob.object_ellipses(pts, "one", c), bar, c).lost
     )
     with pytest.raises(ValueError, match="kind must be one of"):
         ob.object_shapes("T")

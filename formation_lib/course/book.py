@@ -248,7 +248,7 @@ def _swap(stage: Path, out: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-def build(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path:
+def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path:
     """Execute every notebook of ``folder`` and build the book into ``out``; its index.html."""
     out = Path(out).absolute()
     folder = Path(folder).absolute()
@@ -334,7 +334,7 @@ def main(argv=None) -> int:
     if not Path(args.notebooks).is_dir():
         p.error(f"--notebooks must be a folder of notebooks, not {args.notebooks!r}")
     try:
-        index = build(Path(args.out), Path(args.notebooks), short=args.short)
+        index = build_book(Path(args.out), Path(args.notebooks), short=args.short)
     except BookError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1

@@ -208,7 +208,7 @@ def _read(path: Path):
     return nb
 
 
-def build(out, notebooks=NOTEBOOKS) -> list[Written]:
+def build_edition(out, notebooks=NOTEBOOKS) -> list[Written]:
     """Write the student edition of every notebook of ``notebooks`` into the folder ``out``.
 
     Every notebook is read and converted before anything is written, so a notebook that
@@ -267,7 +267,7 @@ def main(argv=None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0)
     try:
-        written = build(args.out, args.notebooks)
+        written = build_edition(args.out, args.notebooks)
     except (ValueError, OSError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2

@@ -269,8 +269,8 @@ def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) ->
     table(study.centres, "study_obstacles_centres.csv")
     markdown(
         f"Per variant, {study.n_worlds} random worlds of {study.count} obstacles "
-        "(formation_lib.studies.obstacles.summary_table)\n\n"
-        + markdown_table(obstacles.summary_table(study).T, digits=4)
+        "(formation_lib.studies.obstacles.obstacle_table)\n\n"
+        + markdown_table(obstacles.obstacle_table(study).T, digits=4)
         + "\nThe claim of ref. [25]: the elliptic cycle loses less path than the circular one at equal "
         f"safety (collision-free rates within {100 * obstacles.SAFETY_TOLERANCE:g} points; "
         "formation_lib.studies.obstacles.headline)\n\n"

@@ -63,7 +63,7 @@ from .. import _validate as check
 from .. import scenarios
 from ..batch import simulate_many
 from ..parameters import CYCLES, OBJECT_ELLIPSES, AvoidanceParams, LeaderParams, LeaderProfile, Scenario
-from ..segmentation import object_ellipse, split_ellipses
+from ..segmentation import object_ellipses
 from ..simulation import SimResult, leader_motion, simulate
 from ..world import Circle, Polygon, Rectangle, World, corridor, obstacle_order, random_world
 from ..world import gap as world_gap
@@ -486,7 +486,7 @@ def _quantiles(values, scale=1.0):
     return tuple(float(np.quantile(v, q, method="lower")) * scale for q in (0.5, 0.25, 0.75))
 
 
-def summary_table(study: ObstacleStudy) -> pd.DataFrame:
+def obstacle_table(study: ObstacleStudy) -> pd.DataFrame:
     """Per variant (and the free reference): safety, path, time, formation error, segmentation.
 
     Columns: ``worlds``; ``collision-free [%]`` with its 95 % Wilson interval (``CI low``,
@@ -666,7 +666,7 @@ def plot_obstacle_study(study: ObstacleStudy, axes=None):
         ax.set_ylabel(label)
         ax.grid(True, axis="y", lw=0.3, alpha=0.6)
     ax = axes[3]
-    table = summary_table(study).loc[variants]
+    table = obstacle_table(study).loc[variants]
     x = np.arange(1, len(variants) + 1)
     rate = table["collision-free [%]"].to_numpy()
     err = np.vstack([rate - table["CI low [%]"].to_numpy(), table["CI high [%]"].to_numpy() - rate])
@@ -800,24 +800,6 @@ def boundary_points(shapes, step: float = 0.005) -> np.ndarray:
 #: [m] a point of a shape's outline lies on the union's outline unless the union holds every
 #: point this close round it (the seam where two shapes touch).
 _SEAM = 1e-7
-
-
-def enclose(points, ellipses: str, clearance: float, eps: float = 1e-9) -> np.ndarray:
-    """The ellipses the segmentation would put on an object with ``points``, (n, 5): one
-    heuristic ellipse (:func:`formation_lib.segmentation.object_ellipse`) or, with ``"many"``,
-    the split of :func:`formation_lib.segmentation.split_ellipses` at ``clearance`` [m]."""
-    check.choice("ellipses", ellipses, OBJECT_ELLIPSES)
-    p = check.points_array("points", points, min_points=1)
-    x, y = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
-    if ellipses == "one":
-        out = np.empty(5)
-        object_ellipse(x, y, len(p), float(eps), out)
-        return out[None, :]
-    from ..segmentation import MAX_PARTS
-
-    out = np.full((MAX_PARTS, 5), np.nan)
-    n = split_ellipses(x, y, len(p), float(eps), check.non_negative("clearance", clearance), out)
-    return out[:n].copy()
 
 
 @dataclass(frozen=True)
@@ -982,7 +964,7 @@ def many_ellipses_study(
         obj = object_shapes(kind)
         pts = boundary_points(obj)
         for ellipses in OBJECT_ELLIPSES:
-            ell = enclose(pts, ellipses, clearance)
+            ell = object_ellipses(pts, ellipses, clearance)
             fs = free_space(ell, obj, clearance)
             whole.append(
                 {
