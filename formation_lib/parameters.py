@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, fields, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,6 +20,21 @@ from .world import World
 #: Detection modes (section V): the true leader position, each robot's own range data, or
 #: the pooled data of all robots.
 MODES = ("exact", "separate", "cooperative")
+
+
+class Mode(NamedTuple):
+    """What a detection mode means for the robots: the one place the mode names are read."""
+
+    detects: bool  # the robots estimate the leader from range data
+    pooled: bool  # one estimate from everybody's data, instead of one per robot
+
+
+#: Each mode of ``MODES``, its meaning; a mode name is compared nowhere else.
+MODE_TABLE = {
+    "exact": Mode(detects=False, pooled=False),
+    "separate": Mode(detects=True, pooled=False),
+    "cooperative": Mode(detects=True, pooled=True),
+}
 #: How long range data are kept: every point ever seen (the paper's sequential data) or only
 #: the latest sample's.
 MEMORIES = ("sequential", "current")
@@ -472,6 +488,21 @@ class Scenario:
     def n_robots(self) -> int:
         """N, the number of followers."""
         return self.formation.n_robots
+
+    @property
+    def detects(self) -> bool:
+        """Whether the robots estimate the leader from range data (not in ``exact`` mode)."""
+        return MODE_TABLE[self.mode].detects
+
+    @property
+    def pooled(self) -> bool:
+        """Whether the robots pool their range data into one estimate (``cooperative`` mode)."""
+        return MODE_TABLE[self.mode].pooled
+
+    @property
+    def n_estimates(self) -> int:
+        """How many estimates of the leader the robots keep: one pooled, or one each."""
+        return 1 if self.pooled else self.n_robots
 
     def replace(self, **changes) -> Scenario:
         """A copy with some fields changed (validated again)."""
