@@ -79,9 +79,13 @@ The kernels are what the closed loop runs.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
+import numpy as np
+
+from .geometry import ANGLE, A, B, H, K
 from .jit import kernel
-from .kinematics import wrap
+from .kinematics import rotate_into, wrap
 
 #: The kinds of limit cycle (:class:`~formation_lib.parameters.AvoidanceParams`); the
 #: position is the code inside the compiled loop.
@@ -89,6 +93,16 @@ CYCLES = ("elliptic", "circular")
 #: The controller a robot applies, logged per sample (``controller``).
 CONTROLLERS = ("attraction", "avoidance")
 ATTRACTION, AVOIDANCE = range(2)
+
+
+class Avoider(NamedTuple):
+    """The obstacle-avoidance controller, as the loop takes it (built once from the scenario)."""
+
+    circular: bool  # the circular cycle of ref. [24] instead of the elliptic one
+    clearance: float  # [m] R_R + margin: the cycle's semi-axes exceed the obstacle's by this
+    influence: float  # [m] the ellipse of influence exceeds the cycle by this
+    hysteresis: float  # [m] and by this more to leave avoidance
+    mu: float  # [-] the cycle's pull to its orbit
 
 
 @kernel
@@ -100,6 +114,13 @@ def cycle_axes(a, b, clearance, circular):
 
 
 @kernel
+def cycle_of(ell, avoider):
+    """The limit cycle about the obstacle ellipse row ``ell``: the row (h, k, A, B, angle)."""
+    a_, b_ = cycle_axes(ell[A], ell[B], avoider.clearance, avoider.circular)
+    return (ell[H], ell[K], a_, b_, ell[ANGLE])
+
+
+@kernel
 def cycle_field(x, y, A, B, m, mu):
     """The elliptic limit cycle at ``(x, y)`` in the cycle's own frame: ``(x', y')`` (module notes)."""
     r = 1.0 - (x * x) / (A * A) - (y * y) / (B * B)
@@ -107,23 +128,22 @@ def cycle_field(x, y, A, B, m, mu):
 
 
 @kernel
-def cycle_heading(px, py, h, k, angle, A, B, m, mu):
-    """The world heading [rad] the cycle about ellipse (h, k, angle; A, B) gives at ``(px, py)``."""
-    c, s = math.cos(angle), math.sin(angle)
-    dx, dy = px - h, py - k
-    x = c * dx + s * dy
-    y = -s * dx + c * dy
-    fx, fy = cycle_field(x, y, A, B, m, mu)
+def cycle_heading(px, py, cycle, m, mu):
+    """The world heading [rad] the cycle row ``cycle`` (h, k, A, B, angle) gives at ``(px, py)``."""
+    c, s = math.cos(cycle[ANGLE]), math.sin(cycle[ANGLE])
+    x, y = rotate_into(px - cycle[H], py - cycle[K], c, s)
+    fx, fy = cycle_field(x, y, cycle[A], cycle[B], m, mu)
     return math.atan2(s * fx + c * fy, c * fx - s * fy)
 
 
 @kernel
-def _nearest(x0, y0, x1, y1, h, k, c, s, A, B):
-    """:func:`segment_nearest` with the ellipse's angle given by its cosine and sine."""
-    ax = (c * (x0 - h) + s * (y0 - k)) / A
-    ay = (-s * (x0 - h) + c * (y0 - k)) / B
-    bx = (c * (x1 - h) + s * (y1 - k)) / A
-    by = (-s * (x1 - h) + c * (y1 - k)) / B
+def _nearest(x0, y0, x1, y1, frame):
+    """:func:`segment_nearest` in the frame ``(h, k, cos, sin, A, B)`` of a cycle."""
+    h, k, c, s, a_, b_ = frame
+    ax, ay = rotate_into(x0 - h, y0 - k, c, s)
+    ax, ay = ax / a_, ay / b_
+    bx, by = rotate_into(x1 - h, y1 - k, c, s)
+    bx, by = bx / a_, by / b_
     ex, ey = bx - ax, by - ay
     length2 = ex * ex + ey * ey
     u = 0.0 if length2 == 0.0 else min(max(-(ax * ex + ay * ey) / length2, 0.0), 1.0)
@@ -132,11 +152,12 @@ def _nearest(x0, y0, x1, y1, h, k, c, s, A, B):
 
 
 @kernel
-def segment_nearest(x0, y0, x1, y1, h, k, angle, A, B):
-    """The segment from ``(x0, y0)`` to ``(x1, y1)`` in the frame where the ellipse (h, k, angle;
-    semi-axes A, B) is the unit circle: the squared distance of its nearest point to the centre
-    and where that point lies, ``u`` in [0, 1] from the first end."""
-    return _nearest(x0, y0, x1, y1, h, k, math.cos(angle), math.sin(angle), A, B)
+def segment_nearest(x0, y0, x1, y1, cycle):
+    """The segment from ``(x0, y0)`` to ``(x1, y1)`` in the frame where the cycle row ``cycle``
+    (h, k, A, B, angle) is the unit circle: the squared distance of its nearest point to the
+    centre and where that point lies, ``u`` in [0, 1] from the first end."""
+    frame = (cycle[H], cycle[K], math.cos(cycle[ANGLE]), math.sin(cycle[ANGLE]), cycle[A], cycle[B])
+    return _nearest(x0, y0, x1, y1, frame)
 
 
 @kernel
@@ -148,10 +169,10 @@ def direction(rx, ry, tx, ty, h, k):
 
 
 @kernel
-def paced_speed(v, v_s, tx, ty, h, k, angle, A, B):
-    """The speed [m/s] at most ``v`` of a robot on the cycle (h, k, angle; A, B): no faster than
-    its target's speed ``v_s`` while the target ``(tx, ty)`` lies inside the cycle."""
-    inside, _ = segment_nearest(tx, ty, tx, ty, h, k, angle, A, B)
+def paced_speed(v, v_s, tx, ty, cycle):
+    """The speed [m/s] at most ``v`` of a robot on the cycle row ``cycle``: no faster than its
+    target's speed ``v_s`` while the target ``(tx, ty)`` lies inside the cycle."""
+    inside, _ = segment_nearest(tx, ty, tx, ty, cycle)
     return min(v, v_s) if inside < 1.0 else v
 
 
@@ -163,23 +184,45 @@ def turning_speed(v, omega, wheel_base, wheel_speed_max):
 
 
 @kernel
-def continued_direction(px, py, theta, h, k, angle, A, B, mu):
+def continued_direction(px, py, theta, cycle, mu):
     """m for a cycle the robot switches to while avoiding: the direction whose heading at
     ``(px, py)`` lies nearer the robot's heading ``theta`` [rad]."""
-    cw = cycle_heading(px, py, h, k, angle, A, B, 1.0, mu)
-    ccw = cycle_heading(px, py, h, k, angle, A, B, -1.0, mu)
+    cw = cycle_heading(px, py, cycle, 1.0, mu)
+    ccw = cycle_heading(px, py, cycle, -1.0, mu)
     return 1.0 if abs(wrap(cw - theta)) <= abs(wrap(ccw - theta)) else -1.0
 
 
 @kernel
-def avoided_cycle(
-    rx, ry, tx, ty, ell, parts, first, last, clearance, circular, influence, hysteresis, avoiding
-):
-    """The obstacle ellipse a robot must avoid now, as ``(store, part)``, or ``(-1, -1)``.
+def _danger(robot, target, frame, avoider, avoiding):
+    """Whether the cycle in ``frame`` (h, k, cos, sin, A, B) is dangerous for a robot at
+    ``robot`` with its target at ``target`` (the entry and exit rules of the module notes),
+    and the robot's squared distance from its centre in the cycle's measure."""
+    rx, ry = robot
+    tx, ty = target
+    h, k, c, s, a_, b_ = frame
+    r2, _ = _nearest(rx, ry, rx, ry, frame)  # the robot in the cycle's measure
+    reach = (min(a_, b_) + avoider.influence) / min(a_, b_)  # the grown ellipse lies within the cycle
+    if r2 > reach * reach:  # scaled by this: beyond it, outside for sure (no more work)
+        return False, r2
+    near, _ = _nearest(rx, ry, rx, ry, (h, k, c, s, a_ + avoider.influence, b_ + avoider.influence))
+    if near > 1.0:
+        return False, r2  # outside the ellipse of influence
+    inner = (h, k, c, s, max(a_ - avoider.hysteresis, 1e-9), max(b_ - avoider.hysteresis, 1e-9))
+    deep, _ = _nearest(rx, ry, rx, ry, inner)
+    if avoiding:
+        d2, u = _nearest(rx, ry, tx, ty, frame)
+        return deep < 1.0 or (u > 0.0 and d2 < 1.0), r2
+    d2, _ = _nearest(rx, ry, tx, ty, inner)  # deep inside the cycle, or the way cuts it deep
+    return deep < 1.0 or d2 < 1.0, r2
 
-    ``ell`` (stores, parts, 5) and ``parts`` (stores,) are the objects' ellipses
-    (:mod:`formation_lib.segmentation`); the robot's objects are the stores ``first`` to
-    ``last - 1``. The robot is at ``(rx, ry)``, its target at ``(tx, ty)``, and ``avoiding``
+
+@kernel
+def avoided_cycle(robot, target, ell, parts, first, last, avoider, avoiding):
+    """The obstacle ellipse a robot must avoid now, as ``(slot, part)``, or ``(-1, -1)``.
+
+    ``ell`` (slots, parts, 5) and ``parts`` (slots,) are the objects' ellipses
+    (:mod:`formation_lib.segmentation`); the robot's objects are the slots ``first`` to
+    ``last - 1``. The robot is at ``robot`` (x, y), its target at ``target``, and ``avoiding``
     says whether it avoided an obstacle in the last sample: the entry and exit rules of the
     module notes. The nearest dangerous ellipse, in the cycles' measure, is returned.
     """
@@ -187,24 +230,60 @@ def avoided_cycle(
     bs, bp = -1, -1
     for st in range(first, last):
         for e in range(parts[st]):
-            A, B = cycle_axes(ell[st, e, 2], ell[st, e, 3], clearance, circular)
-            h, k = ell[st, e, 0], ell[st, e, 1]
-            c, s = math.cos(ell[st, e, 4]), math.sin(ell[st, e, 4])
-            r2, _ = _nearest(rx, ry, rx, ry, h, k, c, s, A, B)  # the robot in the cycle's measure
-            reach = (min(A, B) + influence) / min(A, B)  # the grown ellipse lies within the cycle
-            if r2 > reach * reach:  # scaled by this: beyond it, outside for sure (no more work)
-                continue
-            near, _ = _nearest(rx, ry, rx, ry, h, k, c, s, A + influence, B + influence)
-            if near > 1.0:
-                continue  # outside the ellipse of influence
-            inner_a, inner_b = max(A - hysteresis, 1e-9), max(B - hysteresis, 1e-9)
-            deep, _ = _nearest(rx, ry, rx, ry, h, k, c, s, inner_a, inner_b)
-            if avoiding:
-                d2, u = _nearest(rx, ry, tx, ty, h, k, c, s, A, B)
-                danger = deep < 1.0 or (u > 0.0 and d2 < 1.0)
-            else:  # deep inside the cycle, or the way cuts it deep
-                d2, _ = _nearest(rx, ry, tx, ty, h, k, c, s, inner_a, inner_b)
-                danger = deep < 1.0 or d2 < 1.0
+            cyc = cycle_of(ell[st, e], avoider)
+            frame = (cyc[H], cyc[K], math.cos(cyc[ANGLE]), math.sin(cyc[ANGLE]), cyc[A], cyc[B])
+            danger, r2 = _danger(robot, target, frame, avoider, avoiding)
             if danger and r2 < best:  # nearest in the cycle's own measure: the one it is deepest in
                 best, bs, bp = r2, st, e
     return bs, bp
+
+
+class Selection(NamedTuple):
+    """What the action selection remembers of each robot from one sample to the next."""
+
+    controller: np.ndarray  # (N,) int8, the controller each robot applied last, CONTROLLERS
+    spin: np.ndarray  # (N,) m of the cycle it follows: +1 clockwise, -1 counter-clockwise
+    followed: np.ndarray  # (N, 2) int64, the (slot, part) of that cycle, -1 under attraction
+    cycle: np.ndarray  # (N, 5) the cycle row (h, k, A, B, angle) it follows, NaN under attraction
+
+
+def new_selection(robots: int) -> Selection:
+    """Every robot under attraction."""
+    return Selection(
+        np.zeros(robots, dtype=np.int8),
+        np.zeros(robots),
+        np.full((robots, 2), -1, dtype=np.int64),
+        np.full((robots, 5), np.nan),
+    )
+
+
+@kernel
+def select(i, pose, node, speeds, objects, g, avoider, sel):
+    """The "select" phase, section III's hierarchical action selection, for robot ``i``.
+
+    The robot at ``pose`` (x, y, theta), its secondary target at ``node`` (x, y) in the world,
+    its speed and its target's ``speeds = (v, v_S)``; ``objects`` are the obstacles its store
+    group ``g`` detected (:class:`formation_lib.segmentation.Objects`). Returns the controller
+    applied and, under avoidance, the heading the cycle asks [rad, world] and the paced speed
+    (else NaN and ``v``); ``sel`` remembers the choice (direction kept while on a cycle).
+    """
+    rx, ry, th = pose
+    wx, wy = node
+    v, v_s = speeds
+    first = g * objects.slots
+    s_av, e_av = avoided_cycle((rx, ry), node, objects.ell, objects.parts, first, first + objects.slots,
+                               avoider, sel.controller[i] == AVOIDANCE)  # fmt: skip
+    for q in range(5):
+        sel.cycle[i, q] = np.nan
+    if s_av < 0:
+        return ATTRACTION, np.nan, v
+    cyc = cycle_of(objects.ell[s_av, e_av], avoider)
+    if sel.controller[i] != AVOIDANCE:  # the direction is chosen on entry and kept
+        sel.spin[i] = direction(rx, ry, wx, wy, cyc[H], cyc[K])
+    elif s_av != sel.followed[i, 0] or e_av != sel.followed[i, 1]:  # another obstacle, on the way
+        sel.spin[i] = continued_direction(rx, ry, th, cyc, avoider.mu)
+    sel.followed[i, 0], sel.followed[i, 1] = s_av, e_av
+    for q in range(5):
+        sel.cycle[i, q] = cyc[q]
+    heading = cycle_heading(rx, ry, cyc, sel.spin[i], avoider.mu)
+    return AVOIDANCE, heading, paced_speed(v, v_s, wx, wy, cyc)

@@ -15,6 +15,7 @@ flag ``WITH_OBSTACLE``; the robots themselves know obstacles only from their ran
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -23,6 +24,23 @@ from .kinematics import local_point
 
 #: Bit flags of a follower's overlaps in a sample (the logged ``collision`` field).
 WITH_ROBOT, WITH_LEADER, WITH_OBSTACLE = 1, 2, 4
+
+
+class Box(NamedTuple):
+    """The leader's body, a box about its centre in its own frame (a square in the paper)."""
+
+    half_x: float  # [m] half its length, along its heading
+    half_y: float  # [m] half its width, across it
+
+
+class Obstacles(NamedTuple):
+    """A world's obstacles as the kernels take them (:func:`formation_lib.world.pack`'s order);
+    an empty world is zero rows of each."""
+
+    circles: np.ndarray  # (C, 3) centre x, y and radius [m]
+    poly: np.ndarray  # (P, V, 2) convex polygons, counter-clockwise, padded to V vertices [m]
+    poly_n: np.ndarray  # (P,) their vertex counts
+    bounds: np.ndarray  # (C + P, 3) bounding circle (x, y, r) of each, circles first [m]
 
 
 @kernel
@@ -99,25 +117,25 @@ def disc_box_overlap(x, y, radius, lx, ly, lth, half_x, half_y):
 
 
 @kernel
-def overlaps(poses, radius, leader, half_x, half_y, circles, poly, poly_n, out, clearance):
+def overlaps(poses, radius, leader, box, obstacles, out, clearance):
     """Each follower's overlaps (``WITH_ROBOT | WITH_LEADER | WITH_OBSTACLE`` flags) at poses
     (N, 3) into ``out`` (N,), and the gap [m] between its disc and the nearest obstacle into
-    ``clearance`` (N,) (negative when they overlap, inf without obstacles)."""
+    ``clearance`` (N,) (negative when they overlap, inf without obstacles); ``leader`` is the
+    leader's pose (3,) and ``box`` its body."""
     n = poses.shape[0]
-    obstacles = circles.shape[0] + poly.shape[0] > 0
     for i in range(n):
         flags = 0
-        clearance[i] = np.inf
-        if obstacles:
-            gap, _ = obstacle_distance(poses[i, 0], poses[i, 1], circles, poly, poly_n)
-            clearance[i] = gap - radius
-            if gap < radius:
-                flags |= WITH_OBSTACLE
+        gap, _ = obstacle_distance(
+            poses[i, 0], poses[i, 1], obstacles.circles, obstacles.poly, obstacles.poly_n
+        )
+        clearance[i] = gap - radius
+        if gap < radius:
+            flags |= WITH_OBSTACLE
         for j in range(n):
             if j != i and discs_overlap(poses[i, 0], poses[i, 1], poses[j, 0], poses[j, 1], radius):
                 flags |= WITH_ROBOT
         if disc_box_overlap(
-            poses[i, 0], poses[i, 1], radius, leader[0], leader[1], leader[2], half_x, half_y
+            poses[i, 0], poses[i, 1], radius, leader[0], leader[1], leader[2], box.half_x, box.half_y
         ):
             flags |= WITH_LEADER
         out[i] = flags

@@ -1,34 +1,32 @@
-"""The closed loop of sections II-V, sample by sample: sensing, detection, control, motion.
+"""The closed loop of sections II-V, sample by sample, in the order of the paper's Fig. 2.
 
-At every sample ``k`` (period ``dt``) each follower
+At every sample each follower
 
-1. casts its beams against the leader's body and turns the hits into common-frame points
-   (not in ``exact`` mode), :func:`formation_lib.sensing.sense`;
-2. updates its estimate of the leader's position: the true position (``exact``), the centre
-   of the enclosing ellipse of its own points (``separate``) or of everybody's points pooled
-   (``cooperative``), :mod:`formation_lib.detection`; until ``n_data >= 3``, its initial guess
-   carried along with the leader's known motion;
-3. places its secondary target with eq. (1) in its local frame, from that estimate and the
-   leader's orientation; the target's speed and heading (eq. 1 differentiated,
-   :mod:`formation_lib.virtual_structure`) follow from the leader's known commands alone and
-   are computed for the whole run beforehand;
-4. applies eqs. (14)-(19) for ``(v, omega)`` (:mod:`formation_lib.controller`), held over
-   the sample (the exact arc of eq. 2, :mod:`formation_lib.kinematics`).
+1. **senses**: casts its beams against the leader's body (and the obstacles) and turns the
+   hits into common-frame points (:func:`formation_lib.sensing.sense`);
+2. **shares** its points with the robots that pool them (``cooperative`` mode;
+   :func:`formation_lib.detection.share`);
+3. **segments** them into the leader's and obstacle objects, in a world with obstacles
+   (:func:`formation_lib.segmentation.segment`; in an empty world every point is the leader's);
+4. **detects** the leader: the centre of the enclosing ellipse of its store
+   (:func:`formation_lib.detection.detect`), or the truth in ``exact`` mode; until
+   ``n_data >= 3``, its initial guess carried along with the leader's known motion;
+5. **selects** the controller, attraction or the limit-cycle avoidance of a detected
+   obstacle (:func:`formation_lib.avoidance.select`);
+6. **controls**: places its secondary target with eq. (1) in its local frame and applies
+   eqs. (14)-(19) for ``(v, omega)`` (:mod:`formation_lib.controller`);
+7. **limits** the commands to what its drive delivers (:func:`formation_lib.drives.limit`);
+8. **records** the sample into the :class:`Log`;
 
-Then the leader moves, and every store of points is carried with the leader's known motion.
+and then everything **advances**: the followers along the exact arc of eq. (2) held over the
+sample, the leader, and every store of points carried with the leader's known motion.
 
-Beyond the paper, in a world with obstacles (``Scenario.world``) the beams hit obstacles too;
-in step 2 the robots then segment their points into objects, keep the leader's for its
-estimate and the rest as obstacles (:mod:`formation_lib.segmentation`), and in step 4 the
-hierarchical action selection of section III chooses, per robot, between the attraction
-controller and the elliptic limit-cycle avoidance of the obstacle ellipses they detected
-(:mod:`formation_lib.avoidance`). In an empty world all this is skipped: the paper's loop.
-
-The loop is one kernel, compiled or interpreted from the same source
-(:mod:`formation_lib.jit`). Its parameters come in one named record, :class:`LoopParams`,
-built once from a :class:`~formation_lib.parameters.Scenario` by :func:`loop_params`, and it
-writes every logged quantity into one preallocated :class:`Log`, whose fields are listed
-once, in :data:`LOG_FIELDS`.
+Each phase is a kernel in the module named after its idea; each choice (enclosing method,
+sensor model, drive, limit cycle) is a row of its module's registry. The loop's inputs are
+one :class:`~formation_lib.run_plan.RunPlan` of named records built once from a
+:class:`~formation_lib.parameters.Scenario`, its state is allocated once
+(:class:`State`), and it writes every logged quantity into one preallocated :class:`Log`,
+whose fields are listed once, in :data:`LOG_FIELDS`.
 """
 
 from __future__ import annotations
@@ -39,25 +37,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .avoidance import (
-    AVOIDANCE,
-    avoided_cycle,
-    continued_direction,
-    cycle_axes,
-    cycle_heading,
-    direction,
-    paced_speed,
-    turning_speed,
-)
+from .avoidance import AVOIDANCE, Selection, select
 from .bodies import overlaps
 from .controller import setpoint, speed, turn_rate
-from .detection import carry_estimate, store_add, store_carry, store_ellipse
-from .enclosing import HULL_INVARIANT
+from .detection import Pool, carry_estimate, count_readings, detect, share, store_carry
+from .drives import limit
+from .geometry import H
 from .jit import kernel
-from .kinematics import arc, local_point, wheel_limits, world_point, wrap
-from .parameters import CYCLES, DRIVES, METHODS, SENSOR_MODELS, Scenario
-from .segmentation import MAX_OBJECTS, MAX_PARTS, add_to_objects, gap_clusters, mark_leader
-from .sensing import half_sides, obstacle_arrays, sense
+from .kinematics import arc, local_point, world_point, wrap
+from .segmentation import segment
+from .sensing import Readings, sense
 from .virtual_structure import node_position
 
 #: Every quantity the loop logs per sample and robot: name, the columns of its components in
@@ -131,7 +120,8 @@ TRUTH, GUESS, DETECTION = range(3)
 Log = namedtuple("Log", [name for name, *_ in LOG_FIELDS])
 
 
-#: [bytes] most memory the log of one run may take: a sixth of this machine class's 24 GiB.
+#: [bytes] most memory the log of one run may take. choice: 4 GiB, a few long runs side by
+#: side on a machine of a few tens of GiB.
 MAX_LOG_MEMORY = 4 << 30
 
 
@@ -157,325 +147,143 @@ def new_log(samples: int, robots: int) -> Log:
     return Log(*(np.empty(shape + ((len(c),) if len(c) > 1 else ()), dtype=d) for _, c, d, _ in LOG_FIELDS))
 
 
-class LoopParams(NamedTuple):
-    """Everything the loop needs of a scenario, in plain numbers and arrays, with units."""
+class State(NamedTuple):
+    """What the loop carries from one sample to the next, allocated once for a run (:func:`new_state`)."""
 
-    dt: float  # [s] sample time
-    radius: float  # [m] R_R, the robots' body radius
-    v_max: float  # [m/s] eq. (16)
-    drive: int  # parameters.DRIVES code: 0 two wheels with a top speed, 1 the paper's unicycle
-    wheel_base: float  # [m]
-    wheel_speed_max: float  # [m/s]
-    sigma: float  # [m] eq. (16)
-    k_p: float  # [1/s] eq. (17)
-    D: np.ndarray  # (N,) [m] node distances, eq. (1)
-    phi: np.ndarray  # (N,) [rad] node angles, eq. (1)
-    directions: np.ndarray  # (m,) [rad] beam directions from the heading
-    max_range: float  # [m] from the rim
-    sensor_model: int  # parameters.SENSOR_MODELS code
-    noisy: bool  # whether readings carry noise or outliers
-    noise_std: float  # [m]
-    outlier_prob: float  # [-] per beam and sample
-    half_length: float  # [m] half the leader's body along its heading
-    half_width: float  # [m] and across it
-    sensing: bool  # False in exact mode: the controllers get the true leader position
-    pooled: bool  # cooperative mode: one store for all robots; else one store per robot
-    current: bool  # memory="current": only the latest sample's points are kept
-    keep_all: bool  # the enclosing method needs every point, not only the hull
-    min_points: int  # n_data before the first detection
-    eps: float  # [m] threshold of section IV-A
-    method: int  # enclosing method code, parameters.METHODS
-    obstacles: bool  # the world holds obstacles: segment the data, select between controllers
-    circles: np.ndarray  # (C, 3) the world's circles, world.pack
-    poly: np.ndarray  # (P, V, 2) its convex polygons, world.pack
-    poly_n: np.ndarray  # (P,) their vertex counts
-    bounds: np.ndarray  # (C + P, 3) bounding circles, sensing.obstacle_arrays
-    gap: float  # [m] the segmentation's distance gap
-    gate: float  # [m] the leader's clusters lie this close to its prediction
-    many: bool  # "many" ellipses per object (every point kept) or one (the hull)
-    circular: bool  # the circular limit cycle instead of the elliptic one
-    clearance: float  # [m] R_R + margin: the cycle's semi-axes exceed the obstacle's by this
-    influence: float  # [m] the ellipse of influence exceeds the cycle by this
-    hysteresis: float  # [m] and by this more to leave avoidance
-    mu: float  # [-] the cycle's pull to its orbit
-
-
-def loop_params(scenario: Scenario) -> LoopParams:
-    """The :class:`LoopParams` of ``scenario``; the detection mode is decoded here, once."""
-    sc = scenario
-    method = METHODS.index(sc.detection.method)
-    circles, poly, poly_n, bounds = obstacle_arrays(sc.world)
-    av = sc.avoidance
-    return LoopParams(
-        dt=float(sc.dt),
-        radius=float(sc.robot.radius),
-        v_max=float(sc.robot.v_max),
-        drive=DRIVES.index(sc.robot.drive),
-        wheel_base=float(sc.robot.wheel_base),
-        wheel_speed_max=float(sc.robot.wheel_speed_max),
-        sigma=float(sc.controller.sigma),
-        k_p=float(sc.controller.k_p),
-        D=np.asarray(sc.formation.D, dtype=float),
-        phi=np.ascontiguousarray(sc.formation.phi, dtype=float),
-        directions=np.ascontiguousarray(sc.sensors.directions, dtype=float),
-        max_range=float(sc.sensors.max_range),
-        sensor_model=SENSOR_MODELS.index(sc.sensors.model),
-        noisy=sc.sensors.noise_std > 0.0 or sc.sensors.outlier_prob > 0.0,
-        noise_std=float(sc.sensors.noise_std),
-        outlier_prob=float(sc.sensors.outlier_prob),
-        **dict(zip(("half_length", "half_width"), half_sides(sc.leader.side))),
-        sensing=sc.mode != "exact",
-        pooled=sc.mode == "cooperative",
-        current=sc.detection.memory == "current",
-        keep_all=not HULL_INVARIANT[method],
-        min_points=int(sc.detection.min_points),
-        eps=float(sc.detection.eps),
-        method=method,
-        obstacles=len(bounds) > 0,
-        circles=circles,
-        poly=poly,
-        poly_n=poly_n,
-        bounds=bounds,
-        gap=float(av.gap),
-        gate=float(av.gate),
-        many=av.ellipses == "many",
-        circular=CYCLES.index(av.cycle) == 1,
-        clearance=float(sc.robot.radius + av.margin),
-        influence=float(av.influence),
-        hysteresis=float(av.hysteresis),
-        mu=float(av.mu),
-    )
-
-
-def new_objects(params: LoopParams, stores: int):
-    """The arrays the loop leaves its obstacle knowledge in: ``(ellipses, parts, struck)``.
-
-    ``ellipses`` (stores, MAX_PARTS, 5) and ``parts`` (stores,) are the objects' ellipses at
-    the end of the run, the object stores of store group ``g`` being
-    ``stores + g * MAX_OBJECTS ...`` of the loop's store numbering (see :func:`closed_loop`);
-    ``struck`` (obstacles,) counts the beams that hit each true obstacle (ground truth).
-    """
-    total = stores + (stores * MAX_OBJECTS if params.obstacles else 0)
-    return (
-        np.full((total, MAX_PARTS, 5), np.nan),
-        np.zeros(total, dtype=np.int64),
-        np.zeros(len(params.bounds), dtype=np.int64),
-    )
+    pose: np.ndarray  # (N, 3) the followers' world poses
+    est: np.ndarray  # (S, 2) each store's estimate of the leader's position
+    ell: np.ndarray  # (S, 5) and the ellipse behind it, NaN before the first detection
+    used: np.ndarray  # (N, 2) the estimate each robot steered by this sample
+    sp: np.ndarray  # (N,) the set-point of the sample, eq. (14) (theta_tilde, eq. 18)
+    sp_prev: np.ndarray  # (N,) and of the last one, for eq. (19); NaN after a switch
+    saturated: np.ndarray  # (N,) bool, whether eq. (14)'s arcsin was clipped
+    vcmd: np.ndarray  # (N,) the commands delivered [m/s]
+    wcmd: np.ndarray  # (N,) [rad/s]
+    w_prev: np.ndarray  # (N,) the last sample's
+    limited: np.ndarray  # (N,) bool, whether the drive cut them
+    touching: np.ndarray  # (N,) int8 overlap flags, bodies
+    gap: np.ndarray  # (N,) [m] clearance to the nearest obstacle (ground truth)
+    readings: Readings  # the sample's readings
+    pool: Pool  # the points of a store group, and per-robot counts
+    selection: Selection  # what the action selection remembers
 
 
 @kernel
-def closed_loop(p, leader_pose, leader_v, leader_omega, node_v, node_beta, pose0, guess, rng, log, objects):
-    """Run the loop over the leader's samples, writing ``log``.
+def perceive(k, plan, state, stores, objects, rng):
+    """Sense, share, segment, detect: each store group's leader estimate from this sample's data."""
+    leader = plan.track.leader_pose[k]
+    sense(state.pose, leader, plan.box, plan.sensor, plan.obstacles, rng, state.readings)
+    count_readings(state.readings, state.pool, objects.struck)
+    for st in range(state.est.shape[0]):
+        m = share(state.readings, st, plan.pooled, state.pool)
+        centre = state.est[st] if plan.detects else leader[:2]
+        objects, m = segment(state.pool, m, st, centre, plan.segmenter, objects)
+        if plan.detects:
+            stores = detect(stores, st, state.pool, m, plan.detector, state.est, state.ell)
+    return stores, objects
 
-    Parameters
-    ----------
-    p : LoopParams
-    leader_pose : (T, 3) the leader's true poses; ``leader_v``, ``leader_omega`` (T,) its
-        commands, held from each sample to the next
-    node_v, node_beta : (T, N) the nodes' speeds and headings relative to the leader's, from
-        its commands (:func:`formation_lib.virtual_structure.node_track`)
-    pose0 : (N, 3) the followers' initial poses
-    guess : (stores, 2) each store's initial estimate of the leader's position
-    rng : numpy.random.Generator, the source of range noise and outliers
-    log : Log, filled in place
-    objects : the obstacle knowledge left at the end, :func:`new_objects`; stores 0 .. S-1 are
-        the leader's (one per estimate), and with obstacles S + g * MAX_OBJECTS + q is object
-        q of store group g
+
+@kernel
+def steer(k, i, plan, state, objects):
+    """Select, control, limit: robot i's commands for sample k, eqs. (1) and (14)-(19)."""
+    track, f = plan.track, plan.follower
+    st = 0 if plan.pooled else i
+    lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
+    ex, ey = (state.est[st, 0], state.est[st, 1]) if plan.detects else (lx, ly)
+    state.used[i, 0], state.used[i, 1] = ex, ey
+    rx, ry, th = state.pose[i, 0], state.pose[i, 1], state.pose[i, 2]
+    # the leader and the node in the robot's local frame (theta_i = 0)
+    relx, rely = local_point(ex, ey, rx, ry, th)
+    rel_heading = wrap(lth - th)
+    tx, ty = node_position(relx, rely, rel_heading, f.D[i], f.phi[i])
+    vs = track.node_v[k, i]
+    v = speed(math.hypot(tx, ty), vs, f.v_max, f.sigma)
+    spi, sat = setpoint(tx, ty, vs, rel_heading + track.node_beta[k, i], v)
+    sel = state.selection
+    node = world_point(tx, ty, rx, ry, th)  # the secondary target in the world
+    applied, heading, v = select(i, (rx, ry, th), node, (v, vs), objects, st, plan.avoider, sel)
+    if applied == AVOIDANCE:
+        spi, sat = wrap(heading - th), False
+    if applied != sel.controller[i]:
+        state.sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
+    sel.controller[i] = applied
+    w = turn_rate(spi, state.sp_prev[i], state.w_prev[i], f.dt, f.k_p)
+    v, w, state.limited[i] = limit(plan.wheels, v, w, applied == AVOIDANCE)
+    state.sp[i], state.saturated[i], state.vcmd[i], state.wcmd[i] = spi, sat, v, w
+
+
+@kernel
+def record(k, i, plan, state, stores, log):
+    """Robot i's sample k into ``log``: what it did, and the truth it did it against."""
+    track, f, sel = plan.track, plan.follower, state.selection
+    st = 0 if plan.pooled else i
+    lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
+    rx, ry, th = state.pose[i, 0], state.pose[i, 1], state.pose[i, 2]
+    gx, gy = node_position(lx, ly, lth, f.D[i], f.phi[i])  # the true node, for the log
+    log.pose[k, i, 0], log.pose[k, i, 1], log.pose[k, i, 2] = rx, ry, th
+    log.target[k, i, 0], log.target[k, i, 1] = gx, gy
+    log.estimate[k, i, 0], log.estimate[k, i, 1] = state.used[i, 0], state.used[i, 1]
+    log.d_S[k, i] = math.hypot(gx - rx, gy - ry)
+    log.e_theta[k, i] = wrap(th - (lth + track.node_beta[k, i]))
+    log.theta_tilde[k, i] = state.sp[i]
+    log.v[k, i], log.omega[k, i] = state.vcmd[i], state.wcmd[i]
+    for q in range(5):
+        log.ellipse[k, i, q] = state.ell[st, q] if plan.detects else np.nan
+        log.cycle[k, i, q] = sel.cycle[i, q]
+    log.n_points[k, i] = stores.gathered[st] if plan.detects else 0
+    log.saturated[k, i], log.limited[k, i] = state.saturated[i], state.limited[i]
+    if not plan.detects:
+        log.source[k, i] = TRUTH
+    else:
+        log.source[k, i] = GUESS if math.isnan(state.ell[st, H]) else DETECTION
+    log.hits[k, i] = state.pool.seen[i]
+    log.collision[k, i] = state.touching[i]
+    log.clearance[k, i] = state.gap[i]
+    log.controller[k, i] = sel.controller[i]
+    log.spin[k, i] = int(sel.spin[i]) if sel.controller[i] == AVOIDANCE else 0
+    log.mislabelled[k, i] = state.pool.wrong[i]
+
+
+@kernel
+def advance(k, plan, state, stores):
+    """The followers move along their arcs, eq. (2); the data and estimates ride on the leader."""
+    dt = plan.follower.dt
+    pose = state.pose
+    for i in range(pose.shape[0]):
+        dx, dy, dth = arc(pose[i, 2], state.vcmd[i], state.wcmd[i], dt)
+        pose[i, 0] = pose[i, 0] + dx
+        pose[i, 1] = pose[i, 1] + dy
+        pose[i, 2] = wrap(pose[i, 2] + dth)
+        state.sp_prev[i] = state.sp[i]
+        state.w_prev[i] = state.wcmd[i]
+    if plan.detects:  # the data and the estimates ride on the leader's known motion
+        track = plan.track
+        dx, dy, dth = arc(track.leader_pose[k, 2], track.leader_v[k], track.leader_omega[k], dt)
+        for st in range(state.est.shape[0]):
+            store_carry(stores, st, state.est[st], dx, dy, dth)
+            carry_estimate(state.est[st], state.ell[st], dx, dy, dth)
+
+
+@kernel
+def closed_loop(plan, state, stores, objects, rng, log):
+    """Run the loop of Fig. 2 over the leader's samples, writing ``log``.
+
+    ``plan`` is the run's :class:`~formation_lib.run_plan.RunPlan`, ``state`` its
+    :class:`State`, ``stores`` the leader's point stores (one per estimate) and ``objects``
+    the obstacle objects (:class:`~formation_lib.segmentation.Objects`); ``rng`` is the
+    source of range noise. Returns the stores and objects as they end (they may have grown).
     """
-    T = leader_pose.shape[0]
-    N = pose0.shape[0]
-    M = p.directions.shape[0]
-    S = guess.shape[0]
-
-    pose = pose0.copy()
-    est = guess.copy()
-    ell = np.full((S, 5), np.nan)
-    sp_prev = np.full(N, np.nan)
-    w_prev = np.zeros(N)
-    sp = np.empty(N)
-    vcmd = np.empty(N)
-    wcmd = np.empty(N)
-
-    K = MAX_OBJECTS if p.obstacles else 0
-    stores = S + S * K
-    hx = np.empty((stores, 64))  # the stores, see detection.store_add
-    hy = np.empty((stores, 64))
-    hn = np.zeros(stores, dtype=np.int64)
-    hs = np.zeros(stores, dtype=np.int64)
-    npts = np.zeros(stores, dtype=np.int64)
-    obj_ell, parts, struck = objects
-    ws = np.empty((6, 64 + N * M))
-    ranges = np.empty((N, M))
-    hits = np.empty((N, M, 2))
-    px = np.empty(N * M)
-    py = np.empty(N * M)
-    ebuf = np.empty(5)
-    seen = np.zeros(N, dtype=np.int64)
-    touching = np.zeros(N, dtype=np.int8)
-    gap_now = np.empty(N)
-    labels = np.empty((N, M), dtype=np.int64)
-    owner = np.empty(N * M, dtype=np.int64)  # the robot behind each pooled point
-    truth = np.empty(N * M, dtype=np.int64)  # what it really hit, to score the segmentation
-    cluster = np.empty(N * M, dtype=np.int64)
-    parent = np.empty(N * M, dtype=np.int64)
-    theirs = np.empty(N * M, dtype=np.bool_)  # the leader's
-    others = np.empty(N * M, dtype=np.bool_)
-    wrong = np.zeros(N, dtype=np.int64)
-    ctrl = np.zeros(N, dtype=np.int8)  # the controller each robot applied last
-    spin = np.zeros(N)
-    avoided = np.full((N, 2), -1, dtype=np.int64)  # the (store, part) of the cycle each robot follows
-    beams = p.sensing or p.obstacles
-    if not p.obstacles:  # an empty world: the obstacle fields are the same at every sample
-        log.clearance[:] = np.inf
-        log.controller[:] = 0
-        log.cycle[:] = np.nan
-        log.spin[:] = 0
-        log.mislabelled[:] = 0
-
+    T = plan.track.leader_pose.shape[0]
+    N = state.pose.shape[0]
+    radius = plan.follower.radius
     for k in range(T):
-        lx, ly, lth = leader_pose[k, 0], leader_pose[k, 1], leader_pose[k, 2]
-        overlaps(
-            pose, p.radius, leader_pose[k], p.half_length, p.half_width, p.circles, p.poly, p.poly_n,
-            touching, gap_now,
-        )  # fmt: skip
-        if beams:
-            sense(
-                pose, p.radius, p.directions, p.max_range, leader_pose[k], p.half_length, p.half_width,
-                p.sensor_model, p.noisy, rng, p.noise_std, p.outlier_prob, p.circles, p.poly, p.poly_n,
-                p.bounds, ranges, hits, labels,
-            )  # fmt: skip
-            for i in range(N):
-                seen[i] = 0
-                wrong[i] = 0
-                for j in range(M):
-                    seen[i] += 0 if math.isnan(ranges[i, j]) else 1
-                    if p.obstacles and labels[i, j] > 0:
-                        struck[labels[i, j] - 1] += 1
-            for st in range(S):
-                m = 0
-                for i in range(N):
-                    if p.pooled or i == st:
-                        for j in range(M):
-                            if not math.isnan(ranges[i, j]):
-                                px[m], py[m] = hits[i, j, 0], hits[i, j, 1]
-                                if p.obstacles:
-                                    owner[m], truth[m] = i, labels[i, j]
-                                m += 1
-                if p.obstacles and m > 0:
-                    count = gap_clusters(px, py, m, p.gap, cluster, parent)
-                    cx, cy = (est[st, 0], est[st, 1]) if p.sensing else (lx, ly)
-                    mark_leader(px, py, m, cluster, count, cx, cy, p.gate, theirs)
-                    for a in range(m):
-                        others[a] = not theirs[a]
-                        if (truth[a] == 0) != theirs[a] and truth[a] >= 0:
-                            wrong[owner[a]] += 1
-                        if not theirs[a]:
-                            seen[owner[a]] -= 1  # a reading of an obstacle
-                    hx, hy, ws, _ = add_to_objects(
-                        S + st * K, hx, hy, hn, hs, npts, px, py, others, m, cluster, count, obj_ell,
-                        parts, p.gap, p.many, p.eps, p.clearance, ws,
-                    )  # fmt: skip
-                    kept = 0  # the leader's points, for its estimate
-                    for a in range(m):
-                        if theirs[a]:
-                            px[kept], py[kept] = px[a], py[a]
-                            kept += 1
-                    m = kept
-                if not p.sensing:
-                    continue
-                hx, hy, ws, due = store_add(
-                    st, hx, hy, hn, hs, npts, px, py, m, p.current, p.keep_all, p.min_points, ws
-                )
-                if due:
-                    store_ellipse(st, hx, hy, hn, p.method, p.eps, ebuf, ws)
-                    for q in range(5):
-                        ell[st, q] = ebuf[q]
-                    est[st, 0], est[st, 1] = ebuf[0], ebuf[1]
-
+        leader = plan.track.leader_pose[k]
+        overlaps(state.pose, radius, leader, plan.box, plan.obstacles, state.touching, state.gap)
+        if plan.senses:
+            stores, objects = perceive(k, plan, state, stores, objects, rng)
         for i in range(N):
-            st = 0 if p.pooled else i
-            ex, ey = (est[st, 0], est[st, 1]) if p.sensing else (lx, ly)
-            rx, ry, th = pose[i, 0], pose[i, 1], pose[i, 2]
-            # the leader and the node in the robot's local frame (theta_i = 0)
-            relx, rely = local_point(ex, ey, rx, ry, th)
-            rel_heading = wrap(lth - th)
-            tx, ty = node_position(relx, rely, rel_heading, p.D[i], p.phi[i])
-            vs, beta = node_v[k, i], node_beta[k, i]
-            theta_s = rel_heading + beta
-            v = speed(math.hypot(tx, ty), vs, p.v_max, p.sigma)
-            spi, sat = setpoint(tx, ty, vs, theta_s, v)
-            applied = 0
-            if p.obstacles:  # the hierarchical action selection of section III
-                for q in range(5):
-                    log.cycle[k, i, q] = np.nan
-                wx, wy = world_point(tx, ty, rx, ry, th)  # the secondary target in the world
-                s_av, e_av = avoided_cycle(
-                    rx, ry, wx, wy, obj_ell, parts, S + st * K, S + st * K + K, p.clearance, p.circular,
-                    p.influence, p.hysteresis, ctrl[i] == AVOIDANCE,
-                )  # fmt: skip
-                if s_av >= 0:
-                    applied = AVOIDANCE
-                    h, kk, ang = obj_ell[s_av, e_av, 0], obj_ell[s_av, e_av, 1], obj_ell[s_av, e_av, 4]
-                    A, B = cycle_axes(obj_ell[s_av, e_av, 2], obj_ell[s_av, e_av, 3], p.clearance, p.circular)
-                    if ctrl[i] != AVOIDANCE:  # the direction is chosen on entry and kept
-                        spin[i] = direction(rx, ry, wx, wy, h, kk)
-                    elif s_av != avoided[i, 0] or e_av != avoided[i, 1]:  # another obstacle, on the way
-                        spin[i] = continued_direction(rx, ry, th, h, kk, ang, A, B, p.mu)
-                    avoided[i, 0], avoided[i, 1] = s_av, e_av
-                    spi = wrap(cycle_heading(rx, ry, h, kk, ang, A, B, spin[i], p.mu) - th)
-                    v = paced_speed(v, vs, wx, wy, h, kk, ang, A, B)
-                    sat = False
-                    log.cycle[k, i, 0], log.cycle[k, i, 1], log.cycle[k, i, 4] = h, kk, ang
-                    log.cycle[k, i, 2], log.cycle[k, i, 3] = A, B
-                if applied != ctrl[i]:
-                    sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
-                ctrl[i] = applied
-            w = turn_rate(spi, sp_prev[i], w_prev[i], p.dt, p.k_p)
-            limited = False
-            if p.drive == 0 and applied == AVOIDANCE:
-                v = turning_speed(v, w, p.wheel_base, p.wheel_speed_max)
-            if p.drive == 0:
-                v, w, limited = wheel_limits(v, w, p.wheel_base, p.wheel_speed_max)
-            sp[i], vcmd[i], wcmd[i] = spi, v, w
-
-            gx, gy = node_position(lx, ly, lth, p.D[i], p.phi[i])  # the true node, for the log
-            log.pose[k, i, 0], log.pose[k, i, 1], log.pose[k, i, 2] = rx, ry, th
-            log.target[k, i, 0], log.target[k, i, 1] = gx, gy
-            log.estimate[k, i, 0], log.estimate[k, i, 1] = ex, ey
-            log.d_S[k, i] = math.hypot(gx - rx, gy - ry)
-            log.e_theta[k, i] = wrap(th - (lth + beta))
-            log.theta_tilde[k, i] = spi
-            log.v[k, i] = v
-            log.omega[k, i] = w
-            for q in range(5):
-                log.ellipse[k, i, q] = ell[st, q] if p.sensing else np.nan
-            log.n_points[k, i] = npts[st] if p.sensing else 0
-            log.saturated[k, i] = sat
-            log.limited[k, i] = limited
-            if not p.sensing:
-                log.source[k, i] = TRUTH
-            else:
-                log.source[k, i] = GUESS if math.isnan(ell[st, 0]) else DETECTION
-            log.hits[k, i] = seen[i] if beams else 0
-            log.collision[k, i] = touching[i]
-            if p.obstacles:  # else filled once, before the loop
-                log.clearance[k, i] = gap_now[i]
-                log.controller[k, i] = applied
-                log.spin[k, i] = int(spin[i]) if applied == AVOIDANCE else 0
-                log.mislabelled[k, i] = wrong[i]
-        if k == T - 1:
-            break
-
-        for i in range(N):
-            dx, dy, dth = arc(pose[i, 2], vcmd[i], wcmd[i], p.dt)
-            pose[i, 0] = pose[i, 0] + dx
-            pose[i, 1] = pose[i, 1] + dy
-            pose[i, 2] = wrap(pose[i, 2] + dth)
-            sp_prev[i] = sp[i]
-            w_prev[i] = wcmd[i]
-        if p.sensing:
-            # the data and the estimates ride on the leader's known motion
-            dx, dy, dth = arc(lth, leader_v[k], leader_omega[k], p.dt)
-            for st in range(S):
-                store_carry(st, hx, hy, hn, est[st, 0], est[st, 1], dx, dy, dth)
-                carry_estimate(est[st], ell[st], dx, dy, dth)
+            steer(k, i, plan, state, objects)
+            record(k, i, plan, state, stores, log)
+        if k < T - 1:
+            advance(k, plan, state, stores)
+    return stores, objects

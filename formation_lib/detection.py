@@ -27,15 +27,17 @@ keeps every point instead of the hull.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from . import _validate as check
-from .ellipse import Ellipse, as_ellipse
-from .enclosing import HULL_INVARIANT, enclose
+from .ellipse import EPS, Ellipse, as_ellipse
+from .enclosing import METHODS, enclose
+from .geometry import ANGLE, H, K
 from .hull import monotone_chain, sorted_union
 from .jit import kernel
-from .parameters import EPS, MAX_MIN_POINTS, MEMORIES, METHODS
+from .parameters import MAX_MIN_POINTS, MEMORIES
 
 _CAPACITY = 64  # points a new store has room for; it grows by doubling
 
@@ -51,28 +53,125 @@ def grow(a, size):
     return b
 
 
-@kernel
-def _update(s, hx, hy, hn, hs, npts, nx, ny, m, current, ws):
-    """One sample's points ``nx, ny`` (m of them) into the hull of store s.
+class Stores(NamedTuple):
+    """Point stores, one row each: a robot's (or the pooled group's) points on one object.
 
-    ``hx, hy`` (stores, cap) hold the hulls, ``hn`` their sizes and ``hs`` the index of
-    their largest vertex (see :func:`_chain`), ``npts`` the points gathered (n_data); ``ws``
-    (6, cap) is scratch space. The arrays must have room for hn[s] + m rows. Returns whether
-    the stored hull changed.
+    Each row holds the store's convex hull, or every point for an enclosing method that is
+    not hull-invariant; the arrays grow (a new record) when a store needs more room.
     """
-    n_old = hn[s]
+
+    x: np.ndarray  # (stores, capacity) [m] the points
+    y: np.ndarray
+    n: np.ndarray  # (stores,) how many points are stored
+    split: np.ndarray  # (stores,) where the hull's lower chain ends (hull.monotone_chain)
+    gathered: np.ndarray  # (stores,) the points gathered, n_data
+    ws: np.ndarray  # (6, capacity) scratch
+
+
+def new_stores(count: int, capacity: int = _CAPACITY) -> Stores:
+    """``count`` empty stores with room for ``capacity`` points each."""
+    return Stores(
+        np.empty((count, capacity)),
+        np.empty((count, capacity)),
+        np.zeros(count, dtype=np.int64),
+        np.zeros(count, dtype=np.int64),
+        np.zeros(count, dtype=np.int64),
+        np.empty((6, capacity)),
+    )
+
+
+class Pool(NamedTuple):
+    """One sample's points of a store group, shared between its robots; allocated once a run.
+
+    The "share" phase fills ``x, y`` with the group's hits and ``owner``, ``truth`` with the
+    robot behind each and what it really hit (ground truth, to score the segmentation only);
+    ``seen`` and ``wrong`` count, per robot, its readings of the leader and its mislabelled
+    points of the sample (logged). The rest is the segmentation's scratch.
+    """
+
+    x: np.ndarray  # (N m,) [m]
+    y: np.ndarray
+    owner: np.ndarray  # (N m,) the robot behind each point
+    truth: np.ndarray  # (N m,) what it hit: sensing's labels
+    cluster: np.ndarray  # (N m,) scratch of the segmentation
+    parent: np.ndarray
+    theirs: np.ndarray  # (N m,) bool: the leader's
+    seen: np.ndarray  # (N,) each robot's readings of the leader
+    wrong: np.ndarray  # (N,) each robot's mislabelled points
+
+
+def new_pool(robots: int, beams: int) -> Pool:
+    """Room for the points of ``robots`` robots with ``beams`` beams each."""
+    size = robots * beams
+    ints = [np.empty(size, dtype=np.int64) for _ in range(4)]
+    return Pool(
+        np.empty(size), np.empty(size), *ints, np.zeros(size, dtype=np.bool_),
+        np.zeros(robots, dtype=np.int64), np.zeros(robots, dtype=np.int64),
+    )  # fmt: skip
+
+
+@kernel
+def count_readings(readings, pool, struck):
+    """Each robot's readings of the sample into ``pool.seen`` (``pool.wrong`` cleared), and the
+    beams that hit each true obstacle added to ``struck`` (ground truth)."""
+    N, M = readings.ranges.shape
+    for i in range(N):
+        pool.seen[i] = 0
+        pool.wrong[i] = 0
+        for j in range(M):
+            pool.seen[i] += 0 if math.isnan(readings.ranges[i, j]) else 1
+            if readings.labels[i, j] > 0:
+                struck[readings.labels[i, j] - 1] += 1
+
+
+@kernel
+def share(readings, st, pooled, pool):
+    """The "share" phase: the points store ``st`` gets this sample, into ``pool``; how many.
+
+    Pooled (cooperative mode) every robot's hits; else robot ``st``'s own. The paper's robots
+    exchange their points at once and without loss."""
+    N, M = readings.ranges.shape
+    m = 0
+    for i in range(N):
+        if pooled or i == st:
+            for j in range(M):
+                if not math.isnan(readings.ranges[i, j]):
+                    pool.x[m], pool.y[m] = readings.points[i, j, 0], readings.points[i, j, 1]
+                    pool.owner[m], pool.truth[m] = i, readings.labels[i, j]
+                    m += 1
+    return m
+
+
+class Detector(NamedTuple):
+    """How the robots detect the leader, as the loop takes it (built once from ``DetectionParams``)."""
+
+    method: int  # the row of enclosing.METHODS
+    eps: float  # [m] threshold of section IV-A
+    min_points: int  # n_data before the first detection
+    current: bool  # memory="current": only the latest sample's points are kept
+    keep_all: bool  # the method needs every point, not only the hull
+
+
+@kernel
+def _update(stores, s, nx, ny, m, current):
+    """One sample's points ``nx, ny`` (m of them) into the hull of store s; whether it changed.
+
+    The arrays must have room for n[s] + m rows.
+    """
+    hx, hy, hs, ws = stores.x, stores.y, stores.split, stores.ws
+    n_old = stores.n[s]
     if current:
         changed = m > 0 or n_old > 0
-        npts[s] = m
+        stores.gathered[s] = m
         if m == 0:
-            hn[s] = 0
+            stores.n[s] = 0
             return changed
         u = sorted_union(hx[s], hy[s], 0, 0, nx, ny, m, ws[0], ws[1], ws[2], ws[3], ws[4], ws[5])
-        hn[s], hs[s] = monotone_chain(ws[4], ws[5], u, hx[s], hy[s], ws[0], ws[1])
+        stores.n[s], hs[s] = monotone_chain(ws[4], ws[5], u, hx[s], hy[s], ws[0], ws[1])
         return changed
     if m == 0:
         return False
-    npts[s] += m
+    stores.gathered[s] += m
     u = sorted_union(hx[s], hy[s], n_old, hs[s], nx, ny, m, ws[0], ws[1], ws[2], ws[3], ws[4], ws[5])
     h, split = monotone_chain(ws[4], ws[5], u, ws[2], ws[3], ws[0], ws[1])
     changed = h != n_old
@@ -84,66 +183,73 @@ def _update(s, hx, hy, hn, hs, npts, nx, ny, m, current, ws):
     if changed:
         for i in range(h):
             hx[s, i], hy[s, i] = ws[2, i], ws[3, i]
-        hn[s], hs[s] = h, split
+        stores.n[s], hs[s] = h, split
     return changed
 
 
 @kernel
-def _append(s, hx, hy, hn, npts, nx, ny, m, current):
+def _append(stores, s, nx, ny, m, current):
     """One sample's points into store s, which keeps every point; whether the set changed."""
+    hn = stores.n
     changed = m > 0 or (current and hn[s] > 0)
     if current:
         hn[s] = 0
     for q in range(m):
-        hx[s, hn[s] + q], hy[s, hn[s] + q] = nx[q], ny[q]
+        stores.x[s, hn[s] + q], stores.y[s, hn[s] + q] = nx[q], ny[q]
     hn[s] += m
-    npts[s] = hn[s]
+    stores.gathered[s] = hn[s]
     return changed
 
 
 @kernel
-def store_add(s, hx, hy, hn, hs, npts, nx, ny, m, current, keep_all, min_points, ws):
-    """Add one sample's hits ``nx, ny`` (m of them) to store s; returns ``(hx, hy, ws, due)``.
+def with_room(stores, need):
+    """``stores``, or a copy with room for ``need`` points a store."""
+    if need <= stores.x.shape[1]:
+        return stores
+    x = grow(stores.x, need)
+    return Stores(
+        x, grow(stores.y, need), stores.n, stores.split, stores.gathered, grow(stores.ws, x.shape[1])
+    )
 
-    ``hx, hy`` (stores, capacity) hold each store's points (its convex hull, or every point
-    when ``keep_all``), ``hn`` how many, ``hs`` where the hull's lower chain ends, ``npts`` the
-    points gathered (n_data); ``ws`` is scratch space. The arrays grow when needed, hence the
-    return. ``due``: the ellipse is due, because the stored set changed or the store has just
-    reached ``min_points`` (points inside an unchanged hull still count towards n_data;
-    whether nearly collinear points change the hull depends on rounding, so the first
-    detection must not wait for it).
+
+@kernel
+def store_add(stores, s, nx, ny, m, current, keep_all, min_points):
+    """Add one sample's hits ``nx, ny`` (m of them) to store s; returns ``(stores, due)``.
+
+    The store keeps its convex hull, or every point when ``keep_all``; the record grows when
+    needed, hence the return. ``due``: the ellipse is due, because the stored set changed or
+    the store has just reached ``min_points`` (points inside an unchanged hull still count
+    towards n_data; whether nearly collinear points change the hull depends on rounding, so
+    the first detection must not wait for it).
     """
-    need = hn[s] + m
-    if need > hx.shape[1]:
-        hx = grow(hx, need)
-        hy = grow(hy, need)
-    if ws.shape[1] < hx.shape[1]:
-        ws = grow(ws, hx.shape[1])
-    before = npts[s]
+    stores = with_room(stores, stores.n[s] + m)
+    before = stores.gathered[s]
     if keep_all:
-        changed = _append(s, hx, hy, hn, npts, nx, ny, m, current)
+        changed = _append(stores, s, nx, ny, m, current)
     else:
-        changed = _update(s, hx, hy, hn, hs, npts, nx, ny, m, current, ws)
-    due = (changed or before < min_points) and npts[s] >= min_points
-    return hx, hy, ws, due
+        changed = _update(stores, s, nx, ny, m, current)
+    due = (changed or before < min_points) and stores.gathered[s] >= min_points
+    return stores, due
 
 
 @kernel
-def store_ellipse(s, hx, hy, hn, method, eps, out, ws):
+def store_ellipse(stores, s, method, eps, out):
     """The enclosing ellipse (method code ``method``) of store s into ``out`` (h, k, a, b, angle)."""
-    enclose(method, hx[s], hy[s], hn[s], eps, out, ws)
+    enclose(method, stores.x[s], stores.y[s], stores.n[s], eps, out, stores.ws)
 
 
 @kernel
-def store_carry(s, hx, hy, hn, cx, cy, dx, dy, dth):
+def store_carry(stores, s, centre, dx, dy, dth):
     """Move store s's points with the leader's rigid motion over one sample.
 
     ``p <- c + (dx, dy) + R(dth) (p - c)``: rotation by the leader's turn ``dth`` about the
-    current estimate ``c = (cx, cy)`` of its centre, then its exact-arc displacement.
+    current estimate ``c = centre`` (2,) of its centre, then its exact-arc displacement.
     """
-    n = hn[s]
+    n = stores.n[s]
     if n == 0:
         return
+    hx, hy = stores.x, stores.y
+    cx, cy = centre[0], centre[1]
     c, sn = math.cos(dth), math.sin(dth)
     for i in range(n):
         rx = hx[s, i] - cx
@@ -159,9 +265,23 @@ def carry_estimate(est, ell, dx, dy, dth):
     itself), the ellipse's axis turns by ``dth``."""
     est[0] = est[0] + dx
     est[1] = est[1] + dy
-    ell[0] = ell[0] + dx
-    ell[1] = ell[1] + dy
-    ell[4] = (ell[4] + dth + 0.5 * np.pi) % np.pi - 0.5 * np.pi
+    ell[H] = ell[H] + dx
+    ell[K] = ell[K] + dy
+    ell[ANGLE] = (ell[ANGLE] + dth + 0.5 * np.pi) % np.pi - 0.5 * np.pi
+
+
+@kernel
+def detect(stores, st, pool, m, detector, est, ell):
+    """The "detect" phase for store ``st``: its new points ``pool.x, pool.y`` (m), then, when due,
+    the enclosing ellipse into ``ell[st]`` and its centre, the leader estimate, into ``est[st]``.
+    Returns the stores (they may have grown)."""
+    stores, due = store_add(
+        stores, st, pool.x, pool.y, m, detector.current, detector.keep_all, detector.min_points
+    )
+    if due:
+        store_ellipse(stores, st, detector.method, detector.eps, ell[st])
+        est[st, 0], est[st, 1] = ell[st, H], ell[st, K]
+    return stores
 
 
 class PointStore:
@@ -190,22 +310,20 @@ class PointStore:
         self.memory = check.choice("memory", memory, MEMORIES)
         self.min_points = check.integer("min_points", min_points, minimum=3, maximum=MAX_MIN_POINTS)
         self.eps = check.positive("eps", eps)
-        self.method = check.choice("method", method, METHODS)
-        self._code = METHODS.index(method)
-        self._x, self._y = np.empty((1, _CAPACITY)), np.empty((1, _CAPACITY))
-        self._n, self._split, self._gathered = (np.zeros(1, dtype=np.int64) for _ in range(3))
-        self._ws = np.empty((6, _CAPACITY))
+        self.method = check.choice("method", method, tuple(METHODS))
+        self._code = METHODS[method].code
+        self._stores = new_stores(1)
 
     @property
     def points(self) -> np.ndarray:
         """The stored points (n, 2): the hull for a hull-invariant method, else all points."""
-        n = int(self._n[0])
-        return np.column_stack([self._x[0, :n], self._y[0, :n]])
+        n = int(self._stores.n[0])
+        return np.column_stack([self._stores.x[0, :n], self._stores.y[0, :n]])
 
     @property
     def n_points(self) -> int:
         """Points gathered so far (n_data); for ``memory="current"``, in the latest sample."""
-        return int(self._gathered[0])
+        return int(self._stores.gathered[0])
 
     @property
     def ready(self) -> bool:
@@ -221,10 +339,9 @@ class PointStore:
             -1, 2
         )
         new = new[np.isfinite(new).all(axis=1)]
-        self._x, self._y, self._ws, due = store_add(
-            0, self._x, self._y, self._n, self._split, self._gathered,
-            np.ascontiguousarray(new[:, 0]), np.ascontiguousarray(new[:, 1]), len(new),
-            self.memory == "current", not HULL_INVARIANT[self._code], self.min_points, self._ws,
+        self._stores, due = store_add(
+            self._stores, 0, np.ascontiguousarray(new[:, 0]), np.ascontiguousarray(new[:, 1]), len(new),
+            self.memory == "current", not METHODS[self.method].hull_invariant, self.min_points,
         )  # fmt: skip
         return bool(due)
 
@@ -232,7 +349,7 @@ class PointStore:
         """Move the stored points with the leader's rigid motion over one sample (:func:`store_carry`)."""
         center = check.real_array("center", center, shape=(2,), what="(2,)")
         displacement = check.real_array("displacement", displacement, shape=(2,), what="(2,)")
-        store_carry(0, self._x, self._y, self._n, *center, *displacement, check.finite("dtheta", dtheta))
+        store_carry(self._stores, 0, center, *displacement, check.finite("dtheta", dtheta))
 
     def ellipse(self) -> Ellipse:
         """The enclosing ellipse of the stored points (requires :attr:`ready`)."""
@@ -241,5 +358,5 @@ class PointStore:
                 f"points: need at least {self.min_points} points to detect, have {self.n_points}"
             )
         out = np.empty(5)
-        store_ellipse(0, self._x, self._y, self._n, self._code, self.eps, out, self._ws)
+        store_ellipse(self._stores, 0, self._code, self.eps, out)
         return as_ellipse(out)

@@ -53,7 +53,12 @@ import numpy as np
 from . import _validate as check
 from .hull import diameter, hull_of, lex_less
 from .jit import kernel
-from .parameters import EPS
+
+#: [m] default threshold eps of section IV-A: points closer than this to the farthest pair's
+#: axis are treated as collinear with it (they lie on the axis, inside the ellipse, to eps).
+#: choice: 1 nm; the threshold only keeps the farthest pair's own points (y' = 0) out of the
+#: b_i, so it stays at the level of rounding and costs nothing else.
+EPS = 1e-9
 
 #: [-] pairs whose distance is within this fraction of the largest count as tied. choice: 1e-8,
 #: above the rounding that a change of world frame leaves in range data carried over hundreds

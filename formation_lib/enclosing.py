@@ -31,9 +31,10 @@ Beyond the paper's heuristic:
 Only ``"heuristic"``, ``"mvee"`` and ``"circle"`` guarantee to enclose every point; the
 ``pca`` ellipse and the ``consensus`` one do not, by design.
 
-Every method is a kernel on coordinate arrays ``x, y`` (n points) that writes
-``(h, k, a, b, angle)``; :func:`enclose` dispatches on the method's code (its position in
-:data:`formation_lib.parameters.METHODS`), so each runs inside the compiled closed loop.
+Every method is one kernel ``fit(x, y, n, eps, out, ws)`` on coordinate arrays ``x, y``
+(n points) that writes ``(h, k, a, b, angle)``, and one row of :data:`METHODS`; the row's
+position is the method's code inside the compiled loop, and :func:`enclose` dispatches on
+it, the one place that does. A new method is a kernel and a row.
 """
 
 from __future__ import annotations
@@ -46,23 +47,13 @@ import numpy as np
 from . import _validate as check
 from .ellipse import Ellipse, as_ellipse, hull_ellipse
 from .hull import hull_of
-from .jit import kernel
-from .parameters import METHODS as NAMES
-
-HEURISTIC, MVEE, PCA, CIRCLE, CONSENSUS = (
-    NAMES.index(n) for n in ("heuristic", "mvee", "pca", "circle", "consensus")
-)
-
-#: Whether each method (by code) depends on the points only through their convex hull, so
-#: that a point store may keep the hull alone.
-HULL_INVARIANT = (True, True, False, True, False)
+from .jit import kernel, unroll
 
 #: [-] relative tolerance of Khachiyan's algorithm: stop when every point's normalised
 #: Mahalanobis distance is within (1 + MVEE_TOL) of d + 1 = 3; the result is then scaled to
-#: enclose every point exactly. choice: 1e-10, where the ellipse of a set and that of its hull
-#: (different starting weights) agree to 4e-9 of the axis in the centre and 2e-10 in area
-#: over 2000 random sets (at 1e-7 the centres differed by 1.4e-6, and a test holding them to
-#: 1e-7 failed on one set in eight); it costs no measurable time on the leader's hulls.
+#: enclose every point exactly. choice: 1e-10, tight enough that the ellipse of a set and that
+#: of its hull (different starting weights) agree within the bound tests/test_enclosing.py
+#: holds them to, which looser tolerances miss; the leader's hulls are small, so it is cheap.
 MVEE_TOL = 1e-10
 MVEE_MAX_ITER = 20_000  # safeguard; the away steps converge linearly, in a few hundred at most
 
@@ -331,33 +322,42 @@ def consensus_fit(x, y, n, eps, out):
 
 
 @kernel
-def enclose(method, x, y, n, eps, out, ws):
-    """The enclosing ellipse of ``x, y`` (n points) by the method of code ``method`` into ``out``.
+def mvee_method(x, y, n, eps, out, ws):
+    """The ``"mvee"`` row: :func:`mvee_fit` at ``MVEE_TOL`` (eps and ws unused)."""
+    mvee_fit(x, y, n, MVEE_TOL, out)
 
-    For the hull-invariant methods ``x, y`` may be the convex hull (counter-clockwise), and
-    for the heuristic they must be (:func:`formation_lib.ellipse.hull_ellipse`); ``ws`` is
-    scratch of at least (6, n).
-    """
-    if method == HEURISTIC:
-        hull_ellipse(x, y, n, eps, out, ws)
-    elif method == MVEE:
-        mvee_fit(x, y, n, MVEE_TOL, out)
-    elif method == PCA:
-        pca_fit(x, y, n, PCA_SIGMAS, out)
-    elif method == CIRCLE:
-        circle_fit(x, y, n, out)
-    else:
-        consensus_fit(x, y, n, eps, out)
+
+@kernel
+def pca_method(x, y, n, eps, out, ws):
+    """The ``"pca"`` row: :func:`pca_fit` at ``PCA_SIGMAS`` (eps and ws unused)."""
+    pca_fit(x, y, n, PCA_SIGMAS, out)
+
+
+@kernel
+def circle_method(x, y, n, eps, out, ws):
+    """The ``"circle"`` row: :func:`circle_fit` (eps and ws unused)."""
+    circle_fit(x, y, n, out)
+
+
+@kernel
+def consensus_method(x, y, n, eps, out, ws):
+    """The ``"consensus"`` row: :func:`consensus_fit` (ws unused)."""
+    consensus_fit(x, y, n, eps, out)
 
 
 @dataclass(frozen=True)
 class EnclosingMethod:
-    """A detector: ``fit(points, eps) -> Ellipse``, and whether the hull suffices for it."""
+    """A detector: one kernel ``kernel(x, y, n, eps, out, ws)``, and whether the hull suffices for it."""
 
     name: str
-    code: int
-    hull_invariant: bool
+    kernel: object  # the compiled (or plain) fit, writing (h, k, a, b, angle) into out
+    hull_invariant: bool  # the ellipse depends on the points only through their convex hull
     description: str
+
+    @property
+    def code(self) -> int:
+        """The method's code inside the compiled loop: its row in :data:`METHODS`."""
+        return NAMES.index(self.name)
 
     def fit(self, points, eps: float) -> Ellipse:
         """The ellipse of ``points`` (n, 2), n >= 1, by this method (:func:`enclose`)."""
@@ -371,18 +371,45 @@ class EnclosingMethod:
         return as_ellipse(out)
 
 
-_DESCRIPTIONS = {
-    "heuristic": "farthest pair and largest b_i, section IV-A (the paper's)",
-    "mvee": "minimum-volume enclosing ellipse, Khachiyan's algorithm",
-    "pca": f"covariance ellipse, mean centre, {PCA_SIGMAS:g} sigma",
-    "circle": "smallest enclosing circle, Welzl [19]",
-    "consensus": f"heuristic on the points with >= {CONSENSUS_MIN} in their {CONSENSUS_CELL * 100:g} cm cell",
-}
-
+#: The enclosing methods, one row each; the paper's heuristic of section IV-A comes first.
 METHODS: dict[str, EnclosingMethod] = {
-    name: EnclosingMethod(name, code, HULL_INVARIANT[code], _DESCRIPTIONS[name])
-    for code, name in enumerate(NAMES)
+    row.name: row
+    for row in (
+        EnclosingMethod(
+            "heuristic", hull_ellipse, True, "farthest pair and largest b_i, section IV-A (the paper's)"
+        ),
+        EnclosingMethod("mvee", mvee_method, True, "minimum-volume enclosing ellipse, Khachiyan's algorithm"),
+        EnclosingMethod("pca", pca_method, False, f"covariance ellipse, mean centre, {PCA_SIGMAS:g} sigma"),
+        EnclosingMethod("circle", circle_method, True, "smallest enclosing circle, Welzl [19]"),
+        EnclosingMethod(
+            "consensus",
+            consensus_method,
+            False,
+            f"heuristic on the points with >= {CONSENSUS_MIN} in their {CONSENSUS_CELL * 100:g} cm cell",
+        ),
+    )
 }
+#: The methods' names, in code order.
+NAMES = tuple(METHODS)
+#: Whether each method (by code) depends on the points only through their convex hull, so
+#: that a point store may keep the hull alone.
+HULL_INVARIANT = tuple(row.hull_invariant for row in METHODS.values())
+_KERNELS = tuple(row.kernel for row in METHODS.values())
+
+
+@kernel
+def enclose(method, x, y, n, eps, out, ws):
+    """The enclosing ellipse of ``x, y`` (n points) by the method of code ``method`` into ``out``.
+
+    For the hull-invariant methods ``x, y`` may be the convex hull (counter-clockwise), and
+    for the heuristic they must be (:func:`formation_lib.ellipse.hull_ellipse`); ``ws`` is
+    scratch of at least (6, n).
+    """
+    code = 0
+    for fit in unroll(_KERNELS):
+        if code == method:
+            fit(x, y, n, eps, out, ws)
+        code += 1
 
 
 def get_method(name: str) -> EnclosingMethod:
@@ -432,8 +459,3 @@ def consensus_mask(points, cell: float = CONSENSUS_CELL, min_count: int = CONSEN
         keep,
     )
     return keep
-
-
-def consensus_ellipse(points, eps) -> Ellipse:
-    """The heuristic ellipse of the points kept by :func:`consensus_mask` (all, if < 3 kept)."""
-    return METHODS["consensus"].fit(points, eps)

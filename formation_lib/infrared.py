@@ -34,7 +34,7 @@ into the table's response and noise. A cone of rays would need a weighting of th
 no calibration here provides; the ray keeps the model exactly the calibrated one, and cast
 as the paper's loop casts it (:func:`formation_lib.sensing.beam_range`).
 
-:func:`khepera3_sensors` is the robot's sensor set: its nine sensors ds0-ds8 and a ray cast
+:func:`formation_lib.parameters.khepera3_sensors` is the robot's sensor set: its nine sensors ds0-ds8 and a ray cast
 to the end of the table. Every function but the validating public ones is a kernel
 (:mod:`formation_lib.jit`); the closed loop runs :func:`measure` through
 :func:`formation_lib.sensing.sense` when ``SensorParams.model`` is ``"khepera3"``.
@@ -43,16 +43,11 @@ to the end of the table. Every function but the validating public ones is a kern
 from __future__ import annotations
 
 import math
-from dataclasses import fields as dataclass_fields
 
 import numpy as np
 
 from . import _validate as check
 from .jit import kernel
-from .parameters import SENSOR_MODELS, SensorParams
-
-#: The model's code inside the compiled loop (its position in ``SENSOR_MODELS``).
-KHEPERA3 = SENSOR_MODELS.index("khepera3")
 
 #: [m] distances of the calibration table, from the sensor (on the rim) to the obstacle.
 TABLE_DISTANCE = np.array(
@@ -83,7 +78,7 @@ _DISTANCE_DOWN = np.ascontiguousarray(TABLE_DISTANCE[::-1])
 #: 0.153 m one reading in 80 still passes, and is inferred short (at most 0.117 m).
 THRESHOLD = 50.0
 
-#: [m] ray-cast cut-off of :func:`khepera3_sensors`: the table's last distance. Beyond it the
+#: [m] ray-cast cut-off of :func:`formation_lib.parameters.khepera3_sensors`: the table's last distance. Beyond it the
 #: reading is the table's end value, the one of a beam that sees nothing, so a longer ray
 #: changes no reading.
 MAX_RANGE = float(TABLE_DISTANCE[-1])
@@ -163,19 +158,6 @@ def measure(ranges, rng):
         d = r[q]
         value = max(reading(d) * (1.0 + relative_noise(d) * z), 0.0)
         r[q] = inferred_range(value)
-
-
-def khepera3_sensors(**changes) -> SensorParams:
-    """The Khepera III's nine infrared sensors, ``SensorParams`` with ``model="khepera3"``.
-
-    Directions :data:`KHEPERA3_DIRECTIONS_DEG`, the ray cast to :data:`MAX_RANGE`; any
-    ``SensorParams`` field may be changed, e.g. ``noise_std`` for extra range noise.
-    """
-    unknown = sorted(set(changes) - {f.name for f in dataclass_fields(SensorParams)})
-    if unknown:
-        raise ValueError(f"unknown SensorParams field(s) {unknown}")
-    preset = {"directions_deg": KHEPERA3_DIRECTIONS_DEG, "max_range": MAX_RANGE, "model": "khepera3"}
-    return SensorParams(**(preset | changes))
 
 
 def _each(fn, values):

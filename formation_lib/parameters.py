@@ -15,6 +15,13 @@ from typing import NamedTuple
 import numpy as np
 
 from . import _validate as check
+from .avoidance import CYCLES
+from .drives import DRIVES
+from .ellipse import EPS
+from .enclosing import METHODS
+from .infrared import KHEPERA3_DIRECTIONS_DEG
+from .infrared import MAX_RANGE as KHEPERA3_RANGE
+from .sensing import SENSOR_MODELS
 from .world import World
 
 #: Detection modes (section V): the true leader position, each robot's own range data, or
@@ -38,31 +45,14 @@ MODE_TABLE = {
 #: How long range data are kept: every point ever seen (the paper's sequential data) or only
 #: the latest sample's.
 MEMORIES = ("sequential", "current")
-#: Enclosing methods that can serve as the detector (:mod:`formation_lib.enclosing`); the
-#: paper's is the heuristic of section IV-A. The position in this tuple is the method's code
-#: inside the compiled loop.
-METHODS = ("heuristic", "mvee", "pca", "circle", "consensus")
-
-#: Drive models of a follower (:class:`RobotParams`): two wheels with a top speed, or the paper's
-#: unicycle. The position in this tuple is the model's code inside the compiled loop.
-DRIVES = ("differential", "unicycle")
-
-#: Range sensor models (:mod:`formation_lib.sensing`): the paper's ideal beam, and others
-#: beyond the paper. The position in this tuple is the model's code inside the compiled loop.
-SENSOR_MODELS = ("ideal", "khepera3")
-
-#: Limit cycles of the obstacle-avoidance controller (:mod:`formation_lib.avoidance`): the
-#: elliptic one of the paper's ref. [25] and the circular one of its ref. [24].
-CYCLES = ("elliptic", "circular")
+#: The choices a scenario names are the rows of their registries, each in the module that
+#: owns the idea: enclosing methods (:data:`formation_lib.enclosing.METHODS`), drive models
+#: (:data:`formation_lib.drives.DRIVES`), range sensor models
+#: (:data:`formation_lib.sensing.SENSOR_MODELS`) and limit cycles
+#: (:data:`formation_lib.avoidance.CYCLES`); a row's position is its code in the compiled loop.
 #: How an obstacle's range data are enclosed (:mod:`formation_lib.segmentation`): "one big
 #: ellipse or many", the paper's future work (section IV).
 OBJECT_ELLIPSES = ("one", "many")
-
-#: [m] default threshold eps of section IV-A: points closer than this to the farthest pair's
-#: axis are treated as collinear with it (they lie on the axis, inside the ellipse, to eps).
-#: choice: 1 nm; the threshold only keeps the farthest pair's own points (y' = 0) out of the
-#: b_i, so it stays at the level of rounding and costs nothing else.
-EPS = 1e-9
 
 #: Largest n_data a detector may wait for: more points than any run gathers (a compiled
 #: kernel takes a 64-bit integer).
@@ -149,7 +139,7 @@ class RobotParams:
     def __post_init__(self):
         check.positive("radius", self.radius)
         check.positive("v_max", self.v_max)
-        check.choice("drive", self.drive, DRIVES)
+        check.choice("drive", self.drive, tuple(DRIVES))
         check.positive("wheel_base", self.wheel_base)
         check.positive("wheel_speed_max", self.wheel_speed_max)
 
@@ -172,7 +162,7 @@ class SensorParams:
       from the sensor's calibration table, with its noise, and the robot infers the range by
       inverting the table; a reading under ``infrared.THRESHOLD`` reports nothing, so half
       of the readings pass at 0.117 m and hardly any beyond 0.15 m, and ``max_range`` is
-      only the ray cast's geometric cut-off. ``infrared.khepera3_sensors()`` gives the
+      only the ray cast's geometric cut-off. :func:`khepera3_sensors` gives the
       robot's own nine sensors with the cut-off at the table's end (0.4455 m).
 
     With either model, ``noise_std`` and ``outlier_prob`` corrupt the ranges afterwards
@@ -201,17 +191,30 @@ class SensorParams:
         check.positive("max_range", self.max_range)
         check.non_negative("noise_std", self.noise_std)
         check.in_range("outlier_prob", self.outlier_prob, 0.0, 1.0)
-        check.choice("model", self.model, SENSOR_MODELS)
+        check.choice("model", self.model, tuple(SENSOR_MODELS))
 
     @property
     def noiseless(self) -> bool:
         """Whether readings are exact, as in the paper."""
-        return self.noise_std == 0.0 and self.outlier_prob == 0.0 and self.model == "ideal"
+        return self.noise_std == 0.0 and self.outlier_prob == 0.0 and not SENSOR_MODELS[self.model].draws
 
     @property
     def directions(self) -> np.ndarray:
         """Beam directions [rad]."""
         return np.deg2rad(np.asarray(self.directions_deg))
+
+
+def khepera3_sensors(**changes) -> SensorParams:
+    """The Khepera III's nine infrared sensors, ``SensorParams`` with ``model="khepera3"``.
+
+    Directions ``infrared.KHEPERA3_DIRECTIONS_DEG``, the ray cast to ``infrared.MAX_RANGE``;
+    any ``SensorParams`` field may be changed, e.g. ``noise_std`` for extra range noise.
+    """
+    unknown = sorted(set(changes) - {f.name for f in fields(SensorParams)})
+    if unknown:
+        raise ValueError(f"unknown SensorParams field(s) {unknown}")
+    preset = {"directions_deg": KHEPERA3_DIRECTIONS_DEG, "max_range": KHEPERA3_RANGE, "model": "khepera3"}
+    return SensorParams(**(preset | changes))
 
 
 @dataclass(frozen=True)
@@ -304,7 +307,7 @@ class DetectionParams:
 
     def __post_init__(self):
         check.choice("memory", self.memory, MEMORIES)
-        check.choice("method", self.method, METHODS)
+        check.choice("method", self.method, tuple(METHODS))
         check.positive("eps", self.eps)
         object.__setattr__(
             self,

@@ -36,17 +36,16 @@ The kernels are what the closed loop runs. The simulator knows what each beam re
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from . import _validate as check
-from .detection import store_add
-from .ellipse import heuristic
+from .detection import Stores, new_stores, store_add
+from .ellipse import EPS, heuristic
+from .geometry import ANGLE, A, B, H, K, ellipse_level
 from .jit import kernel
-from .parameters import METHODS, OBJECT_ELLIPSES
-
-#: The enclosing method of obstacles: the paper's heuristic ellipse (as in its ref. [26]).
-HEURISTIC = METHODS.index("heuristic")
+from .parameters import OBJECT_ELLIPSES
 
 #: Most ellipses one object is enclosed by with ``many`` (three halvings).
 MAX_PARTS = 8
@@ -111,11 +110,7 @@ def mark_leader(px, py, m, cluster, count, cx, cy, gate, leader):
 def in_grown_ellipse(x, y, ell, grow_by):
     """Whether ``(x, y)`` lies in the ellipse ``ell`` (h, k, a, b, angle) grown by ``grow_by`` [m]
     on both semi-axes."""
-    c, s = math.cos(ell[4]), math.sin(ell[4])
-    dx, dy = x - ell[0], y - ell[1]
-    u = (c * dx + s * dy) / (ell[2] + grow_by)
-    v = (-s * dx + c * dy) / (ell[3] + grow_by)
-    return u * u + v * v <= 1.0
+    return ellipse_level(x, y, ell, grow_by) <= 1.0
 
 
 @kernel
@@ -131,7 +126,7 @@ def object_ellipse(x, y, n, eps, out):
 
 @kernel
 def _grown_area(ell, clearance):
-    return (ell[2] + clearance) * (ell[3] + clearance)
+    return (ell[A] + clearance) * (ell[B] + clearance)
 
 
 @kernel
@@ -140,9 +135,9 @@ def _two_means(x, y, n, part, p, ell, bx, by):
     major axis (the farthest pair); returns the sizes (n1, n2), the halves in ``bx, by``
     (first ``n1`` from the start, then ``n2`` from the end) and the side of each point of the
     part in ``part`` (``p`` stays, -1 goes)."""
-    c, s = math.cos(ell[4]), math.sin(ell[4])
-    ax, ay = ell[0] - ell[2] * c, ell[1] - ell[2] * s
-    bx0, by0 = ell[0] + ell[2] * c, ell[1] + ell[2] * s
+    c, s = math.cos(ell[ANGLE]), math.sin(ell[ANGLE])
+    ax, ay = ell[H] - ell[A] * c, ell[K] - ell[A] * s
+    bx0, by0 = ell[H] + ell[A] * c, ell[K] + ell[A] * s
     for _ in range(8):
         sx1 = sy1 = sx2 = sy2 = 0.0
         c1 = c2 = 0
@@ -219,107 +214,215 @@ def split_ellipses(x, y, n, eps, clearance, out):
     return count
 
 
-@kernel
-def add_to_objects(
-    base, hx, hy, hn, hs, npts, px, py, sel, m, cluster, count, ell, parts, gap, keep_all, eps, clearance, ws
-):
-    """Add one sample's obstacle clusters to a robot's (or the group's) objects.
+class Segmenter(NamedTuple):
+    """How the robots segment their data, as the loop takes it (built once from the scenario)."""
 
-    The objects are the stores ``base .. base + MAX_OBJECTS - 1`` of ``hx, hy, hn, npts``
-    (:mod:`formation_lib.detection`'s store arrays: each object's hull, or every point with
-    ``keep_all``, the "many" ellipses' mode); ``ell`` (stores, MAX_PARTS, 5) and ``parts``
-    (stores,) their ellipses (0 parts: an unused slot). Points ``a`` with ``sel[a]`` False
-    (the leader's) are skipped.
-    Returns ``(hx, hy, ws, changed)``: the arrays grow when needed.
+    gap: float  # [m] the distance gap of :func:`gap_clusters`
+    gate: float  # [m] the leader's clusters lie this close to its prediction
+    many: bool  # "many" ellipses per object (every point kept) or one (the hull)
+    eps: float  # [m] threshold of the heuristic ellipse
+    clearance: float  # [m] R_R + margin, what a split must give back (:func:`split_ellipses`)
+
+
+class Objects(NamedTuple):
+    """The obstacle objects the robots keep: store group g's are slots ``g * slots + q``."""
+
+    stores: Stores  # each object's points (hull, or every point with "many")
+    ell: np.ndarray  # (groups * slots, MAX_PARTS, 5) their ellipses
+    parts: np.ndarray  # (groups * slots,) how many ellipses each has; 0: an unused slot
+    struck: np.ndarray  # (obstacles,) ground truth: the beams that hit each true obstacle
+    slots: int  # objects a store group keeps apart: MAX_OBJECTS, none in an empty world
+
+
+def new_objects(groups: int, obstacles: int) -> Objects:
+    """No objects yet, for ``groups`` store groups in a world of ``obstacles`` obstacles: each
+    group has ``MAX_OBJECTS`` slots, or none in an empty world."""
+    slots = MAX_OBJECTS if obstacles else 0
+    return Objects(
+        new_stores(groups * slots),
+        np.full((groups * slots, MAX_PARTS, 5), np.nan),
+        np.zeros(groups * slots, dtype=np.int64),
+        np.zeros(obstacles, dtype=np.int64),
+        slots,
+    )
+
+
+@kernel
+def _cluster_points(pool, m, cl, xs, ys):
+    """The points of cluster ``cl`` that are not the leader's into ``xs, ys``; how many."""
+    k = 0
+    for a in range(m):
+        if not pool.theirs[a] and pool.cluster[a] == cl:
+            xs[k], ys[k] = pool.x[a], pool.y[a]
+            k += 1
+    return k
+
+
+@kernel
+def _touches(objects, s, xs, ys, k, gap):
+    """Whether one of the points ``xs, ys`` (k) lies in an ellipse of object slot s grown by ``gap``."""
+    for e in range(objects.parts[s]):
+        for a in range(k):
+            if in_grown_ellipse(xs[a], ys[a], objects.ell[s, e], gap):
+                return True
+    return False
+
+
+@kernel
+def _joined(objects, first, slots, xs, ys, k, gap, hits):
+    """The objects (slots ``first ..``) a cluster ``xs, ys`` (k) joins, into ``hits``; how many.
+
+    Those it touches; if none, the first free slot, or with every slot in use the object
+    nearest its first point (no data is dropped)."""
+    nh = 0
+    free = -1
+    for q in range(slots):
+        if objects.parts[first + q] == 0:
+            free = q if free < 0 else free
+        elif _touches(objects, first + q, xs, ys, k, gap):
+            hits[nh] = q
+            nh += 1
+    if nh > 0:
+        return nh
+    if free >= 0:
+        hits[0] = free
+        return 1
+    best = math.inf
+    for q in range(slots):
+        d = math.hypot(objects.ell[first + q, 0, H] - xs[0], objects.ell[first + q, 0, K] - ys[0])
+        if d < best:
+            best, hits[0] = d, q
+    return 1
+
+
+@kernel
+def _new_points(stores, s, xs, ys, k):
+    """With every point kept ("many"): drop the points within ``DEDUP`` of a stored one; how many stay."""
+    kept = 0
+    for a in range(k):
+        new = True
+        for i in range(stores.n[s]):
+            if math.hypot(stores.x[s, i] - xs[a], stores.y[s, i] - ys[a]) < DEDUP:
+                new = False
+                break
+        if new:
+            xs[kept], ys[kept] = xs[a], ys[a]
+            kept += 1
+    return kept
+
+
+@kernel
+def _outside(objects, s, xs, ys, k):
+    """Whether object slot s is new or one of the points ``xs, ys`` (k) lies outside its ellipses."""
+    if objects.parts[s] == 0:
+        return True
+    for a in range(k):
+        within = False
+        for e in range(objects.parts[s]):
+            if in_grown_ellipse(xs[a], ys[a], objects.ell[s, e], 0.0):
+                within = True
+                break
+        if not within:
+            return True
+    return False
+
+
+@kernel
+def _merge(objects, s, o, keep_all):
+    """Object slot o joins slot s (a cluster bridged them); returns the stores (they may grow)."""
+    st = objects.stores
+    mx = st.x[o, : st.n[o]].copy()
+    my = st.y[o, : st.n[o]].copy()
+    st, _ = store_add(st, s, mx, my, len(mx), False, keep_all, 1)
+    st.n[o] = 0
+    st.gathered[o] = 0
+    objects.parts[o] = 0
+    return st
+
+
+@kernel
+def _enclose_object(objects, s, seg):
+    """The ellipses of object slot s again: one heuristic ellipse, or with ``many`` the split."""
+    st = objects.stores
+    if seg.many:  # "many": every point is kept, to split the object where it is not convex
+        objects.parts[s] = split_ellipses(st.x[s], st.y[s], st.n[s], seg.eps, seg.clearance, objects.ell[s])
+    else:
+        object_ellipse(st.x[s], st.y[s], st.n[s], seg.eps, objects.ell[s, 0])
+        objects.parts[s] = 1
+
+
+@kernel
+def add_to_objects(objects, g, pool, m, count, seg):
+    """Add one sample's obstacle clusters (``count`` clusters of the pool's ``m`` points, the
+    leader's skipped) to store group g's objects; returns the objects (their stores may grow).
+
+    A cluster joins the objects its points touch (their ellipses grown by ``gap``), which are
+    then one, or starts a new object; an object's ellipses are computed again only when a new
+    point falls outside them (module notes).
     """
-    changed = False
+    first = g * objects.slots
     xs = np.empty(m)
     ys = np.empty(m)
-    hits = np.empty(MAX_OBJECTS, dtype=np.int64)
+    hits = np.empty(objects.slots, dtype=np.int64)
     for cl in range(count):
-        k = 0
-        for a in range(m):
-            if sel[a] and cluster[a] == cl:
-                xs[k], ys[k] = px[a], py[a]
-                k += 1
+        k = _cluster_points(pool, m, cl, xs, ys)
         if k == 0:
             continue
-        nh = 0
-        free = -1
-        for q in range(MAX_OBJECTS):
-            s = base + q
-            if parts[s] == 0:
-                if free < 0:
-                    free = q
-                continue
-            touched = False
-            for e in range(parts[s]):
-                for a in range(k):
-                    if in_grown_ellipse(xs[a], ys[a], ell[s, e], gap):
-                        touched = True
-                        break
-                if touched:
-                    break
-            if touched:
-                hits[nh] = q
-                nh += 1
-        if nh == 0:
-            if free >= 0:
-                hits[0] = free
-            else:  # every slot in use: the nearest object's
-                best = math.inf
-                for q in range(MAX_OBJECTS):
-                    d = math.hypot(ell[base + q, 0, 0] - xs[0], ell[base + q, 0, 1] - ys[0])
-                    if d < best:
-                        best, hits[0] = d, q
-            nh = 1
-        s = base + hits[0]
-        if keep_all:
-            kept = 0
-            for a in range(k):
-                new = True
-                for i in range(hn[s]):
-                    if math.hypot(hx[s, i] - xs[a], hy[s, i] - ys[a]) < DEDUP:
-                        new = False
-                        break
-                if new:
-                    xs[kept], ys[kept] = xs[a], ys[a]
-                    kept += 1
-            k = kept
+        nh = _joined(objects, first, objects.slots, xs, ys, k, seg.gap, hits)
+        s = first + hits[0]
+        st = objects.stores
+        if seg.many:
+            k = _new_points(st, s, xs, ys, k)
             if k == 0:
                 continue
-        outside = parts[s] == 0  # a new object, or one of these points lies outside its ellipses
-        for a in range(k):
-            if outside:
-                break
-            within = False
-            for e in range(parts[s]):
-                if in_grown_ellipse(xs[a], ys[a], ell[s, e], 0.0):
-                    within = True
-                    break
-            outside = not within
-        hx, hy, ws, _ = store_add(s, hx, hy, hn, hs, npts, xs, ys, k, False, keep_all, 1, ws)
+        outside = _outside(objects, s, xs, ys, k)
+        st, _ = store_add(st, s, xs, ys, k, False, seg.many, 1)
+        objects = Objects(st, objects.ell, objects.parts, objects.struck, objects.slots)
         for h in range(1, nh):  # the cluster bridges several objects: they are one
-            o = base + hits[h]
-            mx = hx[o, : hn[o]].copy()
-            my = hy[o, : hn[o]].copy()
-            hx, hy, ws, _ = store_add(s, hx, hy, hn, hs, npts, mx, my, len(mx), False, keep_all, 1, ws)
-            hn[o] = 0
-            npts[o] = 0
-            parts[o] = 0
+            st = _merge(objects, s, first + hits[h], seg.many)
+            objects = Objects(st, objects.ell, objects.parts, objects.struck, objects.slots)
             outside = True
-        if not outside:
-            continue  # its ellipses still enclose every point: they stand (module notes)
-        if keep_all:  # "many": every point is kept, to split the object where it is not convex
-            parts[s] = split_ellipses(hx[s], hy[s], hn[s], eps, clearance, ell[s])
-        else:
-            object_ellipse(hx[s], hy[s], hn[s], eps, ell[s, 0])
-            parts[s] = 1
-        changed = True
-    return hx, hy, ws, changed
+        if outside:  # else its ellipses still enclose every point: they stand (module notes)
+            _enclose_object(objects, s, seg)
+    return objects
 
 
-def object_ellipses(points, ellipses: str, clearance: float, eps: float = 1e-9) -> np.ndarray:
+@kernel
+def _score(pool, m):
+    """Count, per robot, its points the segmentation put in the wrong class (``pool.wrong``),
+    and take its obstacle readings out of its readings of the leader (``pool.seen``)."""
+    for a in range(m):
+        truth, theirs = pool.truth[a], pool.theirs[a]
+        if (truth == 0) != theirs and truth >= 0:
+            pool.wrong[pool.owner[a]] += 1
+        if not theirs:
+            pool.seen[pool.owner[a]] -= 1  # a reading of an obstacle
+
+
+@kernel
+def segment(pool, m, g, centre, seg, objects):
+    """The "segment" phase for store group g: its ``m`` pooled points into the leader's and objects.
+
+    The clusters with a point within ``gate`` of the predicted ``centre`` (2,) are the
+    leader's; the others join group g's obstacle objects. The leader's points are moved to
+    the front of the pool; returns ``(objects, their count)``. With no object slots (an empty
+    world) every point is the leader's, the paper's assumption, and nothing is done.
+    """
+    if objects.slots == 0 or m == 0:
+        return objects, m
+    count = gap_clusters(pool.x, pool.y, m, seg.gap, pool.cluster, pool.parent)
+    mark_leader(pool.x, pool.y, m, pool.cluster, count, centre[0], centre[1], seg.gate, pool.theirs)
+    _score(pool, m)
+    objects = add_to_objects(objects, g, pool, m, count, seg)
+    kept = 0  # the leader's points, for its estimate
+    for a in range(m):
+        if pool.theirs[a]:
+            pool.x[kept], pool.y[kept] = pool.x[a], pool.y[a]
+            kept += 1
+    return objects, kept
+
+
+def object_ellipses(points, ellipses: str, clearance: float, eps: float = EPS) -> np.ndarray:
     """The ellipses the segmentation puts on an object with ``points`` (n, 2) [m], (parts, 5):
     one heuristic ellipse (:func:`object_ellipse`) or, with ``"many"``, the split of
     :func:`split_ellipses` at ``clearance`` [m] (R_R plus the cycle's margin)."""

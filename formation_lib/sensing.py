@@ -26,14 +26,15 @@ The kernels (:func:`beam_range`, :func:`circle_range`, :func:`polygon_range`,
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from . import _validate as check
-from .infrared import KHEPERA3, measure
-from .jit import kernel
+from .bodies import Box, Obstacles
+from .infrared import measure
+from .jit import kernel, unroll
 from .kinematics import rotate_into
-from .parameters import SENSOR_MODELS
 
 _PARALLEL = 1e-15  # a beam direction component below this is parallel to the body's side
 
@@ -168,51 +169,89 @@ def corrupt(ranges, rng, max_range, noise_std, outlier_prob):
 
 
 @kernel
-def sense(
-    poses,
-    radius,
-    directions,
-    max_range,
-    leader,
-    half_x,
-    half_y,
-    model,
-    noisy,
-    rng,
-    noise_std,
-    outlier_prob,
-    circles,
-    poly,
-    poly_n,
-    bounds,
-    ranges,
-    points,
-    labels,
-):
-    """Every robot's beams against the leader's body and the obstacles: ``ranges`` (N, m), hits
-    ``points`` (N, m, 2) and what each beam hit, ``labels`` (N, m) (ground truth, see the
-    module notes).
+def exact_reading(ranges, rng):
+    """The paper's ideal beam: the exact range is the reading (draws nothing)."""
+    return
 
-    Sensor ``j`` of robot ``i`` sits on the rim (radius R_R) at ``directions[j]`` from the
-    heading and looks outwards; a hit is a world point, NaN where the beam sees nothing.
-    ``model`` is the sensor model's code (:data:`formation_lib.parameters.SENSOR_MODELS`; 0:
-    the paper's exact beam, which draws nothing). With the Khepera III's code the exact ranges
-    pass through :func:`formation_lib.infrared.measure` (one draw from ``rng`` per beam, in row
-    order); with ``noisy`` the readings are then corrupted by :func:`corrupt` from the same
-    ``rng``. The obstacles are ``circles``, ``poly`` and ``poly_n`` of
-    :func:`formation_lib.world.pack` and their bounding circles ``bounds``; a beam reports the
-    nearest body it meets.
-    """
-    N, M = ranges.shape
-    reach = radius + max_range + half_x + half_y  # no beam of a robot farther away can touch
+
+class SensorModel(NamedTuple):
+    """One range sensor model: how exact ranges become readings, and whether that draws noise."""
+
+    kernel: object  # read(ranges, rng): exact ranges (NaN = nothing) to readings, in place
+    draws: bool  # the readings are random: a reading may be lost, or made up
+    description: str
+
+
+#: The range sensor models, one row each; the paper's ideal beam comes first. A row's
+#: position is its code inside the compiled loop.
+SENSOR_MODELS: dict[str, SensorModel] = {
+    "ideal": SensorModel(exact_reading, False, "the paper's exact beam, up to max_range"),
+    "khepera3": SensorModel(
+        measure, True, "a Khepera III's calibrated infrared sensor, formation_lib.infrared"
+    ),
+}
+_KERNELS = tuple(row.kernel for row in SENSOR_MODELS.values())
+_DRAWS = tuple(row.draws for row in SENSOR_MODELS.values())
+
+
+class Sensor(NamedTuple):
+    """The followers' range sensors, as the loop takes them (built once from ``SensorParams``)."""
+
+    radius: float  # [m] R_R: the beams start on the rim
+    directions: np.ndarray  # (m,) [rad] beam directions from the heading
+    max_range: float  # [m] from the rim
+    model: int  # the row of SENSOR_MODELS
+    noise_std: float  # [m] Gaussian range noise, :func:`corrupt`
+    outlier_prob: float  # [-] per beam and sample
+    noisy: bool  # noise_std > 0 or outlier_prob > 0
+
+
+class Readings(NamedTuple):
+    """One sample's readings of every robot, (N, m) each; allocated once for a run."""
+
+    ranges: np.ndarray  # (N, m) [m] from the rim, NaN where a beam sees nothing
+    points: np.ndarray  # (N, m, 2) the hits in the common (world) frame
+    labels: np.ndarray  # (N, m) what each beam hit, ground truth (module notes)
+    ux: np.ndarray  # (N, m) the beams' directions in the world, scratch
+    uy: np.ndarray
+
+
+def new_readings(robots: int, beams: int) -> Readings:
+    """Room for one sample's readings of ``robots`` robots with ``beams`` beams each."""
+    shape = (robots, beams)
+    return Readings(
+        np.empty(shape),
+        np.empty(shape + (2,)),
+        np.empty(shape, dtype=np.int64),
+        np.empty(shape),
+        np.empty(shape),
+    )
+
+
+@kernel
+def read(model, ranges, rng):
+    """Exact ranges to the readings of sensor model ``model`` (its row of SENSOR_MODELS), in place."""
+    code = 0
+    for reading in unroll(_KERNELS):
+        if code == model:
+            reading(ranges, rng)
+        code += 1
+
+
+@kernel
+def cast(poses, leader, box, sensor, obstacles, out):
+    """Every beam's exact range to the nearest body, leader or obstacle, into ``out`` (Readings):
+    ranges, labels, the beams' directions, and their origins on the rim in ``out.points``."""
+    N, M = out.ranges.shape
+    radius, max_range = sensor.radius, sensor.max_range
+    reach = radius + max_range + box.half_x + box.half_y  # no beam of a robot farther away can touch
     lx, ly, lth = leader[0], leader[1], leader[2]
     c, s = math.cos(lth), math.sin(lth)  # the leader's frame, once a sample
-    ux = np.empty((N, M))
-    uy = np.empty((N, M))
+    ux, uy, points, ranges, labels = out.ux, out.uy, out.points, out.ranges, out.labels
     for i in range(N):
         near = math.hypot(poses[i, 0] - lx, poses[i, 1] - ly) <= reach
         for j in range(M):
-            ang = poses[i, 2] + directions[j]
+            ang = poses[i, 2] + sensor.directions[j]
             ux[i, j] = math.cos(ang)
             uy[i, j] = math.sin(ang)
             points[i, j, 0] = poses[i, 0] + radius * ux[i, j]  # the beam's origin, for now
@@ -221,43 +260,71 @@ def sense(
             labels[i, j] = -1
             if near:
                 ranges[i, j] = beam_range(
-                    points[i, j, 0],
-                    points[i, j, 1],
-                    ux[i, j],
-                    uy[i, j],
-                    lx,
-                    ly,
-                    c,
-                    s,
-                    half_x,
-                    half_y,
-                    max_range,
-                )
+                    points[i, j, 0], points[i, j, 1], ux[i, j], uy[i, j], lx, ly, c, s,
+                    box.half_x, box.half_y, max_range,
+                )  # fmt: skip
                 if not math.isnan(ranges[i, j]):
                     labels[i, j] = 0
-            if bounds.shape[0] > 0:
+            if obstacles.bounds.shape[0] > 0:
                 t, q = obstacle_range(
                     points[i, j, 0], points[i, j, 1], ux[i, j], uy[i, j],
-                    circles, poly, poly_n, bounds, max_range, max_range,
+                    obstacles.circles, obstacles.poly, obstacles.poly_n, obstacles.bounds, max_range, max_range,
                 )  # fmt: skip
                 if q >= 0 and (math.isnan(ranges[i, j]) or t < ranges[i, j]):
                     ranges[i, j] = t
                     labels[i, j] = 1 + q
-    if model == KHEPERA3:
-        measure(ranges, rng)
-    if noisy:
-        corrupt(ranges, rng, max_range, noise_std, outlier_prob)
-    if model == KHEPERA3 or noisy:  # a reading may have been lost, or made up
-        for i in range(N):
-            for j in range(M):
-                if math.isnan(ranges[i, j]):
-                    labels[i, j] = -1
-                elif labels[i, j] == -1:
-                    labels[i, j] = -2  # a reading where the beam met nothing: an outlier
+
+
+@kernel
+def relabel(ranges, labels):
+    """After random readings: a lost reading hit nothing, a made-up one is an outlier (-2)."""
+    N, M = ranges.shape
     for i in range(N):
         for j in range(M):
-            points[i, j, 0] = points[i, j, 0] + ranges[i, j] * ux[i, j]
-            points[i, j, 1] = points[i, j, 1] + ranges[i, j] * uy[i, j]
+            if math.isnan(ranges[i, j]):
+                labels[i, j] = -1
+            elif labels[i, j] == -1:
+                labels[i, j] = -2  # a reading where the beam met nothing: an outlier
+
+
+@kernel
+def sense(poses, leader, box, sensor, obstacles, rng, out):
+    """The "sense" phase: every robot's beams against the leader's body and the obstacles.
+
+    Writes ``out`` (:class:`Readings`): ``ranges`` (N, m), the hits ``points`` (N, m, 2) and
+    what each beam hit, ``labels`` (N, m) (ground truth, see the module notes). Sensor ``j``
+    of robot ``i`` sits on the rim (radius R_R) at ``directions[j]`` from the heading and
+    looks outwards; a hit is a world point, NaN where the beam sees nothing. The exact ranges
+    pass through the sensor model's kernel (:data:`SENSOR_MODELS`; the paper's ideal beam
+    draws nothing, the Khepera III's one draw from ``rng`` per beam, in row order); with
+    ``sensor.noisy`` the readings are then corrupted by :func:`corrupt` from the same ``rng``.
+    A beam reports the nearest body it meets.
+    """
+    cast(poses, leader, box, sensor, obstacles, out)
+    ranges = out.ranges
+    read(sensor.model, ranges, rng)
+    if sensor.noisy:
+        corrupt(ranges, rng, sensor.max_range, sensor.noise_std, sensor.outlier_prob)
+    if _DRAWS[sensor.model] or sensor.noisy:  # a reading may have been lost, or made up
+        relabel(ranges, out.labels)
+    N, M = ranges.shape
+    for i in range(N):
+        for j in range(M):
+            out.points[i, j, 0] = out.points[i, j, 0] + ranges[i, j] * out.ux[i, j]
+            out.points[i, j, 1] = out.points[i, j, 1] + ranges[i, j] * out.uy[i, j]
+
+
+def sensor_of(params, radius: float) -> Sensor:
+    """The :class:`Sensor` record of ``params`` (a ``SensorParams``) on robots of ``radius`` [m]."""
+    return Sensor(
+        radius=float(radius),
+        directions=np.ascontiguousarray(params.directions, dtype=float),
+        max_range=float(params.max_range),
+        model=list(SENSOR_MODELS).index(params.model),
+        noise_std=float(params.noise_std),
+        outlier_prob=float(params.outlier_prob),
+        noisy=params.noise_std > 0.0 or params.outlier_prob > 0.0,
+    )
 
 
 def half_sides(side) -> tuple[float, float]:
@@ -269,8 +336,8 @@ def half_sides(side) -> tuple[float, float]:
     return float(hx), float(hy)
 
 
-def obstacle_arrays(world=None):
-    """The obstacles of ``world`` as the kernels take them: ``(circles, poly, poly_n, bounds)``.
+def obstacle_arrays(world=None) -> Obstacles:
+    """The obstacles of ``world`` as the kernels take them, :class:`~formation_lib.bodies.Obstacles`.
 
     ``circles``, ``poly``, ``poly_n`` as :func:`formation_lib.world.pack` gives them, and
     ``bounds`` (obstacles, 3) the bounding circle (x, y, r) of each, in the same order (circles,
@@ -286,7 +353,7 @@ def obstacle_arrays(world=None):
         v = poly[q, : poly_n[q]]
         centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
         bounds[len(circles) + q] = (*centre, np.hypot(*(v - centre).T).max())
-    return circles, poly, poly_n, bounds
+    return Obstacles(circles, poly, poly_n, bounds)
 
 
 def cast_rays(
@@ -353,7 +420,7 @@ def cast_rays(
     hx, hy = half_sides(side)
     if noise is not None and (not isinstance(noise, tuple) or len(noise) != 3):
         raise ValueError("noise must be None or a tuple (rng, noise_std, outlier_prob)")
-    code = SENSOR_MODELS.index(check.choice("model", model, SENSOR_MODELS))
+    code = list(SENSOR_MODELS).index(check.choice("model", model, tuple(SENSOR_MODELS)))
     if rng is not None:
         check.instance("rng", rng, np.random.Generator)
     if noise is None:
@@ -365,34 +432,14 @@ def cast_rays(
         std = check.non_negative("noise_std", noise[1])
         prob = check.in_range("outlier_prob", noise[2], 0.0, 1.0)
     if rng is None:
-        if code == KHEPERA3:
-            raise ValueError("model 'khepera3' needs rng, the numpy.random.Generator of its noise")
+        if _DRAWS[code]:
+            raise ValueError(f"model {model!r} needs rng, the numpy.random.Generator of its noise")
         rng = np.random.default_rng(0)  # drawn from by nothing
     check.flag("labels", labels)
-    circles, poly, poly_n, bounds = obstacle_arrays(world)
-    n, m = len(poses), len(directions)
-    ranges, points, hit = np.empty((n, m)), np.empty((n, m, 2)), np.empty((n, m), dtype=np.int64)
-    sense(
-        poses,
-        radius,
-        directions,
-        max_range,
-        leader_pose,
-        hx,
-        hy,
-        code,
-        noise is not None,
-        rng,
-        std,
-        prob,
-        circles,
-        poly,
-        poly_n,
-        bounds,
-        ranges,
-        points,
-        hit,
-    )
+    sensor = Sensor(radius, directions, max_range, code, std, prob, noise is not None)
+    out = new_readings(len(poses), len(directions))
+    sense(poses, leader_pose, Box(hx, hy), sensor, obstacle_arrays(world), rng, out)
+    points, ranges, hit = out.points, out.ranges, out.labels
     return (points, ranges, hit) if labels else (points, ranges)
 
 

@@ -1,8 +1,9 @@
 """Running a scenario: :func:`simulate` and its :class:`SimResult`.
 
-The loop itself is :func:`formation_lib.closed_loop.closed_loop`; this module prepares what
-it needs (the leader's motion, the parameter record, the initial guesses), checks before the
-run that the formation is feasible, and wraps what the loop logged.
+One pipeline: the scenario, its run plan built once (:func:`formation_lib.run_plan.plan_run`),
+the loop (:func:`formation_lib.closed_loop.closed_loop`), and the result wrapped around what
+it logged. Before the run, the formation is checked to be feasible; after it, what the run
+should warn about is said (:func:`warnings_of`).
 """
 
 from __future__ import annotations
@@ -16,20 +17,10 @@ import pandas as pd
 from . import _validate as check
 from .bodies import WITH_LEADER, WITH_OBSTACLE, WITH_ROBOT
 from .claims import STEADY_FRACTION
-from .closed_loop import (
-    DETECTION,
-    LOG_FIELDS,
-    Log,
-    check_log_size,
-    closed_loop,
-    loop_params,
-    new_log,
-    new_objects,
-)
-from .leader import LeaderTrajectory, leader_trajectory
-from .parameters import Scenario, default_initial_guess
-from .segmentation import MAX_OBJECTS
-from .virtual_structure import node_track
+from .closed_loop import DETECTION, LOG_FIELDS, Log, check_log_size, closed_loop
+from .leader import LeaderTrajectory
+from .parameters import MODES, Scenario
+from .run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run
 
 
 class FeasibilityWarning(UserWarning):
@@ -67,18 +58,18 @@ class Detected:
     struck: np.ndarray
 
     @classmethod
-    def from_loop(cls, objects, groups: int, per_group: int) -> Detected:
-        ell, parts, struck = objects
+    def from_loop(cls, objects, groups: int) -> Detected:
+        """From the loop's :class:`~formation_lib.segmentation.Objects` of ``groups`` store groups."""
         ellipses, owners = [], []
         for g in range(groups):
             rows, ids = [], []
-            for q in range(per_group):
-                s = groups + g * per_group + q
-                rows.extend(ell[s, : parts[s]])
-                ids.extend([q] * int(parts[s]))
+            for q in range(objects.slots):
+                s = g * objects.slots + q
+                rows.extend(objects.ell[s, : objects.parts[s]])
+                ids.extend([q] * int(objects.parts[s]))
             ellipses.append(np.reshape(np.asarray(rows, dtype=float), (-1, 5)))
             owners.append(np.asarray(ids, dtype=np.int64))
-        return cls(tuple(ellipses), tuple(owners), struck.copy())
+        return cls(tuple(ellipses), tuple(owners), objects.struck.copy())
 
 
 @dataclass(frozen=True)
@@ -102,17 +93,7 @@ def node_speeds(scenario: Scenario, leader: LeaderTrajectory | None = None) -> n
     """Speed v_S of every secondary target at every sample, shape (T+1, N) [m/s]."""
     if leader is None:
         leader = leader_motion(scenario)
-    return _node_track(scenario, leader)[0]
-
-
-def _node_track(scenario: Scenario, leader: LeaderTrajectory):
-    D = np.asarray(scenario.formation.D, dtype=float)
-    return node_track(leader.v, leader.omega, D, np.ascontiguousarray(scenario.formation.phi))
-
-
-def leader_motion(scenario: Scenario) -> LeaderTrajectory:
-    """The leader's motion in ``scenario``: its poses (T+1, 3) and commands, as the run uses them."""
-    return leader_trajectory(scenario.leader.profile, scenario.leader.start_pose, scenario.dt, scenario.steps)
+    return nodes_of(scenario, leader)[0]
 
 
 def check_feasibility(scenario: Scenario, leader: LeaderTrajectory | None = None) -> Feasibility:
@@ -272,35 +253,16 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
     sc = scenario
     check_log_size(sc.steps + 1, sc.n_robots)  # before any work
     leader = leader_motion(sc)
-    node_v, node_beta = _node_track(sc, leader)
+    node = nodes_of(sc, leader)
     if warn:
-        feas = _feasibility(node_v, leader.t, sc.robot.v_max)
+        feas = _feasibility(node[0], leader.t, sc.robot.v_max)
         if not feas.feasible:
             warnings.warn(FeasibilityWarning(feas.message(sc.robot.v_max)), stacklevel=2)
-    n = sc.n_robots
-    if sc.initial_guess is None:
-        guesses = default_initial_guess(sc)
-    else:
-        guesses = np.asarray(sc.initial_guess, dtype=float)
-    # Pooling robots share one estimate; their first guess is the mean of their guesses.
-    guess = guesses.mean(axis=0, keepdims=True) if sc.mode == "cooperative" else guesses
-    log = new_log(sc.steps + 1, n)
-    params = loop_params(sc)
-    objects = new_objects(params, len(guess))
-    closed_loop(
-        params,
-        leader.pose,
-        leader.v,
-        leader.omega,
-        node_v,
-        node_beta,
-        np.asarray(sc.initial_poses, dtype=float),
-        np.ascontiguousarray(guess),
-        np.random.default_rng(sc.seed),
-        log,
-        objects,
-    )
-    detected = Detected.from_loop(objects, len(guess), MAX_OBJECTS) if params.obstacles else None
+    plan = plan_run(sc, leader, node)
+    state, stores, objects, log = new_run(plan)
+    _, objects = closed_loop(plan, state, stores, objects, np.random.default_rng(sc.seed), log)
+    detected = Detected.from_loop(objects, len(plan.guess)) if objects.slots else None
+    guesses = guesses_of(sc)
     result = SimResult(scenario=sc, t=leader.t, leader=leader.pose, guess=guesses, log=log, detected=detected)
     if warn:
         for category, message in warnings_of(result):
@@ -319,7 +281,7 @@ def warnings_of(result: SimResult) -> list[tuple[type, str]]:
     steady-state window; :class:`CollisionWarning` for every overlap of bodies.
     """
     out = []
-    if result.scenario.mode != "exact":
+    if result.scenario.detects:
         first, seen = result.first_detection(), result.seen_fraction()
         off = result.estimate_error[-1]
         for i in range(result.scenario.n_robots):
@@ -353,6 +315,6 @@ def warm_up() -> None:
     """Compile the kernels, or load them from the disk cache: a two-sample run of every mode."""
     from .ellipse import heuristic_ellipse
 
-    for mode in ("exact", "separate", "cooperative"):
+    for mode in MODES:
         simulate(Scenario(mode=mode, duration=0.02), warn=False)
     heuristic_ellipse([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from formation_lib import Scenario, SensorParams, infrared, jit, simulate
-from formation_lib.parameters import SENSOR_MODELS
+from formation_lib.parameters import SENSOR_MODELS, khepera3_sensors
 from formation_lib.sensing import cast_rays
 from formation_lib.studies.real_sensor import formation_at
 
@@ -92,14 +92,14 @@ def test_empty_space_does_not_fake_hits():
 
 
 def test_the_khepera3_preset():
-    sensors = infrared.khepera3_sensors()
+    sensors = khepera3_sensors()
     assert sensors.model == "khepera3" and "khepera3" in SENSOR_MODELS
     expected = [129.2, 76.8, 42.9, 13.3, -13.3, -42.9, -76.8, -129.2, 180.0]
     assert np.allclose(sensors.directions_deg, expected, atol=0.05)
     assert sensors.max_range == infrared.TABLE_DISTANCE[-1] == 0.4455
-    assert infrared.khepera3_sensors(noise_std=0.001).noise_std == 0.001
+    assert khepera3_sensors(noise_std=0.001).noise_std == 0.001
     with pytest.raises(ValueError, match="unknown SensorParams field"):
-        infrared.khepera3_sensors(range=0.3)
+        khepera3_sensors(range=0.3)
     with pytest.raises(ValueError, match="model must be one of"):
         SensorParams(model="sonar")
 
@@ -140,7 +140,7 @@ def _short_run(seed=0, mode="cooperative"):
         mode=mode,
         duration=4.0,
         formation=formation_at(3.5),
-        sensors=infrared.khepera3_sensors(),
+        sensors=khepera3_sensors(),
         seed=seed,
     )
 

@@ -35,7 +35,7 @@ import pandas as pd
 
 from .. import _validate as check
 from .. import infrared
-from ..parameters import MODES, Formation, RobotParams, Scenario, SensorParams
+from ..parameters import MODES, Formation, RobotParams, Scenario, SensorParams, khepera3_sensors
 from ..sensing import cast_rays
 from ..virtual_structure import secondary_target
 from .batch import run_summaries
@@ -58,7 +58,7 @@ BAND = (10.0, 90.0)
 def sensor_setup(name: str) -> SensorParams:
     """The sensors of ``name`` in ``SENSORS``: the paper's six ideal beams, or the Khepera III's nine."""
     check.choice("sensor", name, SENSORS)
-    return SensorParams() if name == "ideal" else infrared.khepera3_sensors()
+    return SensorParams() if name == "ideal" else khepera3_sensors()
 
 
 def formation_at(d_rr: float, radius: float = RobotParams().radius) -> Formation:
