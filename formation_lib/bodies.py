@@ -123,11 +123,14 @@ def overlaps(poses, radius, leader, box, obstacles, out, clearance):
     ``clearance`` (N,) (negative when they overlap, inf without obstacles); ``leader`` is the
     leader's pose (3,) and ``box`` its body."""
     n = poses.shape[0]
+    some = obstacles.bounds.shape[0] > 0
     for i in range(n):
         flags = 0
-        gap, _ = obstacle_distance(
-            poses[i, 0], poses[i, 1], obstacles.circles, obstacles.poly, obstacles.poly_n
-        )
+        gap = np.inf
+        if some:
+            gap, _ = obstacle_distance(
+                poses[i, 0], poses[i, 1], obstacles.circles, obstacles.poly, obstacles.poly_n
+            )
         clearance[i] = gap - radius
         if gap < radius:
             flags |= WITH_OBSTACLE

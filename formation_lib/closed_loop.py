@@ -37,12 +37,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .avoidance import AVOIDANCE, Selection, select
+from .avoidance import ATTRACTION, AVOIDANCE, Selection, select
 from .bodies import overlaps
 from .controller import setpoint, speed, turn_rate
-from .detection import Pool, carry_estimate, count_readings, detect, share, store_carry
+from .detection import Pool, carry_estimate, count_readings, share, store_add, store_carry, store_ellipse
 from .drives import limit
-from .geometry import H
+from .geometry import H, K
 from .jit import kernel
 from .kinematics import arc, local_point, world_point, wrap
 from .segmentation import segment
@@ -169,121 +169,116 @@ class State(NamedTuple):
 
 
 @kernel
-def perceive(k, plan, state, stores, objects, rng):
-    """Sense, share, segment, detect: each store group's leader estimate from this sample's data."""
-    leader = plan.track.leader_pose[k]
-    sense(state.pose, leader, plan.box, plan.sensor, plan.obstacles, rng, state.readings)
-    count_readings(state.readings, state.pool, objects.struck)
-    for st in range(state.est.shape[0]):
-        m = share(state.readings, st, plan.pooled, state.pool)
-        centre = state.est[st] if plan.detects else leader[:2]
-        objects, m = segment(state.pool, m, st, centre, plan.segmenter, objects)
-        if plan.detects:
-            stores = detect(stores, st, state.pool, m, plan.detector, state.est, state.ell)
-    return stores, objects
-
-
-@kernel
-def steer(k, i, plan, state, objects):
-    """Select, control, limit: robot i's commands for sample k, eqs. (1) and (14)-(19)."""
-    track, f = plan.track, plan.follower
-    st = 0 if plan.pooled else i
-    lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
-    ex, ey = (state.est[st, 0], state.est[st, 1]) if plan.detects else (lx, ly)
-    state.used[i, 0], state.used[i, 1] = ex, ey
-    rx, ry, th = state.pose[i, 0], state.pose[i, 1], state.pose[i, 2]
-    # the leader and the node in the robot's local frame (theta_i = 0)
-    relx, rely = local_point(ex, ey, rx, ry, th)
-    rel_heading = wrap(lth - th)
-    tx, ty = node_position(relx, rely, rel_heading, f.D[i], f.phi[i])
-    vs = track.node_v[k, i]
-    v = speed(math.hypot(tx, ty), vs, f.v_max, f.sigma)
-    spi, sat = setpoint(tx, ty, vs, rel_heading + track.node_beta[k, i], v)
-    sel = state.selection
-    node = world_point(tx, ty, rx, ry, th)  # the secondary target in the world
-    applied, heading, v = select(i, (rx, ry, th), node, (v, vs), objects, st, plan.avoider, sel)
-    if applied == AVOIDANCE:
-        spi, sat = wrap(heading - th), False
-    if applied != sel.controller[i]:
-        state.sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
-    sel.controller[i] = applied
-    w = turn_rate(spi, state.sp_prev[i], state.w_prev[i], f.dt, f.k_p)
-    v, w, state.limited[i] = limit(plan.wheels, v, w, applied == AVOIDANCE)
-    state.sp[i], state.saturated[i], state.vcmd[i], state.wcmd[i] = spi, sat, v, w
-
-
-@kernel
-def record(k, i, plan, state, stores, log):
-    """Robot i's sample k into ``log``: what it did, and the truth it did it against."""
-    track, f, sel = plan.track, plan.follower, state.selection
-    st = 0 if plan.pooled else i
-    lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
-    rx, ry, th = state.pose[i, 0], state.pose[i, 1], state.pose[i, 2]
-    gx, gy = node_position(lx, ly, lth, f.D[i], f.phi[i])  # the true node, for the log
-    log.pose[k, i, 0], log.pose[k, i, 1], log.pose[k, i, 2] = rx, ry, th
-    log.target[k, i, 0], log.target[k, i, 1] = gx, gy
-    log.estimate[k, i, 0], log.estimate[k, i, 1] = state.used[i, 0], state.used[i, 1]
-    log.d_S[k, i] = math.hypot(gx - rx, gy - ry)
-    log.e_theta[k, i] = wrap(th - (lth + track.node_beta[k, i]))
-    log.theta_tilde[k, i] = state.sp[i]
-    log.v[k, i], log.omega[k, i] = state.vcmd[i], state.wcmd[i]
-    for q in range(5):
-        log.ellipse[k, i, q] = state.ell[st, q] if plan.detects else np.nan
-        log.cycle[k, i, q] = sel.cycle[i, q]
-    log.n_points[k, i] = stores.gathered[st] if plan.detects else 0
-    log.saturated[k, i], log.limited[k, i] = state.saturated[i], state.limited[i]
-    if not plan.detects:
-        log.source[k, i] = TRUTH
-    else:
-        log.source[k, i] = GUESS if math.isnan(state.ell[st, H]) else DETECTION
-    log.hits[k, i] = state.pool.seen[i]
-    log.collision[k, i] = state.touching[i]
-    log.clearance[k, i] = state.gap[i]
-    log.controller[k, i] = sel.controller[i]
-    log.spin[k, i] = int(sel.spin[i]) if sel.controller[i] == AVOIDANCE else 0
-    log.mislabelled[k, i] = state.pool.wrong[i]
-
-
-@kernel
-def advance(k, plan, state, stores):
-    """The followers move along their arcs, eq. (2); the data and estimates ride on the leader."""
-    dt = plan.follower.dt
-    pose = state.pose
-    for i in range(pose.shape[0]):
-        dx, dy, dth = arc(pose[i, 2], state.vcmd[i], state.wcmd[i], dt)
-        pose[i, 0] = pose[i, 0] + dx
-        pose[i, 1] = pose[i, 1] + dy
-        pose[i, 2] = wrap(pose[i, 2] + dth)
-        state.sp_prev[i] = state.sp[i]
-        state.w_prev[i] = state.wcmd[i]
-    if plan.detects:  # the data and the estimates ride on the leader's known motion
-        track = plan.track
-        dx, dy, dth = arc(track.leader_pose[k, 2], track.leader_v[k], track.leader_omega[k], dt)
-        for st in range(state.est.shape[0]):
-            store_carry(stores, st, state.est[st], dx, dy, dth)
-            carry_estimate(state.est[st], state.ell[st], dx, dy, dth)
-
-
-@kernel
-def closed_loop(plan, state, stores, objects, rng, log):
+def closed_loop(plan, state, stores, objects, rng, log):  # noqa: C901, one kernel, see below
     """Run the loop of Fig. 2 over the leader's samples, writing ``log``.
 
     ``plan`` is the run's :class:`~formation_lib.run_plan.RunPlan`, ``state`` its
     :class:`State`, ``stores`` the leader's point stores (one per estimate) and ``objects``
     the obstacle objects (:class:`~formation_lib.segmentation.Objects`); ``rng`` is the
     source of range noise. Returns the stores and objects as they end (they may have grown).
+
+    The phases are kernels of their modules, called once a sample; what a robot does in a
+    sample is written here, with scalar kernels only. A kernel that takes records counts the
+    references of every array in them at each call, so per-robot phases taking the state
+    would cost more than the arithmetic of the sample (why this is one function).
     """
-    T = plan.track.leader_pose.shape[0]
-    N = state.pose.shape[0]
-    radius = plan.follower.radius
+    track, f, sel, pool, readings = plan.track, plan.follower, state.selection, state.pool, state.readings
+    pose, est, ell, sp_prev, w_prev = state.pose, state.est, state.ell, state.sp_prev, state.w_prev
+    T, N, S = track.leader_pose.shape[0], pose.shape[0], est.shape[0]
+    gains = (f.v_max, f.sigma)
+    hits = (readings.ranges, readings.points, readings.labels)
     for k in range(T):
-        leader = plan.track.leader_pose[k]
-        overlaps(state.pose, radius, leader, plan.box, plan.obstacles, state.touching, state.gap)
-        if plan.senses:
-            stores, objects = perceive(k, plan, state, stores, objects, rng)
+        lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
+        overlaps(pose, f.radius, track.leader_pose[k], plan.box, plan.obstacles, state.touching, state.gap)
+        if plan.senses:  # sense, share, segment, detect
+            sense(pose, track.leader_pose[k], plan.box, plan.sensor, plan.obstacles, rng, readings)
+            count_readings(readings.ranges, readings.labels, (pool.seen, pool.wrong), objects.struck)
+            for st in range(S):
+                m = share(hits, st, plan.pooled, (pool.x, pool.y, pool.owner, pool.truth))
+                if objects.slots:
+                    centre = est[st] if plan.detects else track.leader_pose[k, :2]
+                    objects, m = segment(pool, m, st, centre, plan.segmenter, objects)
+                if plan.detects:
+                    dt_ = plan.detector
+                    stores, due = store_add(
+                        stores, st, pool.x, pool.y, m, dt_.current, dt_.keep_all, dt_.min_points
+                    )
+                    if due:
+                        store_ellipse(stores, st, dt_.method, dt_.eps, ell[st])
+                        est[st, 0], est[st, 1] = ell[st, H], ell[st, K]
         for i in range(N):
-            steer(k, i, plan, state, objects)
-            record(k, i, plan, state, stores, log)
-        if k < T - 1:
-            advance(k, plan, state, stores)
+            st = 0 if plan.pooled else i
+            ex, ey = (est[st, 0], est[st, 1]) if plan.detects else (lx, ly)
+            rx, ry, th = pose[i, 0], pose[i, 1], pose[i, 2]
+            vs, beta = track.node_v[k, i], track.node_beta[k, i]
+            v, spi, sat, tx, ty = attraction((rx, ry, th), (ex, ey, lth), (vs, beta, f.D[i], f.phi[i]), gains)
+            applied = ATTRACTION
+            if objects.slots:  # select: the hierarchical action selection of section III
+                node = world_point(tx, ty, rx, ry, th)  # the secondary target in the world
+                applied, heading, v = select(i, (rx, ry, th), node, (v, vs), objects, st, plan.avoider, sel)
+                if applied == AVOIDANCE:
+                    spi, sat = wrap(heading - th), False
+                if applied != sel.controller[i]:
+                    sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
+                sel.controller[i] = applied
+            w = turn_rate(spi, sp_prev[i], w_prev[i], f.dt, f.k_p)
+            v, w, limited = limit(plan.wheels, v, w, applied == AVOIDANCE)
+            state.sp[i], state.vcmd[i], state.wcmd[i] = spi, v, w
+            gx, gy = node_position(lx, ly, lth, f.D[i], f.phi[i])  # record: the true node, for the log
+            log.pose[k, i, 0], log.pose[k, i, 1], log.pose[k, i, 2] = rx, ry, th
+            log.target[k, i, 0], log.target[k, i, 1] = gx, gy
+            log.estimate[k, i, 0], log.estimate[k, i, 1] = ex, ey
+            log.d_S[k, i] = math.hypot(gx - rx, gy - ry)
+            log.e_theta[k, i] = wrap(th - (lth + beta))
+            log.theta_tilde[k, i], log.v[k, i], log.omega[k, i] = spi, v, w
+            for q in range(5):
+                log.ellipse[k, i, q] = ell[st, q] if plan.detects else np.nan
+                log.cycle[k, i, q] = sel.cycle[i, q]
+            log.n_points[k, i] = stores.gathered[st] if plan.detects else 0
+            log.saturated[k, i], log.limited[k, i] = sat, limited
+            log.source[k, i] = source(plan.detects, ell[st, H])
+            log.hits[k, i], log.mislabelled[k, i] = pool.seen[i], pool.wrong[i]
+            log.collision[k, i], log.clearance[k, i] = state.touching[i], state.gap[i]
+            log.controller[k, i] = applied
+            log.spin[k, i] = int(sel.spin[i]) if applied == AVOIDANCE else 0
+        if k == T - 1:
+            break
+        for i in range(N):  # advance: the robots along their arcs, eq. (2), then the data
+            dx, dy, dth = arc(pose[i, 2], state.vcmd[i], state.wcmd[i], f.dt)
+            pose[i, 0], pose[i, 1], pose[i, 2] = pose[i, 0] + dx, pose[i, 1] + dy, wrap(pose[i, 2] + dth)
+            sp_prev[i], w_prev[i] = state.sp[i], state.wcmd[i]
+        if plan.detects:  # the data and the estimates ride on the leader's known motion
+            dx, dy, dth = arc(lth, track.leader_v[k], track.leader_omega[k], f.dt)
+            for st in range(S):
+                store_carry(stores, st, (est[st, 0], est[st, 1]), dx, dy, dth)
+                carry_estimate(est[st], ell[st], dx, dy, dth)
     return stores, objects
+
+
+@kernel
+def source(detects, h):
+    """Where a robot's leader estimate comes from, SOURCES: ``h`` is its ellipse's centre x."""
+    if not detects:
+        return TRUTH
+    return GUESS if math.isnan(h) else DETECTION
+
+
+@kernel
+def attraction(robot, leader, node, gains):
+    """The attraction to the dynamical target, eqs. (1), (14)-(16), in the robot's local frame.
+
+    ``robot`` (x, y, theta) and ``leader`` (its estimated x, y and its heading) in the world;
+    ``node`` = (v_S, beta, D_i, Phi_i): the node's speed and heading relative to the leader's
+    and its place in the formation; ``gains`` = (v_max, sigma) of eq. (16). Returns
+    ``(v, theta_SP, saturated)`` and the secondary target in the robot's frame.
+    """
+    rx, ry, th = robot
+    ex, ey, lth = leader
+    vs, beta, D, phi = node
+    v_max, sigma = gains
+    relx, rely = local_point(ex, ey, rx, ry, th)  # theta_i = 0
+    rel_heading = wrap(lth - th)
+    tx, ty = node_position(relx, rely, rel_heading, D, phi)
+    v = speed(math.hypot(tx, ty), vs, v_max, sigma)
+    spi, sat = setpoint(tx, ty, vs, rel_heading + beta, v)
+    return v, spi, sat, tx, ty

@@ -111,33 +111,38 @@ def new_pool(robots: int, beams: int) -> Pool:
 
 
 @kernel
-def count_readings(readings, pool, struck):
-    """Each robot's readings of the sample into ``pool.seen`` (``pool.wrong`` cleared), and the
-    beams that hit each true obstacle added to ``struck`` (ground truth)."""
-    N, M = readings.ranges.shape
+def count_readings(ranges, labels, counts, struck):
+    """Each robot's readings of the sample (``ranges`` (N, m), NaN = none) into ``counts[0]``
+    (``counts[1]``, its mislabelled points, cleared), and the beams that hit each true obstacle
+    (``labels``, ground truth) added to ``struck``. ``counts`` = (pool.seen, pool.wrong)."""
+    seen, wrong = counts
+    N, M = ranges.shape
     for i in range(N):
-        pool.seen[i] = 0
-        pool.wrong[i] = 0
+        seen[i] = 0
+        wrong[i] = 0
         for j in range(M):
-            pool.seen[i] += 0 if math.isnan(readings.ranges[i, j]) else 1
-            if readings.labels[i, j] > 0:
-                struck[readings.labels[i, j] - 1] += 1
+            seen[i] += 0 if math.isnan(ranges[i, j]) else 1
+            if labels[i, j] > 0:
+                struck[labels[i, j] - 1] += 1
 
 
 @kernel
-def share(readings, st, pooled, pool):
-    """The "share" phase: the points store ``st`` gets this sample, into ``pool``; how many.
+def share(readings, st, pooled, into):
+    """The "share" phase: the points store ``st`` gets this sample; how many.
 
-    Pooled (cooperative mode) every robot's hits; else robot ``st``'s own. The paper's robots
-    exchange their points at once and without loss."""
-    N, M = readings.ranges.shape
+    ``readings`` = (ranges, points, labels) of every robot; ``into`` = (x, y, owner, truth) of
+    the pool. Pooled (cooperative mode) every robot's hits; else robot ``st``'s own. The
+    paper's robots exchange their points at once and without loss."""
+    ranges, points, labels = readings
+    x, y, owner, truth = into
+    N, M = ranges.shape
     m = 0
     for i in range(N):
         if pooled or i == st:
             for j in range(M):
-                if not math.isnan(readings.ranges[i, j]):
-                    pool.x[m], pool.y[m] = readings.points[i, j, 0], readings.points[i, j, 1]
-                    pool.owner[m], pool.truth[m] = i, readings.labels[i, j]
+                if not math.isnan(ranges[i, j]):
+                    x[m], y[m] = points[i, j, 0], points[i, j, 1]
+                    owner[m], truth[m] = i, labels[i, j]
                     m += 1
     return m
 
@@ -202,17 +207,6 @@ def _append(stores, s, nx, ny, m, current):
 
 
 @kernel
-def with_room(stores, need):
-    """``stores``, or a copy with room for ``need`` points a store."""
-    if need <= stores.x.shape[1]:
-        return stores
-    x = grow(stores.x, need)
-    return Stores(
-        x, grow(stores.y, need), stores.n, stores.split, stores.gathered, grow(stores.ws, x.shape[1])
-    )
-
-
-@kernel
 def store_add(stores, s, nx, ny, m, current, keep_all, min_points):
     """Add one sample's hits ``nx, ny`` (m of them) to store s; returns ``(stores, due)``.
 
@@ -222,7 +216,11 @@ def store_add(stores, s, nx, ny, m, current, keep_all, min_points):
     towards n_data; whether nearly collinear points change the hull depends on rounding, so
     the first detection must not wait for it).
     """
-    stores = with_room(stores, stores.n[s] + m)
+    need = stores.n[s] + m
+    if need > stores.x.shape[1]:
+        x = grow(stores.x, need)
+        ws = grow(stores.ws, x.shape[1])
+        stores = Stores(x, grow(stores.y, need), stores.n, stores.split, stores.gathered, ws)
     before = stores.gathered[s]
     if keep_all:
         changed = _append(stores, s, nx, ny, m, current)
@@ -271,13 +269,12 @@ def carry_estimate(est, ell, dx, dy, dth):
 
 
 @kernel
-def detect(stores, st, pool, m, detector, est, ell):
-    """The "detect" phase for store ``st``: its new points ``pool.x, pool.y`` (m), then, when due,
-    the enclosing ellipse into ``ell[st]`` and its centre, the leader estimate, into ``est[st]``.
-    Returns the stores (they may have grown)."""
-    stores, due = store_add(
-        stores, st, pool.x, pool.y, m, detector.current, detector.keep_all, detector.min_points
-    )
+def detect(stores, st, points, m, detector, est, ell):
+    """The "detect" phase for store ``st``: its new points ``points`` = (x, y) (m of them),
+    then, when due, the enclosing ellipse into ``ell[st]`` and its centre, the leader
+    estimate, into ``est[st]``. Returns the stores (they may have grown)."""
+    x, y = points
+    stores, due = store_add(stores, st, x, y, m, detector.current, detector.keep_all, detector.min_points)
     if due:
         store_ellipse(stores, st, detector.method, detector.eps, ell[st])
         est[st, 0], est[st, 1] = ell[st, H], ell[st, K]

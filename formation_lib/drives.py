@@ -16,7 +16,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from .avoidance import turning_speed
-from .jit import kernel, unroll
+from .jit import kernel
 from .kinematics import wheel_limits
 
 
@@ -46,7 +46,11 @@ DRIVES: dict[str, Drive] = {
     "differential": Drive(two_wheels, "two wheels, each clipped to its top speed"),
     "unicycle": Drive(unicycle, "the paper's unicycle, eq. (2), without limits"),
 }
-_KERNELS = tuple(row.kernel for row in DRIVES.values())
+#: Most rows the compiled dispatch of :func:`limit` reads (a slot each, unused ones empty).
+ROWS = 4
+if len(DRIVES) > ROWS:
+    raise ValueError(f"DRIVES has {len(DRIVES)} rows; limit dispatches at most ROWS = {ROWS}")
+_D0, _D1, _D2, _D3 = tuple(row.kernel for row in DRIVES.values()) + (unicycle,) * (ROWS - len(DRIVES))
 
 
 class Wheels(NamedTuple):
@@ -59,11 +63,14 @@ class Wheels(NamedTuple):
 
 @kernel
 def limit(wheels, v, omega, avoiding):
-    """The commands the drive ``wheels`` delivers for ``(v, omega)``: ``(v, omega, limited)``."""
-    code = 0
-    out = (v, omega, False)
-    for drive in unroll(_KERNELS):
-        if code == wheels.code:
-            out = drive(v, omega, avoiding, wheels.wheel_base, wheels.wheel_speed_max)
-        code += 1
-    return out
+    """The commands the drive ``wheels`` delivers for ``(v, omega)``: ``(v, omega, limited)``.
+
+    The slots are the rows, in order: direct calls (see :func:`formation_lib.enclosing.enclose`)."""
+    base, top = wheels.wheel_base, wheels.wheel_speed_max
+    if wheels.code == 0:
+        return _D0(v, omega, avoiding, base, top)
+    if wheels.code == 1:
+        return _D1(v, omega, avoiding, base, top)
+    if wheels.code == 2:
+        return _D2(v, omega, avoiding, base, top)
+    return _D3(v, omega, avoiding, base, top)

@@ -47,7 +47,7 @@ import numpy as np
 from . import _validate as check
 from .ellipse import Ellipse, as_ellipse, hull_ellipse
 from .hull import hull_of
-from .jit import kernel, unroll
+from .jit import kernel
 
 #: [-] relative tolerance of Khachiyan's algorithm: stop when every point's normalised
 #: Mahalanobis distance is within (1 + MVEE_TOL) of d + 1 = 3; the result is then scaled to
@@ -394,7 +394,22 @@ NAMES = tuple(METHODS)
 #: Whether each method (by code) depends on the points only through their convex hull, so
 #: that a point store may keep the hull alone.
 HULL_INVARIANT = tuple(row.hull_invariant for row in METHODS.values())
-_KERNELS = tuple(row.kernel for row in METHODS.values())
+#: Most rows the compiled dispatch of :func:`enclose` reads (a slot each, unused ones empty).
+ROWS = 8
+if len(METHODS) > ROWS:
+    raise ValueError(f"METHODS has {len(METHODS)} rows; enclose dispatches at most ROWS = {ROWS}: raise ROWS")
+
+
+@kernel
+def _no_method(x, y, n, eps, out, ws):
+    """An empty slot of the dispatch: no method has this code."""
+    for q in range(5):
+        out[q] = np.nan
+
+
+_M0, _M1, _M2, _M3, _M4, _M5, _M6, _M7 = tuple(row.kernel for row in METHODS.values()) + (_no_method,) * (
+    ROWS - len(METHODS)
+)
 
 
 @kernel
@@ -403,13 +418,25 @@ def enclose(method, x, y, n, eps, out, ws):
 
     For the hull-invariant methods ``x, y`` may be the convex hull (counter-clockwise), and
     for the heuristic they must be (:func:`formation_lib.ellipse.hull_ellipse`); ``ws`` is
-    scratch of at least (6, n).
+    scratch of at least (6, n). The slots are the rows of :data:`METHODS`, in order: direct
+    calls, which the compiler can inline, where a loop over a tuple of kernels would not.
     """
-    code = 0
-    for fit in unroll(_KERNELS):
-        if code == method:
-            fit(x, y, n, eps, out, ws)
-        code += 1
+    if method == 0:
+        _M0(x, y, n, eps, out, ws)
+    elif method == 1:
+        _M1(x, y, n, eps, out, ws)
+    elif method == 2:
+        _M2(x, y, n, eps, out, ws)
+    elif method == 3:
+        _M3(x, y, n, eps, out, ws)
+    elif method == 4:
+        _M4(x, y, n, eps, out, ws)
+    elif method == 5:
+        _M5(x, y, n, eps, out, ws)
+    elif method == 6:
+        _M6(x, y, n, eps, out, ws)
+    else:
+        _M7(x, y, n, eps, out, ws)
 
 
 def get_method(name: str) -> EnclosingMethod:

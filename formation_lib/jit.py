@@ -188,12 +188,3 @@ def kernel(fn):
 def python_function(fn):
     """The plain Python function behind a kernel (``fn`` itself when interpreted)."""
     return getattr(fn, "py_func", fn)
-
-
-def _each(items):
-    return items
-
-
-#: Iterate over a tuple of kernels inside a kernel (a registry's rows): numba's
-#: ``literal_unroll`` when compiled, the tuple itself when interpreted.
-unroll = _each if _NUMBA is None else _NUMBA.literal_unroll

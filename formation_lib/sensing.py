@@ -33,7 +33,7 @@ import numpy as np
 from . import _validate as check
 from .bodies import Box, Obstacles
 from .infrared import measure
-from .jit import kernel, unroll
+from .jit import kernel
 from .kinematics import rotate_into
 
 _PARALLEL = 1e-15  # a beam direction component below this is parallel to the body's side
@@ -118,12 +118,14 @@ def polygon_range(ox, oy, ux, uy, poly, n, max_range):
 
 
 @kernel
-def obstacle_range(ox, oy, ux, uy, circles, poly, poly_n, bounds, reach, max_range):
-    """The nearest obstacle along one beam: ``(range, id)``, ``(NaN, -1)`` if none within
-    ``max_range``. ``bounds`` (obstacles, 3) are bounding circles (x, y, r); an obstacle whose
-    bounding circle lies farther than ``reach`` from the beam's origin is skipped."""
+def obstacle_range(ox, oy, ux, uy, obstacles, max_range):
+    """The nearest obstacle (:class:`~formation_lib.bodies.Obstacles`) along one beam: ``(range,
+    id)``, ``(NaN, -1)`` if none within ``max_range``. An obstacle whose bounding circle lies
+    farther than ``max_range`` from the beam's origin is skipped."""
     best = np.nan
     which = -1
+    circles, poly, poly_n, bounds = obstacles
+    reach = max_range
     nc = circles.shape[0]
     for q in range(bounds.shape[0]):
         if math.hypot(bounds[q, 0] - ox, bounds[q, 1] - oy) > reach + bounds[q, 2]:
@@ -190,8 +192,14 @@ SENSOR_MODELS: dict[str, SensorModel] = {
         measure, True, "a Khepera III's calibrated infrared sensor, formation_lib.infrared"
     ),
 }
-_KERNELS = tuple(row.kernel for row in SENSOR_MODELS.values())
 _DRAWS = tuple(row.draws for row in SENSOR_MODELS.values())
+#: Most rows the compiled dispatch of :func:`read` reads (a slot each, unused ones empty).
+ROWS = 4
+if len(SENSOR_MODELS) > ROWS:
+    raise ValueError(f"SENSOR_MODELS has {len(SENSOR_MODELS)} rows; read dispatches at most ROWS = {ROWS}")
+_S0, _S1, _S2, _S3 = tuple(row.kernel for row in SENSOR_MODELS.values()) + (exact_reading,) * (
+    ROWS - len(SENSOR_MODELS)
+)
 
 
 class Sensor(NamedTuple):
@@ -230,49 +238,17 @@ def new_readings(robots: int, beams: int) -> Readings:
 
 @kernel
 def read(model, ranges, rng):
-    """Exact ranges to the readings of sensor model ``model`` (its row of SENSOR_MODELS), in place."""
-    code = 0
-    for reading in unroll(_KERNELS):
-        if code == model:
-            reading(ranges, rng)
-        code += 1
+    """Exact ranges to the readings of sensor model ``model`` (its row of SENSOR_MODELS), in place.
 
-
-@kernel
-def cast(poses, leader, box, sensor, obstacles, out):
-    """Every beam's exact range to the nearest body, leader or obstacle, into ``out`` (Readings):
-    ranges, labels, the beams' directions, and their origins on the rim in ``out.points``."""
-    N, M = out.ranges.shape
-    radius, max_range = sensor.radius, sensor.max_range
-    reach = radius + max_range + box.half_x + box.half_y  # no beam of a robot farther away can touch
-    lx, ly, lth = leader[0], leader[1], leader[2]
-    c, s = math.cos(lth), math.sin(lth)  # the leader's frame, once a sample
-    ux, uy, points, ranges, labels = out.ux, out.uy, out.points, out.ranges, out.labels
-    for i in range(N):
-        near = math.hypot(poses[i, 0] - lx, poses[i, 1] - ly) <= reach
-        for j in range(M):
-            ang = poses[i, 2] + sensor.directions[j]
-            ux[i, j] = math.cos(ang)
-            uy[i, j] = math.sin(ang)
-            points[i, j, 0] = poses[i, 0] + radius * ux[i, j]  # the beam's origin, for now
-            points[i, j, 1] = poses[i, 1] + radius * uy[i, j]
-            ranges[i, j] = np.nan
-            labels[i, j] = -1
-            if near:
-                ranges[i, j] = beam_range(
-                    points[i, j, 0], points[i, j, 1], ux[i, j], uy[i, j], lx, ly, c, s,
-                    box.half_x, box.half_y, max_range,
-                )  # fmt: skip
-                if not math.isnan(ranges[i, j]):
-                    labels[i, j] = 0
-            if obstacles.bounds.shape[0] > 0:
-                t, q = obstacle_range(
-                    points[i, j, 0], points[i, j, 1], ux[i, j], uy[i, j],
-                    obstacles.circles, obstacles.poly, obstacles.poly_n, obstacles.bounds, max_range, max_range,
-                )  # fmt: skip
-                if q >= 0 and (math.isnan(ranges[i, j]) or t < ranges[i, j]):
-                    ranges[i, j] = t
-                    labels[i, j] = 1 + q
+    The slots are the rows, in order: direct calls (see :func:`formation_lib.enclosing.enclose`)."""
+    if model == 0:
+        _S0(ranges, rng)
+    elif model == 1:
+        _S1(ranges, rng)
+    elif model == 2:
+        _S2(ranges, rng)
+    else:
+        _S3(ranges, rng)
 
 
 @kernel
@@ -300,8 +276,29 @@ def sense(poses, leader, box, sensor, obstacles, rng, out):
     ``sensor.noisy`` the readings are then corrupted by :func:`corrupt` from the same ``rng``.
     A beam reports the nearest body it meets.
     """
-    cast(poses, leader, box, sensor, obstacles, out)
-    ranges = out.ranges
+    N, M = out.ranges.shape
+    radius, max_range = sensor.radius, sensor.max_range
+    reach = radius + max_range + box.half_x + box.half_y  # no beam of a robot farther away can touch
+    lx, ly = leader[0], leader[1]
+    c, s = math.cos(leader[2]), math.sin(leader[2])  # the leader's frame, once a sample
+    ux, uy, points, ranges, labels = out.ux, out.uy, out.points, out.ranges, out.labels
+    for i in range(N):
+        near = math.hypot(poses[i, 0] - lx, poses[i, 1] - ly) <= reach
+        for j in range(M):
+            ang = poses[i, 2] + sensor.directions[j]
+            ux[i, j], uy[i, j] = math.cos(ang), math.sin(ang)
+            ox, oy = poses[i, 0] + radius * ux[i, j], poses[i, 1] + radius * uy[i, j]  # on the rim
+            points[i, j, 0], points[i, j, 1] = ox, oy
+            ranges[i, j] = np.nan
+            if near:
+                ranges[i, j] = beam_range(
+                    ox, oy, ux[i, j], uy[i, j], lx, ly, c, s, box.half_x, box.half_y, max_range
+                )
+            labels[i, j] = -1 if math.isnan(ranges[i, j]) else 0
+            if obstacles.bounds.shape[0] > 0:
+                t, q = obstacle_range(ox, oy, ux[i, j], uy[i, j], obstacles, max_range)
+                if q >= 0 and (math.isnan(ranges[i, j]) or t < ranges[i, j]):
+                    ranges[i, j], labels[i, j] = t, 1 + q
     read(sensor.model, ranges, rng)
     if sensor.noisy:
         corrupt(ranges, rng, sensor.max_range, sensor.noise_std, sensor.outlier_prob)

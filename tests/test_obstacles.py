@@ -234,9 +234,9 @@ def test_cycle_heading_is_the_field_turned_back_into_the_world():
         x, y = c * (px - h) + s * (py - k), -s * (px - h) + c * (py - k)
         fx, fy = cycle_field(x, y, A, B, 1.0, 1.0)
         want = math.atan2(s * fx + c * fy, c * fx - s * fy)  # the field's direction, turned back
-        assert math.isclose(cycle_heading(px, py, h, k, ang, A, B, 1.0, 1.0), want, abs_tol=1e-12)
+        assert math.isclose(cycle_heading(px, py, (h, k, A, B, ang), 1.0, 1.0), want, abs_tol=1e-12)
         # on a circle the cycle's flow at the orbit is the tangent, clockwise for m = +1
-    t = cycle_heading(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0)
+    t = cycle_heading(1.0, 0.0, (0.0, 0.0, 1.0, 1.0, 0.0), 1.0, 1.0)
     assert math.isclose(t, -math.pi / 2, abs_tol=1e-12)
 
 
@@ -246,7 +246,7 @@ def test_segment_nearest_against_dense_sampling(seed):
     x0, y0, x1, y1, h, k = rng.uniform(-1, 1, 6)
     ang = rng.uniform(-3, 3)
     A, B = rng.uniform(0.05, 0.6, 2)
-    d2, u = segment_nearest(x0, y0, x1, y1, h, k, ang, A, B)
+    d2, u = segment_nearest(x0, y0, x1, y1, (h, k, A, B, ang))
     us = np.linspace(0, 1, 20001)
     px, py = x0 + us * (x1 - x0), y0 + us * (y1 - y0)
     c, s = math.cos(ang), math.sin(ang)
@@ -260,8 +260,8 @@ def test_direction_passes_on_the_robots_own_side():
     assert direction(-1.0, 0.05, 5.0, 0.05, 0.0, 0.0) == 1.0  # clockwise: over the top
     assert direction(-1.0, -0.05, 5.0, -0.05, 0.0, 0.0) == -1.0
     # moving right above a circle of radius 1 is clockwise; a robot heading right keeps m = +1
-    assert continued_direction(0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0) == 1.0
-    assert continued_direction(0.0, 1.0, math.pi, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0) == -1.0
+    assert continued_direction(0.0, 1.0, 0.0, (0.0, 0.0, 1.0, 1.0, 0.0), 1.0) == 1.0
+    assert continued_direction(0.0, 1.0, math.pi, (0.0, 0.0, 1.0, 1.0, 0.0), 1.0) == -1.0
     assert cycle_axes(0.3, 0.1, 0.1, False) == (0.4, 0.2)
     assert cycle_axes(0.3, 0.1, 0.1, True) == (0.4, 0.4)
 
