@@ -4,7 +4,9 @@ The heuristic of section IV-A needs only the convex hull of the range data (see
 :mod:`formation_lib.detection` for why), so the point stores keep the hull alone. Three
 kernels do the work:
 
-* :func:`monotone_chain` builds the hull of lexicographically sorted, distinct points;
+* :func:`monotone_chain` builds the hull of lexicographically sorted, distinct points, with
+  an exact orientation test (:func:`orientation`), so that the hull is the exact convex hull
+  of the floating-point points: no vertex is dropped because a cross product rounds to zero;
 * :func:`sorted_union` merges a carried hull with a sample's new points in one pass: the
   hull's lower and upper chains are sorted runs already (a rigid motion keeps them sorted but
   for rounding near vertical edges, which is detected and repaired), so a step costs O(h);
@@ -20,10 +22,87 @@ import numpy as np
 from . import _validate as check
 from .jit import kernel
 
+#: Shewchuk's bound on the rounding of a 2-D orientation determinant computed in floating
+#: point (ccwerrboundA, "Adaptive precision floating-point arithmetic", 1997): a determinant
+#: larger than this times the sum of its two products' magnitudes has the sign it shows.
+_ORIENT_BOUND = (3.0 + 16.0 * 2.0**-53) * 2.0**-53
+_SPLITTER = 2.0**27 + 1.0  # Dekker's split of a double into two 26-bit halves
+
 
 @kernel
 def lex_less(ax, ay, bx, by):
     return ax < bx or (ax == bx and ay < by)
+
+
+@kernel
+def two_sum(a, b):
+    """``a + b`` as ``(s, e)`` with ``s + e`` exact (Knuth)."""
+    s = a + b
+    bv = s - a
+    return s, (a - (s - bv)) + (b - bv)
+
+
+@kernel
+def two_product(a, b):
+    """``a * b`` as ``(p, e)`` with ``p + e`` exact (Dekker; exact unless it underflows)."""
+    p = a * b
+    c = _SPLITTER * a
+    ahi = c - (c - a)
+    alo = a - ahi
+    c = _SPLITTER * b
+    bhi = c - (c - b)
+    blo = b - bhi
+    return p, alo * blo - (((p - ahi * bhi) - alo * bhi) - ahi * blo)
+
+
+@kernel
+def product_terms(terms, k, a, b, c, d):
+    """Append the exact terms of ``(a - b) (c - d)`` (eight floats) to ``terms`` at k."""
+    s, e = two_sum(a, -b)
+    t, f = two_sum(c, -d)
+    for u, v in ((s, t), (s, f), (e, t), (e, f)):
+        terms[k], terms[k + 1] = two_product(u, v)
+        k += 2
+    return k
+
+
+@kernel
+def sign_of_sum(terms, k):
+    """The exact sign (-1, 0, 1) of the sum of ``terms[:k]``.
+
+    The terms are added into a nonoverlapping expansion (Shewchuk's grow-expansion), whose
+    largest nonzero component has the sign of the whole sum.
+    """
+    h = np.zeros(k)
+    m = 0
+    for t in range(k):
+        q = terms[t]
+        for c in range(m):
+            q, h[c] = two_sum(q, h[c])
+        h[m] = q
+        m += 1
+    for c in range(m - 1, -1, -1):
+        if h[c] != 0.0:
+            return 1 if h[c] > 0.0 else -1
+    return 0
+
+
+@kernel
+def orientation(ox, oy, ax, ay, qx, qy):
+    """The exact sign of the cross product ``(a - o) x (q - o)``: 1 for a left turn o, a, q.
+
+    The floating-point determinant where its sign is certain (:data:`_ORIENT_BOUND`), which
+    is almost always; the exact sum of its terms otherwise, for points (nearly) collinear.
+    """
+    left = (ax - ox) * (qy - oy)
+    right = (ay - oy) * (qx - ox)
+    det = left - right
+    if abs(det) > _ORIENT_BOUND * (abs(left) + abs(right)):
+        return 1 if det > 0.0 else -1
+    terms = np.empty(16)
+    k = product_terms(terms, 0, ax, ox, qy, oy)
+    k = product_terms(terms, k, -ay, -oy, qx, ox)
+    return sign_of_sum(terms, k)
 
 
 @kernel
@@ -82,8 +161,7 @@ def half_chain(x, y, start, stop, step, sx, sy):
     for i in range(start, stop, step):
         qx, qy = x[i], y[i]
         while m >= 2:
-            ox, oy, ax, ay = sx[m - 2], sy[m - 2], sx[m - 1], sy[m - 1]
-            if (ax - ox) * (qy - oy) - (ay - oy) * (qx - ox) > 0.0:
+            if orientation(sx[m - 2], sy[m - 2], sx[m - 1], sy[m - 1], qx, qy) > 0:
                 break
             m -= 1
         sx[m], sy[m] = qx, qy
@@ -96,7 +174,7 @@ def monotone_chain(x, y, n, hx, hy, sx, sy):
     """Andrew's monotone chain on sorted unique rows; the hull goes to hx/hy.
 
     The output is the lower chain then the upper chain, counter-clockwise; points on an edge
-    (cross product 0) are dropped. Returns the hull's size and the index of its
+    (cross product exactly 0, :func:`orientation`) are dropped. Returns the hull's size and the index of its
     lexicographically largest vertex, where the lower chain ends (vertex 0 is the smallest).
     """
     if n <= 2:

@@ -5,6 +5,7 @@ from oracle import farthest_pair_all_pairs, heuristic_all_pairs
 from formation_lib import Ellipse, heuristic_ellipse
 from formation_lib.detection import PointStore
 from formation_lib.ellipse import farthest_pair
+from formation_lib.hull import convex_hull
 
 
 def test_square_corners_give_the_circumscribed_circle():
@@ -47,6 +48,14 @@ def test_hull_and_calipers_give_the_all_pairs_ellipse(seed):
     pts = rng.uniform(-1, 1, size=(rng.integers(3, 500), 2))
     assert farthest_pair(pts) == farthest_pair_all_pairs(pts)
     assert heuristic_ellipse(pts) == heuristic_all_pairs(pts)  # the same pair: the same bits
+
+
+def test_hull_keeps_a_vertex_whose_cross_product_rounds_to_zero():
+    """(0, 1) and (0, 1 - 2^-53) are both vertices of this thin triangle, and (0, 1) ends its
+    farthest pair; a floating-point cross product of the upper chain rounds to 0 there."""
+    tri = np.array([[0.0, 1.0], [0.6875, -0.5071427452254679], [0.0, 1.0 - 2.0**-53]])
+    assert len(convex_hull(tri)) == 3
+    assert farthest_pair(tri) == farthest_pair_all_pairs(tri) == (0, 1)
 
 
 def test_degenerate_results_are_documented():

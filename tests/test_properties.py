@@ -6,14 +6,17 @@ scales from micrometres to kilometres and far from the origin. The number of exa
 by the Hypothesis profile (tests/conftest.py): 400 per property in CI.
 """
 
+from fractions import Fraction
+
 import numpy as np
-from hypothesis import assume, given
+from hypothesis import assume, example, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from oracle import heuristic_all_pairs
 
 from formation_lib import heuristic_ellipse
 from formation_lib.ellipse import TIE_RTOL, chirality, farthest_pair
+from formation_lib.hull import orientation
 
 KINDS = ("spread", "near-collinear", "collinear", "duplicated", "clustered", "mirror", "coincident")
 
@@ -181,8 +184,37 @@ def test_scaling_scales_the_ellipse(points, factor):
         assert same_axis(scaled.angle, e.angle) <= 1e-9
 
 
+# A point one ulp from a hull vertex, on the hull's edge: tied with it, and the rule's lengths
+# (hypot) round alike, so a rule fed all pairs took it (the oracle now pairs hull vertices).
+ULP_FROM_A_VERTEX = np.array([[0.0, 0.75], [1.0 - 2.0**-53, 0.0]] + [[0.0, 0.0]] * 10 + [[1.0, 0.0]])
+# A thin triangle whose vertex (0, 1) the hull dropped when its cross product rounded to zero.
+THIN_TRIANGLE = np.array([[0.0, 1.0], [0.6875, -0.5071427452254679], [0.0, 1.0 - 2.0**-53]])
+
+
 @given(placed_sets(), st.sampled_from([1e-12, 1e-9, 1e-6]))
+@example(ULP_FROM_A_VERTEX, 1e-12)
+@example(THIN_TRIANGLE, 1e-12)
 def test_hull_and_calipers_give_the_all_pairs_ellipse(points, eps):
     """heuristic_ellipse takes the convex hull and rotating calipers; its ellipse is the one of
-    all pairs (the oracle), bit for bit: the same pair, and the largest b_i on the hull."""
+    all pairs (the oracle), bit for bit: the same pair, and the largest b_i on the hull.
+
+    Both choose among the tied pairs of the exact hull's vertices (the library's hull by an
+    exact orientation test, the oracle's in rational arithmetic), so sets with points a few
+    ulps apart agree too.
+    """
     assert heuristic_ellipse(points, eps) == heuristic_all_pairs(points, eps)
+
+
+@given(st.lists(coordinates, min_size=6, max_size=6), st.integers(0, 2))
+def test_orientation_is_exact(c, near):
+    """The hull's orientation test has the sign of the exact cross product, also for points
+    collinear or nearly so (the third point on the line of the first two, or an ulp off it;
+    exact for products above the underflow, as for the ``coordinates``)."""
+    ox, oy, ax, ay, qx, qy = c
+    if near:
+        t = c[4]
+        qx, qy = ox + t * (ax - ox), oy + t * (ay - oy)
+        qx = np.nextafter(qx, np.inf) if near == 2 and abs(qx) >= 1e-30 else qx
+    f = [Fraction(v) for v in (ox, oy, ax, ay, qx, qy)]
+    exact = (f[2] - f[0]) * (f[5] - f[1]) - (f[3] - f[1]) * (f[4] - f[0])
+    assert orientation(ox, oy, ax, ay, qx, qy) == (exact > 0) - (exact < 0)
