@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: figures studies test lint format lab app book student bench peer freeze clean
+.PHONY: figures studies test test-random lint format lab app book student bench peer freeze clean
 
 # The interpreters the project supports (pyproject.toml's requires-python), checked in one
 # line before anything is created; a .venv made by another Python than $(PYTHON) is rebuilt.
@@ -41,6 +41,11 @@ studies: $(STAMP)  ## only the studies beyond the paper
 
 test: $(STAMP) lint  ## the whole suite
 	$(PY) -m pytest
+
+# Hypothesis marks its tests `hypothesis`; the dev profile (tests/conftest.py) draws fresh
+# examples each run, prints a failure's reproducer and replays it from .hypothesis/ until fixed.
+test-random: $(STAMP)  ## the property tests with fresh random examples (make test's are derandomised in CI)
+	HYPOTHESIS_PROFILE=dev $(PY) -m pytest -m hypothesis -q tests
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check formation_lib tests benchmarks
