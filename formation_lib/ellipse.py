@@ -202,6 +202,44 @@ def chirality(x, y, n, i, j):
 
 
 @kernel
+def ordered(x, y, i, j):
+    """The pair ``(i, j)`` with the lexicographically smaller point first."""
+    return (j, i) if lex_less(x[j], y[j], x[i], y[i]) else (i, j)
+
+
+@kernel
+def pair_before(x, y, i, j, p, q):
+    """Whether the ordered pair ``(i, j)`` comes before ``(p, q)``: by the smaller point, then
+    by the larger one (lexicographically)."""
+    if x[i] == x[p] and y[i] == y[p]:
+        return lex_less(x[j], y[j], x[q], y[q])
+    return lex_less(x[i], y[i], x[p], y[p])
+
+
+@kernel
+def pair_lengths(x, y, ii, jj):
+    """The length (hypot) of every candidate pair, and the largest."""
+    d = np.empty(ii.shape[0])
+    dmax = 0.0
+    for c in range(ii.shape[0]):
+        d[c] = math.hypot(x[jj[c]] - x[ii[c]], y[jj[c]] - y[ii[c]])
+        dmax = max(dmax, d[c])
+    return d, dmax
+
+
+@kernel
+def most_chiral(x, y, n, ii, jj, dmax):
+    """Which candidates have the largest :func:`chirality`, to ``4 TIE_RTOL dmax``."""
+    count = ii.shape[0]
+    chi = np.empty(count)
+    top = -np.inf
+    for c in range(count):
+        chi[c] = chirality(x, y, n, ii[c], jj[c])
+        top = max(top, chi[c])
+    return chi >= top - 4.0 * TIE_RTOL * dmax
+
+
+@kernel
 def choose_pair(x, y, n, ii, jj):
     """The canonical pair among the tied candidates ``(ii[k], jj[k])`` of the set ``x, y``.
 
@@ -211,110 +249,228 @@ def choose_pair(x, y, n, ii, jj):
     lexicographic order of (smaller point, larger point). Returned smaller point first.
     """
     count = ii.shape[0]
-    d = np.empty(count)
-    keep = np.ones(count, dtype=np.bool_)
-    dmax = 0.0
-    for c in range(count):
-        d[c] = math.hypot(x[jj[c]] - x[ii[c]], y[jj[c]] - y[ii[c]])
-        dmax = max(dmax, d[c])
+    d, dmax = pair_lengths(x, y, ii, jj)
     if 1 < count <= _MAX_TIED:
-        chi = np.empty(count)
-        top = -np.inf
-        for c in range(count):
-            chi[c] = chirality(x, y, n, ii[c], jj[c])
-            top = max(top, chi[c])
-        for c in range(count):
-            keep[c] = chi[c] >= top - 4.0 * TIE_RTOL * dmax
+        keep = most_chiral(x, y, n, ii, jj, dmax)
+    else:
+        keep = np.ones(count, dtype=np.bool_)
     longest = 0.0
     for c in range(count):
         if keep[c]:
             longest = max(longest, d[c])
-    best = -1
-    bx0 = by0 = bx1 = by1 = 0.0
+    bi, bj = -1, -1
     for c in range(count):
-        if not keep[c] or d[c] != longest:
-            continue
-        i, j = ii[c], jj[c]
-        if lex_less(x[j], y[j], x[i], y[i]):
-            i, j = j, i
-        key_less = best < 0 or lex_less(x[i], y[i], bx0, by0)
-        if not key_less and x[i] == bx0 and y[i] == by0:
-            key_less = lex_less(x[j], y[j], bx1, by1)
-        if key_less:
-            best = c
-            bx0, by0, bx1, by1 = x[i], y[i], x[j], y[j]
-    i, j = ii[best], jj[best]
-    if lex_less(x[j], y[j], x[i], y[i]):
-        i, j = j, i
-    return i, j
+        if keep[c] and d[c] == longest:
+            i, j = ordered(x, y, ii[c], jj[c])
+            if bi < 0 or pair_before(x, y, i, j, bi, bj):
+                bi, bj = i, j
+    return bi, bj
+
+
+# The candidate pairs of hull_farthest_pair. ws (6, n) holds, row by row: the scaled
+# coordinates qx, qy; the m selected vertices; their angles about the centre (increasing
+# along the polygon); each selected vertex's window of partners, its start and its length
+# (negative: every vertex). Without windows, the selected vertices are paired among
+# themselves. Each kernel below goes through the same pairs (i < j), in the same order.
 
 
 @kernel
-def candidate_pairs(x, y, qx, qy, n, ws, m, windowed, mode, thr, ii, jj):
-    """Go through the candidate pairs (i < j) of :func:`hull_farthest_pair`.
+def partner_run(ws, n, m, windowed, a):
+    """The partners of the a-th selected vertex: ``(k0, steps)``, the vertices ``k0 + t``
+    (mod n) for t < steps if windowed, else the selected vertices ``ws[2, t]``.
 
-    ``mode`` 0: the largest squared distance; 1: the number of pairs at ``thr`` or more and
-    the last of them; 2: those pairs into ``ii, jj``; 3: of those pairs, the longest in the
-    original coordinates ``x, y`` (ties to the lexicographic order of (smaller point, larger
-    point)), smaller point first: what :func:`choose_pair` picks among more than
-    ``_MAX_TIED`` candidates, found without storing them. Without windows, the pairs of the m
-    selected vertices ``ws[2]``; with them, each selected vertex i against the vertices
-    whose angle about the centre (``ws[3]``, increasing along the polygon) lies in its
-    window (start ``ws[4]``, length ``ws[5]``, or everything if the length is negative).
+    A window's vertices are a run of the (angle-sorted) polygon: its ends are found once, by
+    bisection, with the slack and two vertices more on either side.
     """
-    sel, phi, lo, wl = ws[2], ws[3], ws[4], ws[5]
+    if not windowed:
+        return 0, m
+    phi, lo, wl = ws[3, :n], ws[4], ws[5]
+    if wl[a] < 0.0:
+        return 0, n
     two_pi = 2.0 * np.pi
+    k0 = np.searchsorted(phi, lo[a] - _WINDOW_SLACK)
+    end = lo[a] + wl[a] + _WINDOW_SLACK
+    if end < two_pi:
+        span = np.searchsorted(phi, end, side="right") - k0
+    else:
+        span = n - k0 + np.searchsorted(phi, end - two_pi, side="right")
+    return k0 - 2, min(span + 4, n)
+
+
+@kernel
+def partner(ws, n, windowed, k0, t):
+    """The t-th partner of a run from :func:`partner_run`."""
+    return (k0 + t) % n if windowed else int(ws[2, t])
+
+
+@kernel
+def squared_distance(ws, i, j):
+    """The squared distance of vertices i and j in the scaled coordinates ``ws[0], ws[1]``."""
+    dx = ws[0, i] - ws[0, j]
+    dy = ws[1, i] - ws[1, j]
+    return dx * dx + dy * dy
+
+
+@kernel
+def largest_squared_distance(ws, n, m, windowed):
+    """The largest squared distance of the candidate pairs."""
     best = 0.0
-    count = 0
-    bi, bj = 0, 0
     for a in range(m):
-        i = int(sel[a])
-        if windowed and wl[a] >= 0.0:
-            # the window's vertices are a run of the (angle-sorted) polygon: find its ends once,
-            # with the slack and two vertices more on either side
-            k0 = np.searchsorted(phi[:n], lo[a] - _WINDOW_SLACK)
-            end = lo[a] + wl[a] + _WINDOW_SLACK
-            if end < two_pi:
-                span = np.searchsorted(phi[:n], end, side="right") - k0
-            else:
-                span = n - k0 + np.searchsorted(phi[:n], end - two_pi, side="right")
-            k0 -= 2
-            steps = min(span + 4, n)
-        else:
-            k0 = 0
-            steps = n if windowed else m
+        i = int(ws[2, a])
+        k0, steps = partner_run(ws, n, m, windowed, a)
         for t in range(steps):
-            if windowed:
-                j = (k0 + t) % n
-            else:
-                j = int(sel[t])
-            if j <= i:
-                continue
-            dx = qx[i] - qx[j]
-            dy = qy[i] - qy[j]
-            d2 = dx * dx + dy * dy
-            if mode == 0:
-                best = max(best, d2)
-            elif d2 >= thr:
-                if mode == 2:
-                    ii[count], jj[count] = i, j
-                if mode == 3:
-                    lo_, hi_ = (j, i) if lex_less(x[j], y[j], x[i], y[i]) else (i, j)
-                    d = math.hypot(x[j] - x[i], y[j] - y[i])
-                    if count == 0 or d > best:
-                        better = True
-                    elif d < best:
-                        better = False
-                    elif x[lo_] == x[bi] and y[lo_] == y[bi]:
-                        better = lex_less(x[hi_], y[hi_], x[bj], y[bj])
-                    else:
-                        better = lex_less(x[lo_], y[lo_], x[bi], y[bi])
-                    if better:
-                        best, bi, bj = d, lo_, hi_
-                else:
-                    bi, bj = i, j
+            j = partner(ws, n, windowed, k0, t)
+            if j > i:
+                best = max(best, squared_distance(ws, i, j))
+    return best
+
+
+@kernel
+def count_tied(ws, n, m, windowed, thr):
+    """The number of candidate pairs at squared distance ``thr`` or more, and the last of them."""
+    count, bi, bj = 0, 0, 0
+    for a in range(m):
+        i = int(ws[2, a])
+        k0, steps = partner_run(ws, n, m, windowed, a)
+        for t in range(steps):
+            j = partner(ws, n, windowed, k0, t)
+            if j > i and squared_distance(ws, i, j) >= thr:
+                count, bi, bj = count + 1, i, j
+    return count, bi, bj
+
+
+@kernel
+def store_tied(ws, n, m, windowed, thr, ii, jj):
+    """The candidate pairs at squared distance ``thr`` or more into ``ii, jj``."""
+    count = 0
+    for a in range(m):
+        i = int(ws[2, a])
+        k0, steps = partner_run(ws, n, m, windowed, a)
+        for t in range(steps):
+            j = partner(ws, n, windowed, k0, t)
+            if j > i and squared_distance(ws, i, j) >= thr:
+                ii[count], jj[count] = i, j
                 count += 1
-    return best, count, bi, bj
+
+
+@kernel
+def longest_tied(x, y, ws, n, m, windowed, thr):
+    """Of the candidate pairs at squared distance ``thr`` or more, the longest in the original
+    coordinates ``x, y`` (ties to :func:`pair_before`), smaller point first: what
+    :func:`choose_pair` picks among more than ``_MAX_TIED`` candidates, without storing them.
+    """
+    best, bi, bj = 0.0, -1, -1
+    for a in range(m):
+        i = int(ws[2, a])
+        k0, steps = partner_run(ws, n, m, windowed, a)
+        for t in range(steps):
+            j = partner(ws, n, windowed, k0, t)
+            if j <= i or squared_distance(ws, i, j) < thr:
+                continue
+            lo_, hi_ = ordered(x, y, i, j)
+            d = math.hypot(x[j] - x[i], y[j] - y[i])
+            if bi < 0 or d > best or (d == best and pair_before(x, y, lo_, hi_, bi, bj)):
+                best, bi, bj = d, lo_, hi_
+    return bi, bj
+
+
+@kernel
+def scaled_coordinates(x, y, n, ws):
+    """``x, y`` shifted to >= 0 and scaled by a power of two to below 1 (exact), into
+    ``ws[0], ws[1]``; False if all points coincide."""
+    qx, qy = ws[0], ws[1]
+    xmin, ymin = x[0], y[0]
+    for i in range(1, n):
+        xmin = min(xmin, x[i])
+        ymin = min(ymin, y[i])
+    qmax = 0.0
+    for i in range(n):
+        qx[i] = x[i] - xmin
+        qy[i] = y[i] - ymin
+        qmax = max(qmax, qx[i], qy[i])
+    if qmax == 0.0:
+        return False
+    scale = math.ldexp(1.0, -math.frexp(qmax)[1])  # a power of two: exact, as np.ldexp
+    for i in range(n):
+        qx[i] = qx[i] * scale
+        qy[i] = qy[i] * scale
+    return True
+
+
+@kernel
+def radii_about(ws, n, cx, cy):
+    """Squared radii of the vertices about ``(cx, cy)`` into ``ws[4]``; returns the largest."""
+    qx, qy, r2 = ws[0], ws[1], ws[4]
+    big_r2 = 0.0
+    for i in range(n):
+        r2[i] = (qx[i] - cx) ** 2 + (qy[i] - cy) ** 2
+        big_r2 = max(big_r2, r2[i])
+    return big_r2
+
+
+@kernel
+def angles_about(ws, n, cx, cy):
+    """Angles of the vertices about ``(cx, cy)`` from vertex 0's, in [0, 2 pi), into ``ws[3]``;
+    returns whether they increase along the polygon (False: a centre on its boundary)."""
+    qx, qy, phi = ws[0], ws[1], ws[3]
+    for i in range(n):
+        phi[i] = math.atan2(qy[i] - cy, qx[i] - cx)
+    for i in range(n - 1, -1, -1):
+        phi[i] = (phi[i] - phi[0]) % (2.0 * np.pi)
+    for i in range(1, n):
+        if phi[i] < phi[i - 1]:
+            return False
+    return True
+
+
+@kernel
+def window(ws, i, m, big_r, length):
+    """The window of partners of vertex i (the m-th selected) into ``ws[4, m], ws[5, m]``:
+    the angles with cos D <= (r_i^2 + R^2 - L^2) / (2 r_i R), or every vertex (length -1)."""
+    r = math.sqrt(ws[4, i])
+    c = (r * r + big_r * big_r - length * length) / (2.0 * r * big_r) if r > 0.0 else 2.0
+    half = math.acos(min(c, 1.0)) - _WINDOW_SLACK if c < 1.0 else -1.0
+    if half > 0.0:
+        ws[4, m] = (ws[3, i] + half) % (2.0 * np.pi)
+        ws[5, m] = 2.0 * np.pi - 2.0 * half
+    else:
+        ws[5, m] = -1.0
+
+
+@kernel
+def select_all(ws, n):
+    """Every vertex is a candidate end (small polygons): returns (m, windowed)."""
+    for i in range(n):
+        ws[2, i] = i
+    return n, False
+
+
+@kernel
+def select_ends(ws, n):
+    """The vertices that can end a tied pair, with their windows above ``_WINDOWS_MIN``
+    vertices (see :func:`hull_farthest_pair`): returns (m, windowed)."""
+    top, p, q = diameter(ws[0], ws[1], n)
+    # The centre: the middle of the longest pair (tight windows for round sets); if the
+    # angles about it do not increase along the polygon (a centre on its boundary), the
+    # windows are given up: the bound on radii holds about any centre.
+    cx = 0.5 * (ws[0, p] + ws[0, q])
+    cy = 0.5 * (ws[1, p] + ws[1, q])
+    big_r2 = radii_about(ws, n, cx, cy)
+    windowed = n > _WINDOWS_MIN and angles_about(ws, n, cx, cy)
+    big_r = math.sqrt(big_r2) * (1.0 + 1e-9)
+    length = math.sqrt((1.0 - 2.0 * TIE_RTOL) * top) * (1.0 - 1e-9)  # a tied pair is at least this long
+    # an end of a tied pair has r + big_r >= length; r^2 is compared, with the same margins
+    least = max(length - big_r, 0.0) * (1.0 - 1e-9)
+    least2 = least * least
+    m = 0
+    for i in range(n):
+        if ws[4, i] < least2:
+            continue
+        ws[2, m] = i  # m <= i: the slots overwrite squared radii already used
+        if windowed:
+            window(ws, i, m, big_r, length)
+        m += 1
+    return m, windowed
 
 
 @kernel
@@ -336,86 +492,19 @@ def hull_farthest_pair(x, y, n, ws):
     the centre lies on the boundary and the windows are given up). ``ws`` is scratch space
     of at least (6, n).
     """
-    if n == 1:
+    if n == 1 or not scaled_coordinates(x, y, n, ws):
         return 0, 0
-    qx, qy, sel = ws[0], ws[1], ws[2]
-    xmin, ymin = x[0], y[0]
-    for i in range(1, n):
-        xmin = min(xmin, x[i])
-        ymin = min(ymin, y[i])
-    qmax = 0.0
-    for i in range(n):
-        qx[i] = x[i] - xmin
-        qy[i] = y[i] - ymin
-        qmax = max(qmax, qx[i], qy[i])
-    if qmax == 0.0:
-        return 0, 0
-    scale = math.ldexp(1.0, -math.frexp(qmax)[1])  # a power of two: exact, as np.ldexp
-    for i in range(n):
-        qx[i] = qx[i] * scale
-        qy[i] = qy[i] * scale
-    keep = 1.0 - 2.0 * TIE_RTOL
-    m = 0
-    windowed = n > _WINDOWS_MIN
-    if n <= _BRUTE_MAX:
-        for i in range(n):
-            sel[i] = i
-        m = n
-    else:
-        phi, lo, wl = ws[3], ws[4], ws[5]
-        top, p, q = diameter(qx, qy, n)
-        # The centre: the middle of the longest pair (tight windows for round sets); if the
-        # angles about it do not increase along the polygon (a centre on its boundary), the
-        # windows are given up: the bound on radii holds about any centre.
-        cx = 0.5 * (qx[p] + qx[q])
-        cy = 0.5 * (qy[p] + qy[q])
-        big_r2 = 0.0
-        for i in range(n):  # squared radii about the centre (in lo for now)
-            lo[i] = (qx[i] - cx) ** 2 + (qy[i] - cy) ** 2
-            big_r2 = max(big_r2, lo[i])
-        if windowed:
-            for i in range(n):  # angles from vertex 0's, in [0, 2 pi)
-                phi[i] = math.atan2(qy[i] - cy, qx[i] - cx)
-            for i in range(n - 1, -1, -1):
-                phi[i] = (phi[i] - phi[0]) % (2.0 * np.pi)
-            for i in range(1, n):
-                if phi[i] < phi[i - 1]:
-                    windowed = False
-                    break
-        big_r = math.sqrt(big_r2) * (1.0 + 1e-9)
-        length = math.sqrt(keep * top) * (1.0 - 1e-9)  # a tied pair is at least this long
-        # an end of a tied pair has r + big_r >= length; r^2 is compared, with the same margins
-        least = max(length - big_r, 0.0) * (1.0 - 1e-9)
-        least2 = least * least
-        for i in range(n):
-            if lo[i] < least2:
-                continue
-            # m <= i: the slots overwrite squared radii already used
-            sel[m] = i
-            if windowed:
-                r = math.sqrt(lo[i])
-                c = (r * r + big_r * big_r - length * length) / (2.0 * r * big_r) if r > 0.0 else 2.0
-                half = math.acos(min(c, 1.0)) - _WINDOW_SLACK if c < 1.0 else -1.0
-                if half > 0.0:
-                    lo[m] = (phi[i] + half) % (2.0 * np.pi)
-                    wl[m] = 2.0 * np.pi - 2.0 * half
-                else:
-                    wl[m] = -1.0  # every vertex
-            m += 1
-    none = np.empty(0, dtype=np.int64)  # modes 0 and 1 store no pairs
-    best, _, _, _ = candidate_pairs(x, y, qx, qy, n, ws, m, windowed, 0, 0.0, none, none)
-    _, count, bi, bj = candidate_pairs(x, y, qx, qy, n, ws, m, windowed, 1, best * keep, none, none)
+    m, windowed = select_all(ws, n) if n <= _BRUTE_MAX else select_ends(ws, n)
+    thr = largest_squared_distance(ws, n, m, windowed) * (1.0 - 2.0 * TIE_RTOL)
+    count, bi, bj = count_tied(ws, n, m, windowed, thr)
     if count > _MAX_TIED:  # the tie rule without its chirality step: no need to store the pairs
-        _, _, bi, bj = candidate_pairs(x, y, qx, qy, n, ws, m, windowed, 3, best * keep, none, none)
-        return bi, bj
+        return longest_tied(x, y, ws, n, m, windowed, thr)
     if count > 1:
         ii = np.empty(count, dtype=np.int64)
         jj = np.empty(count, dtype=np.int64)
-        candidate_pairs(x, y, qx, qy, n, ws, m, windowed, 2, best * keep, ii, jj)
+        store_tied(ws, n, m, windowed, thr, ii, jj)
         return choose_pair(x, y, n, ii, jj)
-    if lex_less(x[bj], y[bj], x[bi], y[bi]):
-        bi, bj = bj, bi
-    return bi, bj
+    return ordered(x, y, bi, bj)
 
 
 @kernel

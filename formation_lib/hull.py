@@ -118,10 +118,10 @@ def insertion_sort(x, y, lo, hi):
 
 
 @kernel
-def merge_runs(ax, ay, a0, a1, bx, by, b0, b1, ox, oy, o0):
-    """Merge two sorted runs into ox/oy from o0; returns the end index."""
-    i, j, o = a0, b0, o0
-    while i < a1 and j < b1:
+def merge_runs(ax, ay, na, bx, by, nb, ox, oy):
+    """Merge two sorted runs (na and nb rows) into ox/oy; returns the number of rows."""
+    i, j, o = 0, 0, 0
+    while i < na and j < nb:
         if lex_less(bx[j], by[j], ax[i], ay[i]):
             ox[o], oy[o] = bx[j], by[j]
             j += 1
@@ -129,11 +129,11 @@ def merge_runs(ax, ay, a0, a1, bx, by, b0, b1, ox, oy, o0):
             ox[o], oy[o] = ax[i], ay[i]
             i += 1
         o += 1
-    while i < a1:
+    while i < na:
         ox[o], oy[o] = ax[i], ay[i]
         i += 1
         o += 1
-    while j < b1:
+    while j < nb:
         ox[o], oy[o] = bx[j], by[j]
         j += 1
         o += 1
@@ -219,16 +219,18 @@ def hull_of(points):
 
 
 @kernel
-def sorted_union(hx, hy, n, split, nx, ny, m, ax, ay, bx, by, ox, oy):
+def sorted_union(hx, hy, n, split, nx, ny, m, *scratch):
     """Sorted unique rows of a carried hull (n vertices) and m new points, into ox/oy.
 
     The hull was built as its lower chain, vertex 0 to vertex ``split``, then its upper
     chain back: two sorted runs, and a rigid motion keeps them sorted but for rounding near
     vertical edges. They are merged with the sorted new points in one pass, dropping
     repeats as ``np.unique`` does. If the output goes out of order, a run was not sorted,
-    and everything is insertion-sorted instead. Returns the number of rows; ax..by are
-    scratch space.
+    and everything is insertion-sorted instead. ``scratch`` is six arrays with room for
+    n + m rows, ``ax, ay, bx, by, ox, oy``: the first four are work space, the last two
+    receive the rows. Returns the number of rows.
     """
+    ax, ay, bx, by, ox, oy = scratch
     for i in range(m):
         ax[i], ay[i] = nx[i], ny[i]
     insertion_sort(ax, ay, 0, m)
@@ -266,7 +268,7 @@ def sorted_union(hx, hy, n, split, nx, ny, m, ax, ay, bx, by, ox, oy):
     for i in range(n):
         bx[i], by[i] = hx[i], hy[i]
     insertion_sort(bx, by, 0, n)
-    return dedup(ox, oy, merge_runs(bx, by, 0, n, ax, ay, 0, m, ox, oy, 0))
+    return dedup(ox, oy, merge_runs(bx, by, n, ax, ay, m, ox, oy))
 
 
 @kernel
