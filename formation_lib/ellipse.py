@@ -18,13 +18,14 @@ depend on the choice of world frame, which the paper's local-frame design forbid
 the first 5 s of the paper's cooperative run took the other mirror image in a rotated world,
 and the distance errors of the two runs differed by up to 0.6 m. Pairs within a relative
 ``TIE_RTOL`` of the largest distance count as tied, and among them the pair is chosen
-(:func:`_choose`) by
+(:func:`choose_pair`) by
 
-1. its chirality (:func:`_chirality`), a property of the set seen from the pair that is
+1. its chirality (:func:`chirality`), a property of the set seen from the pair that is
    invariant under rotations and translations but changes sign under a reflection, so
    mirror-image candidates are told apart the same way in every frame;
-2. then its length, so that the pair is one of hull vertices and the convex hull of the
-   points gives the same choice as the points themselves;
+2. then its length (rounded: a vertex and a point an ulp inside an edge next to it can
+   measure the same, so the candidates are pairs of hull vertices, of the exact hull of
+   :mod:`formation_lib.hull`, and the hull gives the same choice as all the points);
 3. then, only for sets with a rotational symmetry (an equilateral triangle), which no
    frame-free rule can split, the lexicographic order of the pair's coordinates.
 
@@ -244,9 +245,9 @@ def choose_pair(x, y, n, ii, jj):
     """The canonical pair among the tied candidates ``(ii[k], jj[k])`` of the set ``x, y``.
 
     The largest :func:`chirality` (to ``4 TIE_RTOL d_max``, the most that moving an end of a
-    pair by ``TIE_RTOL d_max`` can change it), then the longest pair (a pair of hull
-    vertices, so that the hull gives the same choice as all the points), then the
-    lexicographic order of (smaller point, larger point). Returned smaller point first.
+    pair by ``TIE_RTOL d_max`` can change it), then the longest pair, then the lexicographic
+    order of (smaller point, larger point). Returned smaller point first. The candidates are
+    pairs of hull vertices (see the module notes, "Ties").
     """
     count = ii.shape[0]
     d, dmax = pair_lengths(x, y, ii, jj)

@@ -4,7 +4,8 @@ Hypothesis profiles: ``ci`` (loaded when the environment has ``CI=true``) is der
 so every CI run tries the same examples, with a fixed number of them; ``dev`` (otherwise)
 draws fresh examples each run and keeps failures in ``.hypothesis/`` to replay them.
 ``HYPOTHESIS_PROFILE=ci`` selects a profile by hand. Tests that run simulations per example
-set their own, smaller ``max_examples``.
+set their own, smaller ``max_examples``. ``make test-random`` runs every Hypothesis test (the
+``hypothesis`` marker, which Hypothesis gives them) with ``dev``: fresh examples each run.
 """
 
 import os

@@ -8,8 +8,11 @@ points"), O(n^2) in blocks. Both hand their tied candidates to the same tie rule
 
 The tie rule chooses among tied pairs of vertices of the convex hull (the farthest pair is
 always one; a tied pair a rounding shorter may end at a point inside an edge, which the hull
-drops). The oracle tells the vertices by an exact hull of its own, in rational arithmetic
-(:func:`exact_hull_vertices`), so it checks the library's floating-point hull as well.
+drops), and the largest b_i of eq. (20) is that of a vertex. Both facts hold in exact
+arithmetic; in floating point a point inside an edge can round above a vertex (a length
+that rounds alike, a b_i next to an end of the pair, ``ellipse.py``, "Conditioning"). So the
+oracle takes both from the vertices of an exact hull of its own, in rational arithmetic
+(:func:`exact_hull_vertices`), and checks the library's floating-point hull as well.
 """
 
 from fractions import Fraction
@@ -80,6 +83,10 @@ def farthest_pair_all_pairs(points) -> tuple[int, int]:
 
 
 def heuristic_all_pairs(points, eps=1e-9):
-    """The heuristic ellipse of section IV-A with the farthest pair from all pairs."""
-    i, j = farthest_pair_all_pairs(points)
-    return ellipse_from_pair(points, i, j, eps)
+    """The heuristic ellipse of section IV-A with the farthest pair from all pairs, and the
+    b_i of the hull's vertices (:func:`exact_hull_vertices`)."""
+    p = np.asarray(points, dtype=float)
+    i, j = farthest_pair_all_pairs(p)
+    vertex = exact_hull_vertices(p)
+    index = np.cumsum(vertex) - 1  # of each vertex among the vertices
+    return ellipse_from_pair(p[vertex], index[i], index[j], eps)

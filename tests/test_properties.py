@@ -189,18 +189,23 @@ def test_scaling_scales_the_ellipse(points, factor):
 ULP_FROM_A_VERTEX = np.array([[0.0, 0.75], [1.0 - 2.0**-53, 0.0]] + [[0.0, 0.0]] * 10 + [[1.0, 0.0]])
 # A thin triangle whose vertex (0, 1) the hull dropped when its cross product rounded to zero.
 THIN_TRIANGLE = np.array([[0.0, 1.0], [0.6875, -0.5071427452254679], [0.0, 1.0 - 2.0**-53]])
+# Points next to an end of the pair, off its axis: their b_i all meet the floor of b_ratio
+# (sqrt(3) a_1, to rounding), and (0, 3.4375e-10), inside an edge, rounds an ulp above.
+AT_THE_FLOOR = np.array([[0.0, 0.0], [0.875, 0.0], [0.0, 3.4375000000000003e-10], [0.0, 1e-9]])
 
 
 @given(placed_sets(), st.sampled_from([1e-12, 1e-9, 1e-6]))
 @example(ULP_FROM_A_VERTEX, 1e-12)
 @example(THIN_TRIANGLE, 1e-12)
+@example(AT_THE_FLOOR, 1e-12)
 def test_hull_and_calipers_give_the_all_pairs_ellipse(points, eps):
     """heuristic_ellipse takes the convex hull and rotating calipers; its ellipse is the one of
     all pairs (the oracle), bit for bit: the same pair, and the largest b_i on the hull.
 
-    Both choose among the tied pairs of the exact hull's vertices (the library's hull by an
-    exact orientation test, the oracle's in rational arithmetic), so sets with points a few
-    ulps apart agree too.
+    Both choose among the tied pairs of the exact hull's vertices and take the largest b_i
+    of those vertices (the library's hull by an exact orientation test, the oracle's in
+    rational arithmetic), so sets with points a few ulps apart, or a point inside an edge
+    whose b_i rounds above the vertices' (tests/oracle.py), agree too.
     """
     assert heuristic_ellipse(points, eps) == heuristic_all_pairs(points, eps)
 
