@@ -27,7 +27,9 @@ def is_real(value) -> bool:
     return isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in _REAL_KINDS
 
 
-def _describe(value) -> str:
+def describe(value) -> str:
+    """``value`` for an error message: one printable line of at most 60 characters, with its
+    type unless it is a real number."""
     text = " ".join(repr(value).split())  # one line, whatever the value's repr
     text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
     if len(text) > 60:
@@ -38,7 +40,7 @@ def _describe(value) -> str:
 def finite(name: str, value) -> float:
     """Return ``value`` as a float, or raise if it is not a finite real number."""
     if not is_real(value):
-        raise ValueError(f"{name} must be a finite number, got {_describe(value)}")
+        raise ValueError(f"{name} must be a finite number, got {describe(value)}")
     try:
         x = float(value)
     except OverflowError:  # an integer beyond any float
@@ -79,16 +81,16 @@ def integer(name: str, value, minimum: int | None = None, maximum: int | None = 
     bound = "" if minimum is None else f" >= {minimum}"
     bound += "" if maximum is None else f"{' and' if bound else ''} <= {maximum:,}"
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
-        raise ValueError(f"{name} must be an integer{bound}, got {_describe(value)}")
+        raise ValueError(f"{name} must be an integer{bound}, got {describe(value)}")
     if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
-        raise ValueError(f"{name} must be an integer{bound}, got {_describe(int(value))}")
+        raise ValueError(f"{name} must be an integer{bound}, got {describe(int(value))}")
     return int(value)
 
 
 def choice(name: str, value, allowed: tuple[str, ...]) -> str:
     """Return ``value``, or raise unless it is one of ``allowed``."""
     if not isinstance(value, str) or value not in allowed:
-        got = repr(value) if isinstance(value, str) else _describe(value)
+        got = repr(value) if isinstance(value, str) else describe(value)
         if is_real(value):  # a number where a name belongs
             got += f" ({type(value).__name__})"
         raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {got}")
@@ -98,7 +100,7 @@ def choice(name: str, value, allowed: tuple[str, ...]) -> str:
 def flag(name: str, value) -> bool:
     """Return ``value``, or raise unless it is a bool."""
     if not isinstance(value, bool | np.bool_):
-        raise ValueError(f"{name} must be True or False, got {_describe(value)}")
+        raise ValueError(f"{name} must be True or False, got {describe(value)}")
     return bool(value)
 
 
@@ -112,7 +114,7 @@ def instance(name: str, value, cls: type):
 def path(name: str, value):
     """Return ``value``, or raise unless it is a file path (str or os.PathLike)."""
     if not isinstance(value, str | PathLike) or str(value) == "":
-        raise ValueError(f"{name} must be a file path (str or pathlib.Path), got {_describe(value)}")
+        raise ValueError(f"{name} must be a file path (str or pathlib.Path), got {describe(value)}")
     return value
 
 
@@ -129,6 +131,72 @@ def _non_number(value):
         elif not is_real(item):
             return item
     return None
+
+
+def _non_array(name: str, value, what: str) -> str | None:
+    """What makes ``value`` no array of numbers (for the message), or None if it may be one."""
+    if isinstance(value, np.ndarray):
+        bad = value
+    elif isinstance(value, list | tuple):
+        bad = _non_number(value)
+    elif is_real(value):
+        bad = None
+    else:
+        bad = value
+    if bad is None:
+        return None
+    kind = f"dtype {bad.dtype}" if isinstance(bad, np.ndarray) else describe(bad)
+    return f"{name} must be an array of numbers{' of shape ' + what if what else ''}, got {kind}"
+
+
+def _as_floats(name: str, value, what: str) -> np.ndarray:
+    """``value`` as a float array, or a ValueError saying why it is none."""
+    if isinstance(value, np.ma.MaskedArray | np.matrix):
+        raise ValueError(f"{name} must be a plain array of numbers, got a {type(value).__name__}")
+    if isinstance(value, np.ndarray) and value.dtype.kind in _REAL_KINDS:  # the common case, fast
+        return value if value.dtype == np.float64 else value.astype(float)
+    if type(value) is float or type(value) is np.float64:  # a plain number
+        return np.float64(value)
+    message = _non_array(name, value, what)
+    if message:
+        raise ValueError(message)
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):  # ragged nesting, or an int beyond float
+        raise ValueError(
+            f"{name} must be a rectangular array of numbers{' of shape ' + what if what else ''}"
+        ) from None
+
+
+def _check_shape(name: str, arr: np.ndarray, shape: tuple | None, trailing: tuple, what: str) -> None:
+    expected = what or (str(shape) if shape is not None else f"(..., {', '.join(map(str, trailing))})")
+    if shape is not None and (
+        arr.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, arr.shape))
+    ):
+        raise ValueError(f"{name} must have shape {expected}, got shape {arr.shape}")
+    if trailing and (arr.ndim < len(trailing) or arr.shape[arr.ndim - len(trailing) :] != tuple(trailing)):
+        raise ValueError(f"{name} must have shape {expected}, got shape {arr.shape}")
+
+
+def _small_ok(name: str, arr: np.ndarray, allow_nan: bool, low: float | None) -> bool:
+    """Whether a small array passes, checked in plain Python (faster there than NumPy for the
+    per-sample calls of a simulation); False sends it to :func:`_check_values` for the message."""
+    values = arr.ravel().tolist()
+    if any(map(math.isinf, values)) or not (allow_nan or all(map(math.isfinite, values))):
+        return False
+    if low is not None and any(x < low for x in values):
+        raise ValueError(f"{name} must be >= {low:g}, got {min(x for x in values if x == x)!r}")
+    return True
+
+
+def _check_values(name: str, arr: np.ndarray, allow_nan: bool, low: float | None) -> None:
+    ok = ~np.isinf(arr) if allow_nan else np.isfinite(arr)
+    if not ok.all():
+        rows = int(np.count_nonzero(~ok.reshape(arr.shape[0], -1).all(axis=1))) if arr.ndim > 1 else None
+        where = f"; {rows} row(s) hold {'inf' if allow_nan else 'NaN or inf'}" if rows else ""
+        raise ValueError(f"{name} must be finite{where}")
+    if low is not None and np.any(arr < low):
+        raise ValueError(f"{name} must be >= {low:g}, got {float(np.nanmin(arr))!r}")
 
 
 def real_array(
@@ -158,52 +226,11 @@ def real_array(
     what : str
         How to describe the expected shape in the message, e.g. ``"(n, 2)"``.
     """
-    if isinstance(value, np.ma.MaskedArray | np.matrix):
-        raise ValueError(f"{name} must be a plain array of numbers, got a {type(value).__name__}")
-    if isinstance(value, np.ndarray) and value.dtype.kind in _REAL_KINDS:  # the common case, fast
-        arr = value if value.dtype == np.float64 else value.astype(float)
-    elif type(value) is float or type(value) is np.float64:  # a plain number
-        arr = np.float64(value)
-    else:
-        if isinstance(value, np.ndarray):
-            bad = value
-        elif isinstance(value, list | tuple):
-            bad = _non_number(value)
-        elif is_real(value):
-            bad = None
-        else:
-            bad = value
-        if bad is not None:
-            kind = f"dtype {bad.dtype}" if isinstance(bad, np.ndarray) else _describe(bad)
-            raise ValueError(
-                f"{name} must be an array of numbers{' of shape ' + what if what else ''}, got {kind}"
-            )
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError, OverflowError):  # ragged nesting, or an int beyond float
-            raise ValueError(
-                f"{name} must be a rectangular array of numbers{' of shape ' + what if what else ''}"
-            ) from None
-    expected = what or (str(shape) if shape is not None else f"(..., {', '.join(map(str, trailing))})")
-    if shape is not None and (
-        arr.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, arr.shape))
-    ):
-        raise ValueError(f"{name} must have shape {expected}, got shape {arr.shape}")
-    if trailing and (arr.ndim < len(trailing) or arr.shape[arr.ndim - len(trailing) :] != tuple(trailing)):
-        raise ValueError(f"{name} must have shape {expected}, got shape {arr.shape}")
-    if arr.size <= _SMALL:  # the per-sample calls of a simulation: plain Python is faster here
-        values = arr.ravel().tolist()
-        if not any(map(math.isinf, values)) and (allow_nan or all(map(math.isfinite, values))):
-            if low is not None and any(x < low for x in values):
-                raise ValueError(f"{name} must be >= {low:g}, got {min(x for x in values if x == x)!r}")
-            return arr
-    ok = ~np.isinf(arr) if allow_nan else np.isfinite(arr)
-    if not ok.all():
-        rows = int(np.count_nonzero(~ok.reshape(arr.shape[0], -1).all(axis=1))) if arr.ndim > 1 else None
-        where = f"; {rows} row(s) hold {'inf' if allow_nan else 'NaN or inf'}" if rows else ""
-        raise ValueError(f"{name} must be finite{where}")
-    if low is not None and np.any(arr < low):
-        raise ValueError(f"{name} must be >= {low:g}, got {float(np.nanmin(arr))!r}")
+    arr = _as_floats(name, value, what)
+    _check_shape(name, arr, shape, trailing, what)
+    if arr.size <= _SMALL and _small_ok(name, arr, allow_nan, low):
+        return arr
+    _check_values(name, arr, allow_nan, low)
     return arr
 
 
@@ -216,7 +243,7 @@ def numbers_tuple(name: str, value, min_length: int = 1) -> tuple[float, ...]:
     elif isinstance(value, list | tuple) and not any(isinstance(x, list | tuple | np.ndarray) for x in value):
         items = tuple(value)
     else:
-        raise ValueError(f"{name} must be a number or a flat sequence of numbers, got {_describe(value)}")
+        raise ValueError(f"{name} must be a number or a flat sequence of numbers, got {describe(value)}")
     out = tuple(finite(name, x) for x in items)
     if len(out) < min_length:
         raise ValueError(f"{name} must hold at least {min_length} number(s), got {len(out)}")

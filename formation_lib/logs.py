@@ -147,6 +147,22 @@ def write_log(frame: pd.DataFrame, scenario: Scenario, path, summary: dict | Non
 
 
 def _header(path: Path, line: bytes) -> dict:
+    """The header line's object, checked: a log of this format and version, every field typed."""
+    meta = _header_json(path, line)
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a {FORMAT} header")
+    if "format_version" in meta and meta["format_version"] != FORMAT_VERSION:
+        raise ValueError(
+            f"{path}: log format version {meta['format_version']!r}, expected {FORMAT_VERSION}"
+            " (write the log again with this version of the library)"
+        )
+    _check_fields(path, meta)
+    _check_columns(path, meta["columns"])
+    return meta
+
+
+def _header_json(path: Path, line: bytes):
+    """The JSON value of the header line, or a ValueError saying why there is none."""
     if not line.startswith(HEADER):
         if line.startswith(b"t,") or line.startswith(b"t\n"):
             raise ValueError(
@@ -155,20 +171,16 @@ def _header(path: Path, line: bytes) -> dict:
             )
         raise ValueError(f"{path}: not a {FORMAT} (its first line is not a {HEADER.decode().strip()} header)")
     try:
-        meta = json.loads(line[len(HEADER) :].decode("utf-8"))
+        return json.loads(line[len(HEADER) :].decode("utf-8"))
     except UnicodeDecodeError:
         raise ValueError(f"{path}: the header is not UTF-8 text") from None
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: the header is not valid JSON ({exc.msg}, column {exc.colno})") from None
     except RecursionError:
         raise ValueError(f"{path}: the header is nested too deeply to be a log's") from None
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise ValueError(f"{path}: not a {FORMAT} header")
-    if "format_version" in meta and meta["format_version"] != FORMAT_VERSION:
-        raise ValueError(
-            f"{path}: log format version {meta['format_version']!r}, expected {FORMAT_VERSION}"
-            " (write the log again with this version of the library)"
-        )
+
+
+def _check_fields(path: Path, meta: dict) -> None:
     missing = sorted(set(_FIELDS) - set(meta))
     if missing:
         raise ValueError(f"{path}: the header lacks {missing}")
@@ -176,13 +188,14 @@ def _header(path: Path, line: bytes) -> dict:
         value = meta[key]
         if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
             raise ValueError(f"{path}: {key!r} must be a JSON {kind.__name__}, got {_short(value)}")
-    columns = meta["columns"]
+
+
+def _check_columns(path: Path, columns: list) -> None:
     if not all(isinstance(c, list) and len(c) == 2 and all(isinstance(x, str) for x in c) for c in columns):
         raise ValueError(f"{path}: 'columns' must be a list of [name, type] pairs")
     kinds = sorted({t for _, t in columns} - set(COLUMN_TYPES))
     if kinds:
         raise ValueError(f"{path}: column types {kinds} are not among a log's ({', '.join(COLUMN_TYPES)})")
-    return meta
 
 
 def _short(value) -> str:

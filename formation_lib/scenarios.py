@@ -1,16 +1,25 @@
-"""Ready-made scenarios: the paper's three (section V), one per detection mode.
+"""Ready-made scenarios: the paper's three (section V), one per detection mode, and the
+corridor course laid across the paper's formation.
 
 The values themselves, and the reasons for those the paper leaves open, live in
-:mod:`formation_lib.parameters`; this module only picks them.
+:mod:`formation_lib.parameters`; this module only picks them. It sits above both
+:mod:`~formation_lib.parameters` and :mod:`~formation_lib.world`, so it can read a
+formation's geometry into a world (:func:`corridor`) without the two importing each other.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import fields
 
-from . import _validate as check
-from .parameters import MODES, Scenario
+import numpy as np
 
+from . import _validate as check
+from .parameters import MODE_TABLE, MODES, START_BEHIND, Formation, LeaderParams, Scenario
+from .world import Corridor, World
+
+#: The modes in which the robots detect the leader from their range data (not ``exact``).
+DETECTING = tuple(m for m in MODES if MODE_TABLE[m].detects)
 #: The figures of the paper each mode reproduces: (trajectory figure, error figure).
 PAPER_FIGURES = {"exact": (7, 8), "separate": (9, 10), "cooperative": (11, 12)}
 
@@ -33,3 +42,51 @@ def paper(mode: str = "cooperative", **changes) -> Scenario:
     if unknown:
         raise ValueError(f"unknown scenario field(s) {unknown}; allowed: {', '.join(sorted(allowed))}")
     return Scenario(mode=mode, **changes)
+
+
+def corridor(layout: Corridor | None = None, *, formation=None, leader=None) -> World:
+    """A fixed cluttered corridor laid across the followers' node paths, clear of the leader's.
+
+    The corridor is built for a leader driving straight ahead from its start pose (e.g.
+    ``LeaderProfile(((0.0, 0.05, 0.0),))``: 1.5 m in 30 s at 0.05 m/s) with the formation's
+    nodes (eq. 1) following it. In the leader's start frame (x ahead, y to its left; with the
+    default start pose, the world's frame):
+
+    * **rows**: one row of obstacles on each distinct lateral offset ``D_i sin(Phi_i)`` of a
+      node, so that each node path runs through the middle of every obstacle of its row (for
+      the paper's formation, D = 0.325 m and Phi = -/+120 deg: rows at y = -/+0.2815 m, the
+      nodes 0.1625 m behind the leader). Row j (in order of increasing y, of n rows) holds
+      obstacles centred at ``x = start + (k + j / n) spacing``, k = 0, 1, ..., while the
+      obstacle ends within ``length``: the rows are staggered, so one follower meets an
+      obstacle at a time. The defaults give 4 obstacles a row, at x = 0.3, 0.6, 0.9, 1.2 m
+      on the right row and 0.45, 0.75, 1.05, 1.35 m on the left one.
+    * **shapes**: obstacle k of row j is, by ``(j + k) mod 3``, a circle of radius ``size``, a
+      rectangle ``2 size`` by ``size`` turned 30 deg towards the row's outside, or a regular
+      pentagon of circumradius ``size``: every shape a beam meets.
+    * **clearance**: every obstacle stays at least ``clearance`` from the band the leader's
+      body sweeps under any heading, ``|y| <= side / sqrt(2)`` (0.092 m for side 0.13 m);
+      the default, a follower's diameter (0.13 m), lets a follower pass between an obstacle
+      and the leader. With the defaults the least such distance is 0.1495 m.
+    * **walls** (``walls=True``): two rectangles ``WALL_THICKNESS`` thick whose inner faces
+      are at ``y = -/+width / 2``, from the followers' start line (``START_BEHIND`` = 0.6 m
+      behind the leader's start) to ``x = length``; they too stay ``clearance`` from every
+      obstacle. At its node (y = 0.28 m) a follower's beams (0.30 m from its rim) reach at most
+      y = 0.65 m, short of the default walls at 0.7 m: it sees them only when it swerves
+      outwards round an obstacle.
+
+    Parameters
+    ----------
+    layout : Corridor, optional
+        Length, width, first obstacle, spacing, size, clearance and walls
+        (:class:`formation_lib.world.Corridor`); default its defaults.
+    formation : Formation, optional
+        The virtual structure whose node paths the rows follow; default the paper's.
+    leader : LeaderParams, optional
+        Its start pose places the corridor and its side sets the swept band; default the paper's.
+    """
+    layout = check.instance("layout", Corridor() if layout is None else layout, Corridor)
+    formation = check.instance("formation", Formation() if formation is None else formation, Formation)
+    leader = check.instance("leader", LeaderParams() if leader is None else leader, LeaderParams)
+    band = leader.side / math.sqrt(2.0)  # [m] half-width the leader's body sweeps at any heading
+    lateral = np.asarray(formation.D) * np.sin(formation.phi)
+    return layout.world(lateral.tolist(), band, leader.start_pose, START_BEHIND)

@@ -30,10 +30,11 @@ Choices, and why:
   coordinates and sizes within ``MAX_EXTENT``: the kernels loop over every obstacle for every
   beam, and a coordinate beyond a thousand kilometres is a typo, not a laboratory.
 * **Generated worlds**: :func:`random_world`, seeded clutter whose distribution its docstring
-  states, and :func:`corridor`, a fixed course laid across the paper's node paths.
-* **No import of the parameters at load**: a :class:`~formation_lib.parameters.Scenario`
-  holds a World, so :mod:`formation_lib.parameters` imports this module; :func:`corridor`
-  reads the formation's defaults from it when called.
+  states, and :class:`Corridor`, a fixed course laid across a formation's node paths
+  (:func:`formation_lib.scenarios.corridor` lays it across the paper's).
+* **No import of the parameters**: a :class:`~formation_lib.parameters.Scenario` holds a
+  World, so :mod:`formation_lib.parameters` imports this module, and this module takes plain
+  numbers (a :class:`Corridor` takes the nodes' offsets, not a Formation): no import cycle.
 
 Units: metres and radians throughout.
 """
@@ -67,7 +68,8 @@ __all__ = [
     "WorldArrays",
     "CORRIDOR_CLEARANCE",
     "WALL_THICKNESS",
-    "corridor",
+    "Corridor",
+    "KeepClear",
     "gap",
     "load_world",
     "obstacle_order",
@@ -481,10 +483,10 @@ class World:
         if not isinstance(data, dict):
             raise ValueError(f"a world must be a mapping, got {type(data).__name__}")
         if data.get("format") != FORMAT:
-            raise ValueError(f"not a {FORMAT} (its 'format' is {check._describe(data.get('format'))})")
+            raise ValueError(f"not a {FORMAT} (its 'format' is {check.describe(data.get('format'))})")
         version = data.get("version")
         if isinstance(version, bool) or version != FORMAT_VERSION:
-            raise ValueError(f"world format version {check._describe(version)}, expected {FORMAT_VERSION}")
+            raise ValueError(f"world format version {check.describe(version)}, expected {FORMAT_VERSION}")
         missing = sorted({"obstacles"} - set(data))
         extra = sorted(set(data) - {"format", "version", "name", "obstacles"})
         if missing or extra:
@@ -638,6 +640,26 @@ def _draw_shape(rng, kind: str, s: float):
     return (lambda cx, cy: Polygon(tuple(map(tuple, local + (cx, cy))))), _bounds_of(local), s
 
 
+@dataclass(frozen=True, eq=False)
+class KeepClear:
+    """Points a random world keeps free of obstacles, and how far.
+
+    Attributes
+    ----------
+    points : array_like (K, 2)
+        Points [m] to keep free, e.g. the leader's sampled path; held as a float array.
+    clearance : float
+        Least distance [m] from a point to any obstacle, >= 0.
+    """
+
+    points: np.ndarray
+    clearance: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "points", check.points_array("keep_clear", self.points))
+        object.__setattr__(self, "clearance", check.non_negative("clearance", self.clearance))
+
+
 def random_world(
     seed,
     count,
@@ -646,7 +668,6 @@ def random_world(
     size=(0.03, 0.08),
     kinds=SHAPE_KINDS,
     keep_clear=None,
-    clearance=0.0,
     min_gap=0.0,
     max_tries=10_000,
 ) -> World:
@@ -664,10 +685,10 @@ def random_world(
        above pi: the polygon is convex with that circumradius), turned by a uniform angle;
     3. a centre uniform over the positions where the shape's bounding box lies in ``region``.
 
-    A candidate is rejected if it comes within ``clearance`` of a ``keep_clear`` point (or
-    covers one), or within ``min_gap`` of a placed obstacle (or touches one). The same
-    arguments give the same world, and the first ``k`` obstacles of a world do not depend on
-    ``count`` (each is drawn before the next).
+    A candidate is rejected if it comes within ``keep_clear.clearance`` of a point of
+    ``keep_clear`` (or covers one), or within ``min_gap`` of a placed obstacle (or touches
+    one). The same arguments give the same world, and the first ``k`` obstacles of a world do
+    not depend on ``count`` (each is drawn before the next).
 
     Parameters
     ----------
@@ -681,10 +702,8 @@ def random_world(
         Range of the half-size [m], 0 < low <= high.
     kinds : sequence of str
         Shapes to draw from, among ``SHAPE_KINDS``.
-    keep_clear : array_like (K, 2), optional
-        Points [m] to keep free, e.g. the leader's sampled path.
-    clearance : float
-        Least distance [m] from a ``keep_clear`` point to any obstacle, >= 0.
+    keep_clear : KeepClear or array_like (K, 2), optional
+        Points to keep free and their clearance; bare points are kept free with clearance 0.
     min_gap : float
         Least distance [m] between two obstacles, >= 0.
     max_tries : int
@@ -697,15 +716,15 @@ def random_world(
     if not 0.0 < lo <= hi <= MAX_EXTENT:
         raise ValueError(f"size must be (low, high) with 0 < low <= high <= {MAX_EXTENT:g} m, got {(lo, hi)}")
     kinds = _kinds(kinds)
-    pts = None if keep_clear is None else check.points_array("keep_clear", keep_clear)
-    clearance = check.non_negative("clearance", clearance)
+    if keep_clear is not None and not isinstance(keep_clear, KeepClear):
+        keep_clear = KeepClear(keep_clear)
     min_gap = check.non_negative("min_gap", min_gap)
     max_tries = check.integer("max_tries", max_tries, minimum=1, maximum=10**7)
 
     rng = np.random.default_rng(seed)
-    placed, centres, radii = [], [], []
+    placed = _Placed(min_gap)
     for _ in range(max_tries):
-        if len(placed) == count:
+        if len(placed.shapes) == count:
             break
         kind = kinds[int(rng.integers(len(kinds)))]
         make, (bx0, by0, bx1, by1), radius = _draw_shape(rng, kind, rng.uniform(lo, hi))
@@ -714,30 +733,56 @@ def random_world(
             continue  # this shape does not fit in the region
         cx, cy = rng.uniform(x_lo, x_hi), rng.uniform(y_lo, y_hi)
         shape = make(cx, cy)
-        b = shape.bounds()
-        if b[0] < reg[0] or b[1] < reg[1] or b[2] > reg[2] or b[3] > reg[3]:
-            continue  # out by a rounding error
         reach = radius * (1.0 + 1e-9) + 1e-12  # the bounding circle, rounding included
-        if pts is not None and len(pts):
-            near = pts[np.hypot(pts[:, 0] - cx, pts[:, 1] - cy) <= reach + clearance]
-            if len(near):
-                d = float(shape.distance(near).min())
-                if d < clearance or d <= 0.0:
-                    continue
-        if placed:
-            apart = np.hypot(np.array(centres)[:, 0] - cx, np.array(centres)[:, 1] - cy) - np.array(radii)
-            close = np.flatnonzero(apart <= reach + min_gap)
-            if any((g := gap(shape, placed[i])) < min_gap or g <= 0.0 for i in close):
-                continue
-        placed.append(shape)
-        centres.append((cx, cy))
-        radii.append(reach)
-    if len(placed) < count:
+        if _inside(shape.bounds(), reg) and _clear_of(shape, cx, cy, reach, keep_clear):
+            placed.add_if_apart(shape, cx, cy, reach)
+    if len(placed.shapes) < count:
         raise ValueError(
-            f"random_world placed only {len(placed)} of count = {count} obstacles in "
+            f"random_world placed only {len(placed.shapes)} of count = {count} obstacles in "
             f"max_tries = {max_tries:,} draws; lower count, size, min_gap or clearance, or enlarge region"
         )
-    return World(tuple(placed), f"random_world(seed={seed}, count={count})")
+    return World(tuple(placed.shapes), f"random_world(seed={seed}, count={count})")
+
+
+def _inside(bounds, region) -> bool:
+    """Whether the bounding box ``bounds`` lies in ``region`` (not out by a rounding error)."""
+    return not (
+        bounds[0] < region[0] or bounds[1] < region[1] or bounds[2] > region[2] or bounds[3] > region[3]
+    )
+
+
+def _clear_of(shape, cx: float, cy: float, reach: float, keep: KeepClear | None) -> bool:
+    """Whether ``shape`` (centre ``cx, cy``, bounding radius ``reach``) keeps clear of ``keep``."""
+    if keep is None or not len(keep.points):
+        return True
+    pts = keep.points
+    near = pts[np.hypot(pts[:, 0] - cx, pts[:, 1] - cy) <= reach + keep.clearance]
+    if not len(near):
+        return True
+    d = float(shape.distance(near).min())
+    return not (d < keep.clearance or d <= 0.0)
+
+
+class _Placed:
+    """The obstacles of a random world placed so far, with their bounding circles."""
+
+    def __init__(self, min_gap: float):
+        self.min_gap = min_gap
+        self.shapes: list = []
+        self.centres: list = []
+        self.radii: list = []
+
+    def add_if_apart(self, shape, cx: float, cy: float, reach: float) -> None:
+        """Place ``shape`` unless it comes within ``min_gap`` of a placed one (or touches it)."""
+        if self.shapes:
+            centres = np.array(self.centres)
+            apart = np.hypot(centres[:, 0] - cx, centres[:, 1] - cy) - np.array(self.radii)
+            close = np.flatnonzero(apart <= reach + self.min_gap)
+            if any((g := gap(shape, self.shapes[i])) < self.min_gap or g <= 0.0 for i in close):
+                return
+        self.shapes.append(shape)
+        self.centres.append((cx, cy))
+        self.radii.append(reach)
 
 
 #: [m] thickness of the corridor's walls.
@@ -753,98 +798,77 @@ def _regular(n: int, radius: float, turn: float) -> np.ndarray:
     return radius * np.column_stack([np.cos(a), np.sin(a)])
 
 
-def corridor(
-    length=1.5,
-    width=1.4,
-    *,
-    start=0.3,
-    spacing=0.3,
-    size=0.04,
-    clearance=CORRIDOR_CLEARANCE,
-    walls=True,
-    formation=None,
-    leader=None,
-) -> World:
-    """A fixed cluttered corridor laid across the followers' node paths, clear of the leader's.
+@dataclass(frozen=True)
+class Corridor:
+    """The layout of a corridor of obstacles (:func:`formation_lib.scenarios.corridor` lays it
+    across a formation's node paths; see there for the course it makes).
 
-    The corridor is built for a leader driving straight ahead from its start pose (e.g.
-    ``LeaderProfile(((0.0, 0.05, 0.0),))``: 1.5 m in 30 s at 0.05 m/s) with the formation's
-    nodes (eq. 1) following it. In the leader's start frame (x ahead, y to its left; with the
-    default start pose, the world's frame):
-
-    * **rows**: one row of obstacles on each distinct lateral offset ``D_i sin(Phi_i)`` of a
-      node, so that each node path runs through the middle of every obstacle of its row (for
-      the paper's formation, D = 0.325 m and Phi = -/+120 deg: rows at y = -/+0.2815 m, the
-      nodes 0.1625 m behind the leader). Row j (in order of increasing y, of n rows) holds
-      obstacles centred at ``x = start + (k + j / n) spacing``, k = 0, 1, ..., while the
-      obstacle ends within ``length``: the rows are staggered, so one follower meets an
-      obstacle at a time. The defaults give 4 obstacles a row, at x = 0.3, 0.6, 0.9, 1.2 m
-      on the right row and 0.45, 0.75, 1.05, 1.35 m on the left one.
-    * **shapes**: obstacle k of row j is, by ``(j + k) mod 3``, a circle of radius ``size``, a
-      rectangle ``2 size`` by ``size`` turned 30 deg towards the row's outside, or a regular
-      pentagon of circumradius ``size``: every shape a beam meets.
-    * **clearance**: every obstacle stays at least ``clearance`` from the band the leader's
-      body sweeps under any heading, ``|y| <= side / sqrt(2)`` (0.092 m for side 0.13 m);
-      the default, a follower's diameter (0.13 m), lets a follower pass between an obstacle
-      and the leader. With the defaults the least such distance is 0.1495 m.
-    * **walls** (``walls=True``): two rectangles ``WALL_THICKNESS`` thick whose inner faces
-      are at ``y = -/+width / 2``, from the followers' start line (``START_BEHIND`` = 0.6 m
-      behind the leader's start) to ``x = length``; they too stay ``clearance`` from every
-      obstacle. At its node (y = 0.28 m) a follower's beams (0.30 m from its rim) reach at most
-      y = 0.65 m, short of the default walls at 0.7 m: it sees them only when it swerves
-      outwards round an obstacle.
-
-    Parameters
-    ----------
-    length : float
-        [m] Extent of the corridor ahead of the leader's start, > 0.
-    width : float
-        [m] Distance between the walls' inner faces, > 0.
-    start : float
-        [m] x of the first obstacle's centre, in [0, length).
-    spacing : float
-        [m] Distance between consecutive obstacles of a row, > 2 size.
-    size : float
-        [m] Characteristic half-size of each obstacle, > 0.
-    clearance : float
-        [m] Least distance from any obstacle to the leader's swept band and to the walls, >= 0.
-    walls : bool
-        Whether to add the two walls.
-    formation : Formation, optional
-        The virtual structure whose node paths the rows follow; default the paper's.
-    leader : LeaderParams, optional
-        Its start pose places the corridor and its side sets the swept band; default the paper's.
+    In the leader's start frame (x ahead, y to its left), each row of obstacles lies on one
+    lateral offset of the nodes, from ``start`` to ``length``, between two walls.
     """
-    # parameters imports this module (a Scenario holds a World): import it when first needed
-    from .parameters import START_BEHIND, Formation, LeaderParams
 
-    length = _size("length", length)
-    width = _size("width", width)
-    start = check.finite("start", start)
-    if not 0.0 <= start < length:
-        raise ValueError(f"start must be in [0, length) = [0, {length:g}), got {start!r}")
-    size = _size("size", size)
-    spacing = _size("spacing", spacing)
-    if spacing <= 2.0 * size:
-        raise ValueError(
-            f"spacing must exceed 2 size = {2 * size:g} m (obstacles of a row apart), got {spacing!r}"
-        )
-    clearance = check.non_negative("clearance", clearance)
-    walls = check.flag("walls", walls)
-    formation = check.instance("formation", Formation() if formation is None else formation, Formation)
-    leader = check.instance("leader", LeaderParams() if leader is None else leader, LeaderParams)
+    length: float = 1.5  # [m] extent of the corridor ahead of the leader's start, > 0
+    width: float = 1.4  # [m] distance between the walls' inner faces, > 0
+    start: float = 0.3  # [m] x of the first obstacle's centre, in [0, length)
+    spacing: float = 0.3  # [m] distance between consecutive obstacles of a row, > 2 size
+    size: float = 0.04  # [m] characteristic half-size of each obstacle, > 0
+    clearance: float = CORRIDOR_CLEARANCE  # [m] least distance to the leader's band and the walls, >= 0
+    walls: bool = True  # whether to add the two walls
 
-    band = leader.side / math.sqrt(2.0)  # [m] half-width the leader's body sweeps at any heading
-    lateral = np.asarray(formation.D) * np.sin(formation.phi)
-    rows = []  # distinct node offsets (nodes within a nanometre across share a row)
-    for y in sorted(lateral.tolist()):
-        if not rows or y - rows[-1] > 1e-9:
-            rows.append(y)
-    local = []  # (shape in the leader's start frame)
-    for j, y in enumerate(rows):
-        side = 1.0 if y >= 0.0 else -1.0
-        k = 0
-        while (x := start + (k + j / len(rows)) * spacing) + size <= length:
+    def __post_init__(self):
+        length = _size("length", self.length)
+        width = _size("width", self.width)
+        start = check.finite("start", self.start)
+        if not 0.0 <= start < length:
+            raise ValueError(f"start must be in [0, length) = [0, {length:g}), got {start!r}")
+        size = _size("size", self.size)
+        spacing = _size("spacing", self.spacing)
+        if spacing <= 2.0 * size:
+            raise ValueError(
+                f"spacing must exceed 2 size = {2 * size:g} m (obstacles of a row apart), got {spacing!r}"
+            )
+        clearance = check.non_negative("clearance", self.clearance)
+        walls = check.flag("walls", self.walls)
+        for name, value in zip(
+            ("length", "width", "start", "spacing", "size", "clearance", "walls"),
+            (length, width, start, spacing, size, clearance, walls),
+        ):
+            object.__setattr__(self, name, value)
+
+    def world(self, lateral, band: float, start_pose=(0.0, 0.0, 0.0), behind: float = 0.0) -> World:
+        """The corridor for nodes at the lateral offsets ``lateral`` [m] behind a leader.
+
+        Parameters
+        ----------
+        lateral : sequence of float
+            Each node's lateral offset ``D_i sin(Phi_i)`` [m]; one row of obstacles per distinct
+            offset (offsets within a nanometre share a row).
+        band : float
+            [m] Half-width of the band the leader's body sweeps; every obstacle stays
+            ``clearance`` from it.
+        start_pose : (x, y, theta)
+            The leader's start pose: the frame the corridor is laid out in.
+        behind : float
+            [m] How far behind the leader's start the walls begin (the followers' start line).
+        """
+        rows = []  # distinct node offsets (nodes within a nanometre across share a row)
+        for y in sorted(float(v) for v in lateral):
+            if not rows or y - rows[-1] > 1e-9:
+                rows.append(y)
+        local = [shape for j, y in enumerate(rows) for shape in self._row(j, y, len(rows), band)]
+        if self.walls:
+            local += self._walls(behind)
+        if len(local) > MAX_OBSTACLES:
+            raise ValueError(
+                f"corridor: length = {self.length:g} m at spacing = {self.spacing:g} m needs {len(local)} "
+                f"obstacles, more than MAX_OBSTACLES = {MAX_OBSTACLES}; shorten it or space them more"
+            )
+        return World(tuple(_place(o, start_pose) for o in local), "corridor")
+
+    def _row(self, j: int, y: float, n_rows: int, band: float) -> list:
+        """Row ``j`` of ``n_rows``, on the node offset ``y``: shapes in the leader's start frame."""
+        size, side, out, k = self.size, (1.0 if y >= 0.0 else -1.0), [], 0
+        while (x := self.start + (k + j / n_rows) * self.spacing) + size <= self.length:
             kind = (j + k) % 3
             if kind == 0:
                 shape = Circle(x, y, size)
@@ -854,38 +878,38 @@ def corridor(
                 shape = Polygon(
                     tuple(map(tuple, _regular(5, size, math.pi / 2.0 + j * math.pi / 5.0) + (x, y)))
                 )
-            _, y0, _, y1 = shape.bounds()
-            inner = y0 if y0 > 0.0 else (-y1 if y1 < 0.0 else 0.0)
-            if inner - band < clearance:
-                raise ValueError(
-                    f"corridor: an obstacle of size = {size:g} m on the node row y = {y:+.4f} m comes within "
-                    f"{max(inner - band, 0.0):.4f} m of the leader's swept band (|y| <= {band:.4f} m), "
-                    f"less than clearance = {clearance:g} m; lower size or clearance, or widen the formation"
-                )
-            if walls and 0.5 * width - max(abs(y0), abs(y1)) < clearance:
-                raise ValueError(
-                    f"corridor: width = {width:g} m leaves less than clearance = {clearance:g} m between the "
-                    f"walls and the obstacles on the row y = {y:+.4f} m; widen the corridor"
-                )
-            local.append(shape)
+            self._check_clear(shape, y, band)
+            out.append(shape)
             k += 1
-    if walls:
-        x0 = -START_BEHIND
-        for sign in (-1.0, 1.0):
-            local.append(
-                Rectangle(
-                    0.5 * (x0 + length),
-                    sign * 0.5 * (width + WALL_THICKNESS),
-                    length - x0,
-                    WALL_THICKNESS,
-                )
+        return out
+
+    def _check_clear(self, shape, y: float, band: float) -> None:
+        _, y0, _, y1 = shape.bounds()
+        inner = y0 if y0 > 0.0 else (-y1 if y1 < 0.0 else 0.0)
+        if inner - band < self.clearance:
+            raise ValueError(
+                f"corridor: an obstacle of size = {self.size:g} m on the node row y = {y:+.4f} m comes "
+                f"within {max(inner - band, 0.0):.4f} m of the leader's swept band (|y| <= {band:.4f} m), "
+                f"less than clearance = {self.clearance:g} m; lower size or clearance, or widen the formation"
             )
-    if len(local) > MAX_OBSTACLES:
-        raise ValueError(
-            f"corridor: length = {length:g} m at spacing = {spacing:g} m needs {len(local)} obstacles, "
-            f"more than MAX_OBSTACLES = {MAX_OBSTACLES}; shorten it or space them more"
-        )
-    return World(tuple(_place(o, leader.start_pose) for o in local), "corridor")
+        if self.walls and 0.5 * self.width - max(abs(y0), abs(y1)) < self.clearance:
+            raise ValueError(
+                f"corridor: width = {self.width:g} m leaves less than clearance = {self.clearance:g} m "
+                f"between the walls and the obstacles on the row y = {y:+.4f} m; widen the corridor"
+            )
+
+    def _walls(self, behind: float) -> list:
+        """The two walls, from ``behind`` the leader's start to ``length``."""
+        x0 = -behind
+        return [
+            Rectangle(
+                0.5 * (x0 + self.length),
+                sign * 0.5 * (self.width + WALL_THICKNESS),
+                self.length - x0,
+                WALL_THICKNESS,
+            )
+            for sign in (-1.0, 1.0)
+        ]
 
 
 def _place(shape, pose):

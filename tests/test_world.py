@@ -25,6 +25,7 @@ from formation_lib.parameters import (
     SensorParams,
     default_initial_poses,
 )
+from formation_lib.scenarios import corridor
 from formation_lib.virtual_structure import secondary_target
 
 
@@ -256,7 +257,7 @@ def test_world_queries_combine_its_obstacles():
 
 @pytest.mark.parametrize(
     "world",
-    [W.World(), mixed_world(), W.random_world(5, 20, region=(-1, -1, 1, 1)), W.corridor()],
+    [W.World(), mixed_world(), W.random_world(5, 20, region=(-1, -1, 1, 1)), corridor()],
     ids=["empty", "mixed", "random", "corridor"],
 )
 def test_json_round_trip_is_exact_and_the_save_atomic(world, tmp_path):
@@ -386,7 +387,6 @@ BAD_RANDOM = [
     (dict(kinds=()), "kinds"),
     (dict(kinds=("circle", "circle")), "kinds"),
     (dict(keep_clear=(0.0, 0.0)), "keep_clear"),
-    (dict(clearance=-0.1), "clearance"),
     (dict(min_gap=math.nan), "min_gap"),
     (dict(max_tries=0), "max_tries"),
 ]
@@ -396,6 +396,19 @@ BAD_RANDOM = [
 def test_bad_random_world_requests_are_refused_in_one_line(changes, word):
     kwargs = dict(seed=0, count=3, region=REGION) | changes
     one_line_error(lambda: W.random_world(kwargs.pop("seed"), kwargs.pop("count"), **kwargs), word)
+
+
+def test_points_to_keep_clear_and_their_clearance_go_together():
+    one_line_error(lambda: W.KeepClear([(0.0, 0.0)], clearance=-0.1), "clearance")
+    one_line_error(lambda: W.KeepClear((0.0, 0.0)), "keep_clear")
+    bare = W.random_world(3, 6, region=REGION, keep_clear=[(0.0, 0.0)])
+    assert bare == W.random_world(3, 6, region=REGION, keep_clear=W.KeepClear([(0.0, 0.0)], clearance=0.0))
+    assert (
+        W.random_world(3, 6, region=REGION, keep_clear=W.KeepClear([(0.0, 0.0)], 0.5))
+        .distance(np.zeros((1, 2)))
+        .min()
+        >= 0.5
+    )
 
 
 def test_random_world_is_determined_by_its_seed():
@@ -430,8 +443,7 @@ def test_random_worlds_meet_their_constraints(seed, count, x0, y0, size_lo, clea
         region=region,
         size=size,
         kinds=kinds,
-        keep_clear=path,
-        clearance=clearance,
+        keep_clear=W.KeepClear(path, clearance),
         min_gap=min_gap,
     )
     assert len(world.obstacles) == count
@@ -464,7 +476,7 @@ def test_an_impossible_random_world_is_refused():
     everywhere = np.array([[0.5, 0.5]])
     one_line_error(
         lambda: W.random_world(
-            0, 1, region=(0, 0, 1, 1), keep_clear=everywhere, clearance=1.0, max_tries=500
+            0, 1, region=(0, 0, 1, 1), keep_clear=W.KeepClear(everywhere, clearance=1.0), max_tries=500
         ),
         "max_tries = 500",
     )
@@ -478,7 +490,7 @@ def straight_leader(seconds, speed=0.05, start=(0.0, 0.0, 0.0)):
 
 
 def test_corridor_lies_across_the_node_paths_and_clear_of_the_leader():
-    world = W.corridor()
+    world = corridor()
     walls = [o for o in world.obstacles if isinstance(o, W.Rectangle) and o.length > 1.0]
     rows = [o for o in world.obstacles if o not in walls]
     assert len(walls) == 2 and len(rows) == 8
@@ -507,9 +519,9 @@ def test_corridor_lies_across_the_node_paths_and_clear_of_the_leader():
 
 
 def test_corridor_follows_the_leaders_start_pose_and_other_formations():
-    base = W.corridor()
+    base = corridor()
     pose = (1.0, -2.0, 0.7)
-    moved = W.corridor(leader=LeaderParams(start_pose=pose))
+    moved = corridor(leader=LeaderParams(start_pose=pose))
     c, s = math.cos(pose[2]), math.sin(pose[2])
     for a, b in zip(base.obstacles, moved.obstacles, strict=True):
         assert type(a) is type(b) and b.area == pytest.approx(a.area, rel=1e-12)
@@ -517,9 +529,11 @@ def test_corridor_follows_the_leaders_start_pose_and_other_formations():
         moved_centre = np.mean(b.polygon(), 0) if not isinstance(b, W.Circle) else np.array([b.x, b.y])
         expected = np.array(pose[:2]) + [c * centre[0] - s * centre[1], s * centre[0] + c * centre[1]]
         np.testing.assert_allclose(moved_centre, expected, atol=1e-12)
-    wide = W.corridor(formation=Formation(D=(0.5, 0.5, 0.5), phi_deg=(-120.0, 120.0, 90.0)), width=2.0)
+    wide = corridor(
+        W.Corridor(width=2.0), formation=Formation(D=(0.5, 0.5, 0.5), phi_deg=(-120.0, 120.0, 90.0))
+    )
     assert len(wide.obstacles) == 3 * 4 + 2  # one row per node offset
-    assert len(W.corridor(walls=False).obstacles) == 8
+    assert len(corridor(W.Corridor(walls=False)).obstacles) == 8
 
 
 BAD_CORRIDORS = [
@@ -540,4 +554,5 @@ BAD_CORRIDORS = [
 
 @pytest.mark.parametrize(("changes", "word"), BAD_CORRIDORS)
 def test_bad_corridors_are_refused_in_one_line(changes, word):
-    one_line_error(lambda: W.corridor(**changes), word)
+    around = {k: changes.pop(k) for k in ("formation", "leader") if k in changes}
+    one_line_error(lambda: corridor(W.Corridor(**changes), **around), word)

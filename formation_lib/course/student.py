@@ -145,20 +145,10 @@ def student_notebook(nb, name: str = "notebook"):
     solved = set()
     for index, cell in enumerate(cells):
         where = f"{name}, cell {index}"
-        kind, tags, source = cell.get("cell_type"), _tags(cell), cell.get("source", "")
-        source = "".join(source) if isinstance(source, list) else str(source)
+        kind, tags, source = cell.get("cell_type"), _tags(cell), _text(cell)
         if kind == "markdown":
-            if SOLUTION in tags or CHECK in tags:
-                raise ValueError(f"{where}: only code cells may be tagged {SOLUTION!r} or {CHECK!r}")
-            if source.startswith("### Exercise"):
-                found = HEADING.match(source)
-                if not found:
-                    raise ValueError(f"{where}: an exercise heading must read '### Exercise N.k — <title>'")
-                label = f"{int(found.group(1))}.{int(found.group(2))}"
-                if want is not None and int(found.group(1)) != want:
-                    raise ValueError(
-                        f"{where}: Exercise {label} in notebook {want:02d} must be numbered {want}.k"
-                    )
+            label = _heading(where, source, tags, want)
+            if label is not None:
                 if label in headings.values():
                     raise ValueError(f"{where}: a second Exercise {label}")
                 headings[index] = label
@@ -169,25 +159,9 @@ def student_notebook(nb, name: str = "notebook"):
             raise ValueError(f"{where}: a cell is either {SOLUTION!r} or {CHECK!r}, not both")
         if SOLUTION in tags:
             out.cells[index].source = strip_solution(source, where)
-            heading = max((k for k in range(index) if cells[k].get("cell_type") == "markdown"), default=None)
-            if heading not in headings or heading in solved:
-                raise ValueError(
-                    f"{where}: a solution cell must follow its own '### Exercise N.k — ' heading"
-                )
-            solved.add(heading)
-            after = cells[index + 1] if index + 1 < len(cells) else None
-            if after is None or after.get("cell_type") != "code" or CHECK not in _tags(after):
-                raise ValueError(f"{where}: a solution cell must be followed by its {CHECK!r} cell")
-            check = after.get("source", "")
-            check = "".join(check) if isinstance(check, list) else str(check)
-            last = (check.strip().splitlines() or [""])[-1].strip()
-            expected = f'print("Exercise {headings[heading]}: correct")'
-            if last != expected:
-                raise ValueError(f"{name}, cell {index + 1}: a check cell must end with {expected}")
+            solved.add(_solved_heading(name, cells, index, headings, solved))
         elif CHECK in tags:
-            before = cells[index - 1] if index else None
-            if before is None or before.get("cell_type") != "code" or SOLUTION not in _tags(before):
-                raise ValueError(f"{where}: a {CHECK!r} cell must follow its {SOLUTION!r} cell")
+            _follows_solution(where, cells, index)
         elif _has_marker(source):
             raise ValueError(f"{where}: solution markers in a cell not tagged {SOLUTION!r}")
         out.cells[index].outputs = []
@@ -196,6 +170,49 @@ def student_notebook(nb, name: str = "notebook"):
     if unsolved:
         raise ValueError(f"{name}, cell {unsolved[0]}: Exercise {headings[unsolved[0]]} has no solution cell")
     return out, len(headings)
+
+
+def _text(cell) -> str:
+    source = cell.get("source", "")
+    return "".join(source) if isinstance(source, list) else str(source)
+
+
+def _heading(where: str, source: str, tags: list, want: int | None) -> str | None:
+    """The label "N.k" of a Markdown cell's exercise heading, None if it is none."""
+    if SOLUTION in tags or CHECK in tags:
+        raise ValueError(f"{where}: only code cells may be tagged {SOLUTION!r} or {CHECK!r}")
+    if not source.startswith("### Exercise"):
+        return None
+    found = HEADING.match(source)
+    if not found:
+        raise ValueError(f"{where}: an exercise heading must read '### Exercise N.k — <title>'")
+    label = f"{int(found.group(1))}.{int(found.group(2))}"
+    if want is not None and int(found.group(1)) != want:
+        raise ValueError(f"{where}: Exercise {label} in notebook {want:02d} must be numbered {want}.k")
+    return label
+
+
+def _follows_solution(where: str, cells: list, index: int) -> None:
+    before = cells[index - 1] if index else None
+    if before is None or before.get("cell_type") != "code" or SOLUTION not in _tags(before):
+        raise ValueError(f"{where}: a {CHECK!r} cell must follow its {SOLUTION!r} cell")
+
+
+def _solved_heading(name: str, cells: list, index: int, headings: dict, solved: set) -> int:
+    """The heading cell the solution cell ``index`` solves; checks that a heading of its own
+    precedes it and its check cell, ending with the exercise's print, follows it."""
+    where = f"{name}, cell {index}"
+    heading = max((k for k in range(index) if cells[k].get("cell_type") == "markdown"), default=None)
+    if heading not in headings or heading in solved:
+        raise ValueError(f"{where}: a solution cell must follow its own '### Exercise N.k — ' heading")
+    after = cells[index + 1] if index + 1 < len(cells) else None
+    if after is None or after.get("cell_type") != "code" or CHECK not in _tags(after):
+        raise ValueError(f"{where}: a solution cell must be followed by its {CHECK!r} cell")
+    last = (_text(after).strip().splitlines() or [""])[-1].strip()
+    expected = f'print("Exercise {headings[heading]}: correct")'
+    if last != expected:
+        raise ValueError(f"{name}, cell {index + 1}: a check cell must end with {expected}")
+    return heading
 
 
 def _read(path: Path):

@@ -17,7 +17,7 @@ paper's attraction controller and elliptic limit-cycle avoidance
   two touching rectangles beside a follower's node row, one ellipse per object against several;
   scored by the free space lost (:func:`free_space`) and by collisions.
 * **The corridor** (:func:`corridor_runs`): the paper's formation through
-  :func:`formation_lib.world.corridor`, drawn like Figs. 11-12 (:func:`plot_corridor`,
+  :func:`formation_lib.scenarios.corridor`, drawn like Figs. 11-12 (:func:`plot_corridor`,
   :func:`plot_corridor_errors`).
 
 Every number a run contributes is computed where the run is (:func:`obstacle_summary`, the
@@ -65,7 +65,7 @@ from ..batch import simulate_many
 from ..parameters import CYCLES, OBJECT_ELLIPSES, AvoidanceParams, LeaderParams, LeaderProfile, Scenario
 from ..segmentation import object_ellipses
 from ..simulation import SimResult, leader_motion, simulate
-from ..world import Circle, Polygon, Rectangle, World, corridor, obstacle_order, random_world
+from ..world import Circle, KeepClear, Polygon, Rectangle, World, obstacle_order, random_world
 from ..world import gap as world_gap
 
 # ---- the cluttered worlds ------------------------------------------------------------------
@@ -146,11 +146,8 @@ def cluttered_worlds(
     n = check.integer("n", n, minimum=0)
     seed = check.integer("seed", seed, minimum=0, maximum=2**62)
     base = scenarios.paper("cooperative") if base is None else check.instance("base", base, Scenario)
-    keep = keep_clear_points(base)
-    return [
-        random_world(seed + i, count, region=region, size=size, keep_clear=keep, clearance=clearance)
-        for i in range(n)
-    ]
+    keep = KeepClear(keep_clear_points(base), clearance)
+    return [random_world(seed + i, count, region=region, size=size, keep_clear=keep) for i in range(n)]
 
 
 def obstacle_centre(shape) -> tuple[float, float]:
@@ -1091,13 +1088,15 @@ def plot_many_ellipses(
 
 
 def corridor_scenario(cycle: str = "elliptic", ellipses: str = "one", **changes) -> Scenario:
-    """The paper's cooperative formation through :func:`formation_lib.world.corridor`, behind the
+    """The paper's cooperative formation through :func:`formation_lib.scenarios.corridor`, behind the
     straight leader ``STRAIGHT`` (0.05 m/s, 1.5 m in 30 s), with the given cycle and ellipses."""
     av = AvoidanceParams(
         cycle=check.choice("cycle", cycle, CYCLES),
         ellipses=check.choice("ellipses", ellipses, OBJECT_ELLIPSES),
     )
-    return scenarios.paper("cooperative", leader=STRAIGHT, world=corridor(), avoidance=av, **changes)
+    return scenarios.paper(
+        "cooperative", leader=STRAIGHT, world=scenarios.corridor(), avoidance=av, **changes
+    )
 
 
 def corridor_runs(variants=VARIANTS, **changes) -> dict[str, SimResult]:
