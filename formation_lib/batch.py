@@ -3,17 +3,22 @@
 The runs are cut into chunks, consecutive runs in the order given, and the chunks handed to a
 :class:`concurrent.futures.Executor`; results come back in the order of the scenarios,
 whatever the order the chunks finish in. A chunk is one task of the executor, and each task
-costs something besides its simulations: a local thread pool about 50 µs, Dask's scheduler
-up to about 1 ms (and its ``Executor.map`` ignores ``chunksize``). By default a chunk holds
-at least :data:`TASK_SECONDS` of estimated work (:func:`run_cost`), so that even a cluster
-spends about 1 % of its time on its tasks rather than on the runs.
+costs something besides its simulations (a local thread pool little, a cluster's scheduler
+much more; Dask's ``Executor.map`` also ignores ``chunksize``). By default a chunk holds at
+least :data:`TASK_SECONDS` of estimated work (:func:`run_cost`), so that even a cluster
+spends a small part of its time on its tasks rather than on the runs.
 
-By default one worker per core. The compiled loop releases the GIL, so the workers are
-threads: they share the results without pickling them (about 1 MB each for the paper's 30 s
-run; a process pool spends about 5 ms of CPU a run moving one, more than half the run
-itself, see benchmarks/run.py, P4). When the model runs interpreted (:mod:`formation_lib.jit`)
-the loop holds the GIL and the runs go to local processes. ``reduce`` keeps only what a
-study needs, computed where the run is, which also makes a process pool or a cluster cheap.
+By default one worker per core (:func:`local_executor`). The compiled loop releases the GIL,
+so the workers are threads: they share the results without pickling them (a full run's
+arrays are large, and a process pool would spend a good part of a run moving them; the
+benchmarks measure it, see benchmarks/run.py, P4). When the model runs interpreted
+(:mod:`formation_lib.jit`) the loop holds the GIL and the runs go to local processes.
+``reduce`` keeps only what a study needs, computed where the run is, which also makes a
+process pool or a cluster cheap.
+
+:func:`run_chunk`, :func:`local_executor` and :func:`check_scenarios` are the pieces
+:func:`simulate_many` is made of; the resumable sweep (:mod:`formation_lib.studies.sweep`)
+schedules its own tasks with them.
 """
 
 from __future__ import annotations
@@ -29,20 +34,19 @@ from .jit import COMPILED
 from .parameters import Scenario
 from .simulation import FeasibilityWarning, simulate
 
-#: [s] the least estimated work of a default chunk (one task of the executor): 100 times
-#: the ~1 ms a task costs Dask's scheduler, so a cluster loses about 1 % to its tasks.
+#: [s] the least estimated work of a default chunk (one task of the executor). choice: a
+#: hundred times what a cluster's scheduler spends on a task, so a cluster loses about 1 % to
+#: its tasks (benchmarks/README.md measures the cost of a task).
 TASK_SECONDS = 0.1
 
 #: [s] compiled cost of one sample of one follower, by detection mode: the closed loop's
-#: time divided by samples x robots. Measured on the paper's scenario (2 robots, 6 beams,
-#: hull memory, the heuristic ellipse; 3001 samples) from 30 of the studies' random starts,
-#: one run at a time on the 2-core machine of the benchmark: median [fastest] 1.8 [1.7] ms
-#: a run exact, 11.0 [8.4] ms separate, 7.7 [6.1] ms cooperative. Each constant is the
-#: fastest run's, so a chunk's estimate is about a lower bound of its time. They only size
+#: time divided by samples x robots, on the paper's scenario (2 robots, 6 beams, hull memory,
+#: the heuristic ellipse), from the fastest of the studies' random starts (benchmarks/run.py
+#: measures them), so a chunk's estimate is about a lower bound of its time. They only size
 #: the chunks; more beams, more points or another enclosing method cost more, which makes a
 #: chunk longer, never shorter.
 SAMPLE_COST = {"exact": 0.28e-6, "separate": 1.4e-6, "cooperative": 1.0e-6}
-#: Cost factor of the interpreted model (``FORMATION_LAB_JIT=0``): about 30 times slower (README).
+#: Cost factor of the interpreted model (``FORMATION_LAB_JIT=0``), against the compiled one.
 INTERPRETED_FACTOR = 30.0
 
 
@@ -89,8 +93,23 @@ def plan_chunks(runs: Sequence[Scenario], chunksize: int | None = None) -> list[
     return chunks
 
 
-def _run_chunk(scenarios, warn, reduce):
-    """Simulate a chunk; returns [(result or reduce(result), [feasibility messages])]."""
+def run_chunk(scenarios: Sequence[Scenario], warn: bool, reduce: Callable | None) -> list[tuple]:
+    """Simulate a chunk of runs, one after another: one task of :func:`simulate_many`.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+    warn : bool
+        Passed to :func:`~formation_lib.simulate`.
+    reduce : callable or None
+        Applied to each result here, where it was computed.
+
+    Returns
+    -------
+    list of (value, list of str)
+        Per scenario, its result (or ``reduce`` of it) and the messages of the
+        :class:`~formation_lib.FeasibilityWarning` it issued, for the caller to issue.
+    """
     out = []
     for sc in scenarios:
         with warnings.catch_warnings(record=True) as caught:
@@ -101,14 +120,18 @@ def _run_chunk(scenarios, warn, reduce):
     return out
 
 
-def _local_executor(n_chunks: int) -> Executor:
-    """One worker per core (at most one per chunk): threads if compiled, processes if not."""
+def local_executor(n_chunks: int) -> Executor:
+    """The default executor for ``n_chunks`` tasks: one worker per core, at most one per task.
+
+    Threads when the model is compiled (its loop releases the GIL), processes when it runs
+    interpreted (its loop holds the GIL). The caller shuts it down.
+    """
     n = max(1, min(os.cpu_count() or 1, n_chunks))
-    # the compiled loop releases the GIL; the interpreted one does not
     return ThreadPoolExecutor(max_workers=n) if COMPILED else ProcessPoolExecutor(max_workers=n)
 
 
-def _check_common(executor, warn, reduce) -> None:
+def _check_options(executor, warn, reduce, chunksize, progress) -> int | None:
+    """The options of :func:`simulate_many` checked, in order; the chunk size as an int or None."""
     if executor is not None and not isinstance(executor, Executor):
         raise ValueError(
             f"executor must be a concurrent.futures.Executor or None, got {type(executor).__name__}"
@@ -116,9 +139,15 @@ def _check_common(executor, warn, reduce) -> None:
     check.flag("warn", warn)
     if reduce is not None and not callable(reduce):
         raise ValueError(f"reduce must be a callable or None, got {type(reduce).__name__}")
+    if chunksize is not None:
+        chunksize = check.integer("chunksize", chunksize, minimum=1)
+    if not (isinstance(progress, bool) or callable(progress)):
+        raise ValueError(f"progress must be True, False or a callable, got {type(progress).__name__}")
+    return chunksize
 
 
-def _check_scenarios(scenarios) -> list[Scenario]:
+def check_scenarios(scenarios: Iterable) -> list[Scenario]:
+    """``scenarios`` as a list, or a one-line ValueError naming the first that is no Scenario."""
     runs = list(scenarios)
     for i, sc in enumerate(runs):
         if not isinstance(sc, Scenario):
@@ -168,7 +197,7 @@ def simulate_many(
         is called as ``progress(done, total)`` whenever a chunk finishes.
     chunksize : int, optional
         Scenarios per task. Default: tasks of at least :data:`TASK_SECONDS` of estimated
-        work each (:func:`plan_chunks`), about 17 of the paper's cooperative 30 s runs.
+        work each (:func:`plan_chunks`).
     warn : bool
         Issue each distinct :class:`~formation_lib.FeasibilityWarning` of the runs once.
     reduce : callable, optional
@@ -182,39 +211,48 @@ def simulate_many(
         One :class:`~formation_lib.SimResult` (or ``reduce`` of it) per scenario; the same
         values, bit for bit, on any executor and for any chunk size.
     """
-    runs = _check_scenarios(scenarios)
-    _check_common(executor, warn, reduce)
-    if chunksize is not None:
-        chunksize = check.integer("chunksize", chunksize, minimum=1)
-    if not (isinstance(progress, bool) or callable(progress)):
-        raise ValueError(f"progress must be True, False or a callable, got {type(progress).__name__}")
+    runs = check_scenarios(scenarios)
+    chunksize = _check_options(executor, warn, reduce, chunksize, progress)
     if not runs:
         return []
     chunks = [runs[c.start : c.stop] for c in plan_chunks(runs, chunksize)]
     report, bar = _reporter(progress, len(runs))
-
-    own = executor is None and len(chunks) > 1
-    if own:
-        executor = _local_executor(len(chunks))
-    results: list = [None] * len(chunks)
     try:
-        if executor is None:
-            results[0] = _run_chunk(chunks[0], warn, reduce)
+        results = _run_chunks(chunks, executor, warn, reduce, report)
+    finally:
+        if bar is not None:
+            bar.close()
+    return _issue_warnings(results, warn)
+
+
+def _run_chunks(chunks, executor, warn, reduce, report) -> list:
+    """Every chunk's :func:`run_chunk`, in order: here if one chunk and no executor, else on
+    ``executor`` (a :func:`local_executor` made and shut down here if None)."""
+    total = sum(map(len, chunks))
+    if executor is None and len(chunks) == 1:
+        results = [run_chunk(chunks[0], warn, reduce)]
+        if report:
+            report(total, total)
+        return results
+    own = executor is None
+    if own:
+        executor = local_executor(len(chunks))
+    try:
+        futures = [executor.submit(run_chunk, c, warn, reduce) for c in chunks]
+        results, done = [], 0
+        for chunk, f in zip(chunks, futures):
+            results.append(f.result())
+            done += len(chunk)
             if report:
-                report(len(runs), len(runs))
-        else:
-            futures = [executor.submit(_run_chunk, c, warn, reduce) for c in chunks]
-            done = 0
-            for i, f in enumerate(futures):
-                results[i] = f.result()
-                done += len(chunks[i])
-                if report:
-                    report(done, len(runs))
+                report(done, total)
+        return results
     finally:
         if own:
             executor.shutdown(cancel_futures=True)
-        if bar is not None:
-            bar.close()
+
+
+def _issue_warnings(results, warn: bool) -> list:
+    """The chunks' values, flattened in order; each distinct feasibility message issued once."""
     out, seen = [], set()
     for chunk in results:
         for value, msgs in chunk:
@@ -222,5 +260,5 @@ def simulate_many(
             for m in msgs:
                 if warn and m not in seen:
                     seen.add(m)
-                    warnings.warn(FeasibilityWarning(m), stacklevel=2)
+                    warnings.warn(FeasibilityWarning(m), stacklevel=3)
     return out

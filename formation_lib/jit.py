@@ -100,7 +100,7 @@ def _compile(numba, fn):
     return compiled
 
 
-def _package_stamp() -> str:
+def package_stamp() -> str:
     """A hash of every module of the package's model: the stamp of all its cached kernels."""
     digest = hashlib.sha256()
     for path in sorted(Path(__file__).parent.glob("*.py")):
@@ -118,7 +118,7 @@ def _install_locators(numba) -> None:
     """
     from numba.core import caching
 
-    stamp = _package_stamp()
+    stamp = package_stamp()
     root = str(Path(__file__).parent) + os.sep
 
     def ours(base):

@@ -212,7 +212,7 @@ def test_a_store_of_other_runs_or_code_is_refused_in_one_line(tmp_path, monkeypa
     refused("another code version", runs, store, reduce=_other_reduce)
     refused("holds batches of 2 runs, not 3", runs, store, batch_size=3)
     with monkeypatch.context() as m:
-        m.setattr(sw, "_package_stamp", lambda: "an edited model")
+        m.setattr(sw, "package_stamp", lambda: "an edited model")
         refused("another code version", runs, store)
     assert sw.sweep(runs, store).computed == ()  # the store itself is untouched
     (store / sw.MANIFEST).write_text("{not json")

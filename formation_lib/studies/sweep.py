@@ -17,7 +17,7 @@ The store::
         ...
 
 The manifest records a hash of the scenarios (of their ``to_dict()``, in order), a hash of
-the code (every model module of the package, :func:`formation_lib.jit._package_stamp`, and
+the code (every model module of the package, :func:`formation_lib.jit.package_stamp`, and
 the source of the module that defines ``reduce``), the ``reduce`` used and the batch size. A
 store made by other scenarios, another code version, another ``reduce`` or another batch
 size is refused in one line naming it: its batches would not be these runs' results.
@@ -44,22 +44,22 @@ import numbers
 import queue
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import Executor
-from dataclasses import asdict, dataclass, fields, is_dataclass
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from .. import _validate as check
-from ..batch import _check_scenarios, _local_executor, _run_chunk, plan_chunks, run_cost
+from ..batch import check_scenarios, local_executor, plan_chunks, run_chunk, run_cost
 from ..files import TEMP_SUFFIX, atomic_write, clean_stale_temporaries, read_bounded
-from ..jit import _package_stamp
+from ..jit import package_stamp
 from ..parameters import Scenario
-from .batch import summarize
+from .summary import summarize
 
-#: [s] default batch: about this much work of one core (:func:`formation_lib.batch.run_cost`),
-#: about 200 of the paper's 30 s runs. choice: a batch file costs a few ms to write, under
-#: 1 % of its runs, and an interruption loses at most the batches in flight.
+#: [s] default batch: about this much work of one core (:func:`formation_lib.batch.run_cost`).
+#: choice: long enough that writing a batch file costs little beside its runs, short enough
+#: that an interruption, which loses at most the batches in flight, loses little.
 BATCH_SECONDS = 2.0
 #: Name of the manifest in a store.
 MANIFEST = "manifest.json"
@@ -202,7 +202,7 @@ def _reduce_name(reduce) -> str:
 
 def code_hash(reduce: Callable) -> str:
     """SHA-256 of the model's sources (every module of the package) and of ``reduce``'s module."""
-    digest = hashlib.sha256(_package_stamp().encode())
+    digest = hashlib.sha256(package_stamp().encode())
     digest.update(_reduce_name(reduce).encode())
     try:
         source = inspect.getsourcefile(reduce if inspect.isroutine(reduce) else type(reduce))
@@ -379,7 +379,9 @@ def sweep(
         a store of other scenarios, code, ``reduce`` or batch size; a damaged manifest or
         batch file (each named).
     """
-    runs = _check_scenarios(scenarios)
+    from tqdm.auto import tqdm
+
+    runs = check_scenarios(scenarios)
     if not runs:
         raise ValueError("scenarios must hold at least one Scenario")
     if not callable(reduce):
@@ -395,75 +397,110 @@ def sweep(
     n_batches = math.ceil(len(runs) / size)
     spans = [range(k * size, min((k + 1) * size, len(runs))) for k in range(n_batches)]
     todo = [k for k in range(n_batches) if not (path / batch_name(k)).is_file()]
-    computed = _compute(runs, spans, todo, path, executor, reduce, progress, desc, on_batch)
-    table = pd.concat(
-        [_read_batch(path / batch_name(k), spans[k]) for k in range(n_batches)], ignore_index=True
-    )
-    return SweepResult(table=table, store=path, batch_size=size, batches=n_batches, computed=tuple(computed))
-
-
-def _compute(runs, spans, todo, path, executor, reduce, progress, desc, on_batch) -> list[int]:
-    """Simulate the batches ``todo``, writing each as soon as its last task is done."""
-    from tqdm.auto import tqdm
-
-    tasks = []  # (batch, the runs of one task), every task of every missing batch, in order
-    for k in todo:
-        tasks += [
-            (k, range(spans[k].start + c.start, spans[k].start + c.stop))
-            for c in plan_chunks(runs[spans[k].start : spans[k].stop])
-        ]
-    parts: dict[int, dict[int, list]] = {k: {} for k in todo}  # batch: {first run of a task: values}
-    left = {k: 0 for k in todo}
-    for k, _ in tasks:
-        left[k] += 1
-    computed: list[int] = []
     stored = len(runs) - sum(len(spans[k]) for k in todo)
     with tqdm(
         total=len(runs), initial=stored, desc=desc, unit="run", disable=not progress, leave=False
     ) as bar:
+        missing = _MissingBatches(runs, spans, todo, path, reduce, on_batch, bar)
+        _compute(missing, executor)
+    table = pd.concat(
+        [_read_batch(path / batch_name(k), spans[k]) for k in range(n_batches)], ignore_index=True
+    )
+    return SweepResult(
+        table=table, store=path, batch_size=size, batches=n_batches, computed=tuple(missing.computed)
+    )
 
-        def finish(k, chunk, out):
-            bar.update(len(chunk))
-            parts[k][chunk.start] = [value for value, _ in out]
-            left[k] -= 1
-            if left[k] == 0:
-                got = parts.pop(k)
-                values = [v for start in sorted(got) for v in got[start]]
-                _write_batch(path / batch_name(k), _batch_frame(spans[k], values))
-                computed.append(k)
-                if on_batch is not None:
-                    on_batch(k)
 
-        if len(tasks) == 1 and executor is None:  # one task: here, as simulate_many does
-            k, chunk = tasks[0]
-            finish(k, chunk, _run_chunk(runs[chunk.start : chunk.stop], False, reduce))
-            return computed
-        own = executor is None
-        pool = _local_executor(len(tasks)) if own else executor
-        finished: queue.SimpleQueue = queue.SimpleQueue()  # filled by the executor's callbacks
-        futures: dict = {}
+@dataclass
+class _MissingBatches:
+    """The batches a store lacks: their tasks, and each batch written once its last task is done.
 
-        def collect(block: bool) -> None:
-            """Write what finished; the batches are written here, in this thread, never by a worker."""
-            while futures:
-                try:
-                    f = finished.get(timeout=0.5) if block else finished.get_nowait()
-                except queue.Empty:
-                    if block:
-                        continue
-                    return
-                finish(*futures.pop(f), f.result())
+    ``tasks`` are ``(batch, the runs of one task)``, every task of every missing batch, in
+    order (:func:`formation_lib.batch.plan_chunks` within each batch).
+    """
 
-        try:
-            for k, chunk in tasks:
-                f = pool.submit(_run_chunk, runs[chunk.start : chunk.stop], False, reduce)
-                futures[f] = (k, chunk)
-                f.add_done_callback(finished.put)
-                collect(block=False)  # a task done already (a serial executor) is written at once
-            collect(block=True)
-        finally:
-            for f in futures:
-                f.cancel()
-            if own:
-                pool.shutdown(cancel_futures=True)
-    return computed
+    runs: list
+    spans: list  # the runs of each batch of the sweep, a range each
+    todo: list  # the batches to compute
+    path: Path  # the store
+    reduce: Callable
+    on_batch: Callable | None
+    bar: object  # the progress bar, updated by runs
+    tasks: list = field(init=False)
+    parts: dict = field(init=False)  # batch: {first run of a task: its values}
+    left: dict = field(init=False)  # batch: its tasks not yet done
+    computed: list = field(init=False)  # the batches written, in order
+
+    def __post_init__(self):
+        spans = self.spans
+        self.tasks = [
+            (k, range(spans[k].start + c.start, spans[k].start + c.stop))
+            for k in self.todo
+            for c in plan_chunks(self.runs[spans[k].start : spans[k].stop])
+        ]
+        self.parts = {k: {} for k in self.todo}
+        self.left = {k: 0 for k in self.todo}
+        for k, _ in self.tasks:
+            self.left[k] += 1
+        self.computed = []
+
+    def run(self, chunk: range) -> tuple:
+        """The arguments of :func:`formation_lib.batch.run_chunk` for the task of ``chunk``."""
+        return self.runs[chunk.start : chunk.stop], False, self.reduce
+
+    def finish(self, k: int, chunk: range, out: list) -> None:
+        """Take a task's results; write its batch if it was the batch's last task."""
+        self.bar.update(len(chunk))
+        self.parts[k][chunk.start] = [value for value, _ in out]
+        self.left[k] -= 1
+        if self.left[k]:
+            return
+        got = self.parts.pop(k)
+        values = [v for start in sorted(got) for v in got[start]]
+        _write_batch(self.path / batch_name(k), _batch_frame(self.spans[k], values))
+        self.computed.append(k)
+        if self.on_batch is not None:
+            self.on_batch(k)
+
+
+def _compute(missing: _MissingBatches, executor: Executor | None) -> None:
+    """Simulate the missing batches, writing each as soon as its last task is done."""
+    if len(missing.tasks) == 1 and executor is None:  # one task: here, as simulate_many does
+        k, chunk = missing.tasks[0]
+        missing.finish(k, chunk, run_chunk(*missing.run(chunk)))
+        return
+    own = executor is None
+    pool = local_executor(len(missing.tasks)) if own else executor
+    try:
+        _submit_all(missing, pool)
+    finally:
+        if own:
+            pool.shutdown(cancel_futures=True)
+
+
+def _submit_all(missing: _MissingBatches, pool: Executor) -> None:
+    """Submit every task at once, in order; the batches are written here, in this thread, as
+    their tasks finish, never by a worker."""
+    finished: queue.SimpleQueue = queue.SimpleQueue()  # filled by the executor's callbacks
+    futures: dict = {}
+
+    def collect(block: bool) -> None:
+        while futures:
+            try:
+                f = finished.get(timeout=0.5) if block else finished.get_nowait()
+            except queue.Empty:
+                if block:
+                    continue
+                return
+            missing.finish(*futures.pop(f), f.result())
+
+    try:
+        for k, chunk in missing.tasks:
+            f = pool.submit(run_chunk, *missing.run(chunk))
+            futures[f] = (k, chunk)
+            f.add_done_callback(finished.put)
+            collect(block=False)  # a task done already (a serial executor) is written at once
+        collect(block=True)
+    finally:
+        for f in futures:
+            f.cancel()
