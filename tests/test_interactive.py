@@ -437,7 +437,7 @@ def test_obstacles_that_do_not_fit_are_said_and_the_sliders_go_back(monkeypatch)
     assert ex.ui is not None
     before, world = ex.values, ex.result.scenario.world
     # in 20 draws random_world places fewer than 20 obstacles here: some come too near the paths
-    monkeypatch.setattr(study, "random_world", functools.partial(study.random_world, max_tries=20))
+    monkeypatch.setattr(scenarios, "random_world", functools.partial(scenarios.random_world, max_tries=20))
     ex.controls["obstacles"].value = 20
     assert (
         ex.values == before and ex.controls["obstacles"].value == 5 and ex.readouts["obstacles"].value == "5"

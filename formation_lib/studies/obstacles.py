@@ -64,37 +64,29 @@ from .. import scenarios
 from ..batch import simulate_many
 from ..parameters import CYCLES, OBJECT_ELLIPSES, AvoidanceParams, LeaderParams, LeaderProfile, Scenario
 from ..segmentation import object_ellipses
-from ..simulation import SimResult, leader_motion, simulate
-from ..world import Circle, KeepClear, Polygon, Rectangle, World, obstacle_order, random_world
+from ..simulation import SimResult, simulate
+from ..world import Circle, Polygon, Rectangle, World, obstacle_order
 from ..world import gap as world_gap
 
 # ---- the cluttered worlds ------------------------------------------------------------------
 
-#: Seed of the study's worlds: world i is ``random_world(SEED + i, ...)`` and its runs have
+#: The study's worlds are :func:`formation_lib.scenarios.cluttered_worlds`, of the
+#: distribution set there: world i is ``random_world(SEED + i, ...)`` and its runs have
 #: scenario seed ``SEED + i`` (the robots' initial guesses).
-SEED = 0
+SEED = scenarios.CLUTTER_SEED
 #: Worlds of the full study.
 N_WORLDS = 1000
-#: Obstacles per world. choice: 10, one per 0.84 m^2 of the region: the beams strike 5 of them
-#: in the median world, and about half the robots avoid at least one (the full study).
-COUNT = 10
-#: [m] range of an obstacle's half-size (random_world's ``size``). choice: 3-10 cm, posts to
-#: crates, from half a follower's radius (R_R = 6.5 cm) to one and a half.
-SIZE = (0.03, 0.1)
-#: [m] (xmin, ymin, xmax, ymax) of the region holding the obstacles. choice: the free paper
-#: run's bodies span x in [-0.6, 1.83] m and y in [-0.45, 1.66] m; the region extends that box
-#: by 0.2-0.37 m on every side, about a beam's reach (0.30 m from the rim), so that obstacles
-#: lie where the robots drive or can see.
-REGION = (-0.8, -0.8, 2.2, 2.0)
-#: [m] least distance from an obstacle to the leader's sampled path and to the followers'
-#: start points. choice: 0.3 m = the segmentation's gate (0.2 m about the predicted leader)
-#: plus the initial guess's radius (0.1 m): no obstacle comes within the gate of the robots'
-#: prediction of the leader, even before their first detection, so the gate never takes an
-#: obstacle for the leader; and a follower starts at least 0.235 m clear of every obstacle.
-KEEP_CLEAR = 0.3
-#: [samples] the leader's path is kept clear at every PATH_STEP-th sample. choice: 20 samples,
-#: 2 cm at the leader's 0.1 m/s: an obstacle may come at most 1 cm nearer between two samples.
-PATH_STEP = 20
+#: Obstacles per world, their half-size range [m], the region [m] that holds them, their least
+#: distance [m] from the leader's path and the followers' starts, and the path's sampling
+#: [samples]: those of :mod:`formation_lib.scenarios`, whose comments give the reasons.
+COUNT = scenarios.CLUTTER_COUNT
+SIZE = scenarios.CLUTTER_SIZE
+REGION = scenarios.CLUTTER_REGION
+KEEP_CLEAR = scenarios.KEEP_CLEAR
+PATH_STEP = scenarios.PATH_STEP
+#: The cluttered worlds and the points they keep free (:mod:`formation_lib.scenarios`).
+cluttered_worlds = scenarios.cluttered_worlds
+keep_clear_points = scenarios.keep_clear_points
 #: The variants compared: (cycle, ellipses per object).
 VARIANTS = tuple((c, e) for c in CYCLES for e in OBJECT_ELLIPSES)
 #: The reference: the same seed in the empty world.
@@ -112,42 +104,6 @@ SAFETY_TOLERANCE = 0.02
 def variant_name(cycle: str, ellipses: str) -> str:
     """``"elliptic/one"`` and the like."""
     return f"{cycle}/{ellipses}"
-
-
-def keep_clear_points(scenario: Scenario, step: int = PATH_STEP) -> np.ndarray:
-    """The points a cluttered world keeps free for ``scenario``: the leader's path every ``step``
-    samples (its last sample included) and the followers' start points, (K, 2) [m]."""
-    check.instance("scenario", scenario, Scenario)
-    step = check.integer("step", step, minimum=1)
-    path = leader_motion(scenario).pose[:, :2]
-    ks = np.unique(np.r_[np.arange(0, len(path), step), len(path) - 1])
-    return np.vstack([path[ks], np.asarray(scenario.initial_poses)[:, :2]])
-
-
-def cluttered_worlds(
-    n: int,
-    seed: int = SEED,
-    count: int = COUNT,
-    size=SIZE,
-    *,
-    region=REGION,
-    clearance: float = KEEP_CLEAR,
-    base: Scenario | None = None,
-) -> list[World]:
-    """``n`` seeded random worlds clear of the leader's path and of the followers' starts.
-
-    World ``i`` is :func:`formation_lib.world.random_world` with seed ``seed + i``: ``count``
-    obstacles (circles, rectangles and convex polygons, uniform among the three) of half-size
-    uniform in ``size`` [m], placed uniformly in ``region`` [m], none overlapping another
-    (they may touch: ``min_gap`` 0), none within ``clearance`` [m] of the points of
-    :func:`keep_clear_points` for ``base`` (default the paper's scenario). See the module's
-    constants for why each default.
-    """
-    n = check.integer("n", n, minimum=0)
-    seed = check.integer("seed", seed, minimum=0, maximum=2**62)
-    base = scenarios.paper("cooperative") if base is None else check.instance("base", base, Scenario)
-    keep = KeepClear(keep_clear_points(base), clearance)
-    return [random_world(seed + i, count, region=region, size=size, keep_clear=keep) for i in range(n)]
 
 
 def obstacle_centre(shape) -> tuple[float, float]:

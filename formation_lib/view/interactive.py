@@ -23,7 +23,7 @@ which draws only the data while the axes' limits stand, and
 
 Beyond the paper, two sliders put obstacles in the formation's way: their number and their
 largest half-size. The world is a cluttered world of the obstacle study
-(:func:`formation_lib.studies.obstacles.cluttered_worlds`, seed :data:`WORLD_SEED`, the sliders'
+(:func:`formation_lib.scenarios.cluttered_worlds`, seed :data:`WORLD_SEED`, the sliders'
 number and sizes), clear of the current run's leader path and followers' starts; the trajectory
 shows the obstacles, the ellipses the robots detected about them and, as a pale band along
 each path, where a robot was under the avoidance controller.
@@ -53,7 +53,6 @@ from .. import scenarios
 from ..avoidance import AVOIDANCE
 from ..parameters import MODES, ControllerParams, Formation, Scenario, default_initial_poses
 from ..simulation import SimResult, simulate
-from ..studies import obstacles as study
 from ..world import World
 from .animation import FormationAnimation
 from .plotting import MODE_TITLES, ErrorsPlot, TrajectoryPlot
@@ -72,14 +71,14 @@ RANGES = {
     "sigma": (0.01, 0.30, 0.005),  # [m]
     "k_p": (0.5, 20.0, 0.5),  # [1/s]
     "obstacles": (0, 20, 1),  # [-] a count
-    "obstacle_size": (study.SIZE[0], 0.15, 0.005),  # [m] the largest half-size
+    "obstacle_size": (scenarios.CLUTTER_SIZE[0], 0.15, 0.005),  # [m] the largest half-size
 }
 UNITS = {"D": "m", "phi": "deg", "sigma": "m", "k_p": "1/s", "obstacles": "", "obstacle_size": "m"}
 #: Seed of the explorer's world: the obstacle study's (world 0 of ``cluttered_worlds``), so that
 #: 10 obstacles of half-size up to 10 cm are the study's first world for the paper's formation.
-WORLD_SEED = study.SEED
+WORLD_SEED = scenarios.CLUTTER_SEED
 #: Starting values of the obstacle sliders: no obstacle (the paper's world), the study's sizes.
-OBSTACLE_DEFAULTS = {"obstacles": 0, "obstacle_size": study.SIZE[1]}
+OBSTACLE_DEFAULTS = {"obstacles": 0, "obstacle_size": scenarios.CLUTTER_SIZE[1]}
 #: Colour of the ellipses the robots detected about obstacles: apart from the leader's red
 #: pooled ellipse, which shares the trajectory plot.
 OBSTACLE_ELLIPSE_COLOR = "tab:purple"
@@ -333,7 +332,7 @@ class FormationExplorer:
         if world is None:
             low = RANGES["obstacle_size"][0]
             try:
-                world = study.cluttered_worlds(1, WORLD_SEED, count, (low, size), base=scenario)[0]
+                world = scenarios.cluttered_worlds(1, WORLD_SEED, count, (low, size), base=scenario)[0]
             except ValueError as exc:
                 if "random_world placed only" not in str(exc):
                     raise
@@ -396,7 +395,7 @@ class FormationExplorer:
             20, and ``obstacle_size`` [m], 0.03 to 0.15 (:data:`RANGES`): that many obstacles of
             half-size uniform from 0.03 m to ``obstacle_size`` (seed :data:`WORLD_SEED`), clear
             of the current leader path and starts
-            (:func:`~formation_lib.studies.obstacles.cluttered_worlds`). Values of the other
+            (:func:`~formation_lib.scenarios.cluttered_worlds`). Values of the other
             parameters outside the sliders' ranges are simulated as given; the sliders then
             stand at their nearest end.
 
