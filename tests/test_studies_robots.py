@@ -27,7 +27,9 @@ def test_rear_arc_formations():
 def test_pooling_beats_each_robot_alone_at_every_n():
     """Headline: with 3 beams per robot the pooled detection error is under a quarter of each
     robot's own, at N = 2 and at N = 6 (measured: a ninth and a fortieth)."""
-    study = robots.robots_study(robots=(2, 6), modes=("separate", "cooperative"), beams=(3,), reps=4)
+    study = robots.robots_study(
+        robots=(2, 6), modes=("separate", "cooperative"), sensors=((3, 0.30),), reps=4
+    )
     med = study.runs.groupby(["mode", "n_robots"])["estimate_error"].median()
     for n in (2, 6):
         assert med["cooperative", n] < 0.25 * med["separate", n]
@@ -116,7 +118,7 @@ def test_robots_and_ranges_study_is_robots_study_run_for_run():
     assert set(runs.xs(0.2, level="max_range").index.get_level_values("n_beams")) == {6}
     keys = ["n_robots", "n_beams", "max_range", "mode", "rep"]
     one = robots.robots_study(
-        robots=(2,), modes=("separate", "cooperative"), beams=(6,), ranges=(0.2,), reps=1, base=base
+        robots=(2,), modes=("separate", "cooperative"), sensors=((6, 0.2),), reps=1, base=base
     )
     one = one.runs.set_index(keys).sort_index()
     pd.testing.assert_frame_equal(runs.loc[one.index], one)  # the same runs, the same numbers

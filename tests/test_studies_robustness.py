@@ -13,7 +13,7 @@ def study():
         return robustness.noise_study(
             sigmas=(0.0, 0.005),
             outlier_probs=(0.003,),
-            modes=("separate", "cooperative"),
+            detectors=robustness.Detectors(modes=("separate", "cooperative")),
             reps=1,
             executor=pool,
         )

@@ -35,7 +35,7 @@ import pandas as pd
 
 from .. import _validate as check
 from .. import infrared
-from ..parameters import MODES, Formation, RobotParams, Scenario, SensorParams
+from ..parameters import MODE_TABLE, MODES, Formation, RobotParams, Scenario, SensorParams
 from ..sensing import cast_rays
 from ..virtual_structure import secondary_target
 from .batch import run_summaries
@@ -154,7 +154,7 @@ def real_sensor_study(
         gaps[float(d_rr)] = float(np.max(node_gap(cfg)))
         drawn = random_scenarios(n_runs, cfg, seed)
         for mode in modes:
-            for sensor in ("none",) if mode == "exact" else sensors:
+            for sensor in sensors if MODE_TABLE[mode].detects else ("none",):
                 setup = base.sensors if sensor == "none" else sensor_setup(sensor)
                 for k, sc in enumerate(drawn):
                     todo.append(sc.replace(mode=mode, sensors=setup))

@@ -18,7 +18,8 @@ import numpy as np
 import pandas as pd
 
 from .. import _validate as check
-from ..parameters import MODES, Formation, Scenario
+from ..parameters import MODE_TABLE, MODES, Formation, Scenario
+from ..scenarios import DETECTING
 from .batch import run_summaries
 from .montecarlo import random_scenarios
 
@@ -85,25 +86,23 @@ class RobotsStudy:
 def robots_study(
     robots=ROBOTS,
     modes=MODES,
-    beams=(6,),
-    ranges=(0.30,),
+    sensors=((6, 0.30),),
     reps: int = 5,
     base: Scenario | None = None,
     seed: int = SEED,
     executor: Executor | None = None,
     progress: bool = False,
 ) -> RobotsStudy:
-    """Simulate every N in ``robots`` with every beam count and range, in every mode.
+    """Simulate every N in ``robots`` with every sensor configuration, in every mode.
 
     Parameters
     ----------
     robots : sequence of int
         Numbers of followers N.
     modes : sequence of str
-    beams : sequence of int
-        Beams per robot, spread over the fan (:func:`fan_directions`).
-    ranges : sequence of float
-        Sensor ranges D_L max [m].
+    sensors : sequence of (int, float)
+        Sensor configurations, each ``(n_beams, max_range)``: the beams per robot, spread over
+        the fan (:func:`fan_directions`), and their range D_L max [m].
     reps : int
         Random initial conditions per configuration (the same draws for every mode).
     base : Scenario, optional
@@ -115,14 +114,13 @@ def robots_study(
     base = Scenario() if base is None else base
     todo, keys = [], []
     for n in robots:
-        for nb in beams:
-            for rng_ in ranges:
-                sensors = replace(base.sensors, directions_deg=fan_directions(nb), max_range=rng_)
-                cfg = base.replace(formation=rear_arc_formation(n), sensors=sensors, initial_poses=None)
-                for rep, sc in enumerate(random_scenarios(reps, cfg, seed + 1000 * n)):
-                    for mode in modes:
-                        todo.append(sc.replace(mode=mode))
-                        keys.append((n, nb, float(rng_), mode, rep))
+        for nb, reach in sensors:
+            fan = replace(base.sensors, directions_deg=fan_directions(nb), max_range=reach)
+            cfg = base.replace(formation=rear_arc_formation(n), sensors=fan, initial_poses=None)
+            for rep, sc in enumerate(random_scenarios(reps, cfg, seed + 1000 * n)):
+                for mode in modes:
+                    todo.append(sc.replace(mode=mode))
+                    keys.append((n, nb, float(reach), mode, rep))
     summaries = run_summaries(todo, executor, progress, desc="more robots")
     rows = [
         dict(zip(("n_robots", "n_beams", "max_range", "mode", "rep"), k))
@@ -173,8 +171,7 @@ def robots_and_ranges_study(
     runs = [
         robots_study(
             robots,
-            beams=beams,
-            ranges=(PAPER_RANGE,),
+            sensors=[(nb, PAPER_RANGE) for nb in beams],
             reps=reps,
             base=base,
             seed=seed,
@@ -186,9 +183,8 @@ def robots_and_ranges_study(
     if extra:
         more = robots_study(
             robots,
-            modes=("separate", "cooperative"),
-            beams=(PAPER_BEAMS,),
-            ranges=extra,
+            modes=DETECTING,
+            sensors=[(PAPER_BEAMS, r) for r in extra],
             reps=reps,
             base=base,
             seed=seed,
@@ -280,7 +276,7 @@ def plot_robots(study: RobotsStudy, axes=None, n_beams: int = 6, max_range: floa
         (axes[1], "error", "steady-state formation error"),
     ):
         for mode, grp in runs.groupby("mode", sort=False):
-            if value == "estimate_error" and mode == "exact":
+            if value == "estimate_error" and not MODE_TABLE[mode].detects:
                 continue
             q = grp.groupby("n_robots")[value].quantile([0.25, 0.5, 0.75]).unstack() * 1000.0
             ax.plot(q.index, q[0.5], "-o", ms=3, color=colors.get(mode), label=mode)

@@ -22,6 +22,7 @@ import pandas as pd
 
 from .. import _validate as check
 from ..parameters import Scenario
+from ..scenarios import DETECTING
 from .batch import run_summaries
 
 #: [m] range noise levels sigma_r of the noise sweep (0 to 1 cm; a good IR sensor at 30 cm
@@ -30,7 +31,8 @@ SIGMAS = (0.0, 0.001, 0.002, 0.005, 0.01)
 #: [-] outlier probabilities per beam and sample of the outlier sweep.
 OUTLIER_PROBS = (0.0, 0.001, 0.003, 0.01, 0.03)
 METHODS = ("heuristic", "consensus")
-MODES = ("separate", "cooperative")
+#: The modes compared: those that detect the leader (``exact`` mode is the reference).
+MODES = DETECTING
 #: n_data before the first detection in both sweeps. choice: 30 rather than the paper's 3:
 #: with outliers the first three points are often all spurious (the robots read nothing
 #: true before they come within range), and no detector can tell from three points which
@@ -64,15 +66,36 @@ def conditions(sigmas=SIGMAS, outlier_probs=OUTLIER_PROBS) -> list[tuple[str, fl
     return pts
 
 
+@dataclass(frozen=True)
+class Detectors:
+    """The detectors the study compares: every enclosing method in every mode, all waiting for
+    the same number of points before their first detection.
+
+    Attributes
+    ----------
+    methods : tuple of str
+        Enclosing methods (``DetectionParams.method``).
+    modes : tuple of {"separate", "cooperative"}
+    min_points : int
+        n_data before the first detection, for every method (see ``MIN_POINTS``).
+    """
+
+    methods: tuple[str, ...] = METHODS
+    modes: tuple[str, ...] = MODES
+    min_points: int = MIN_POINTS
+
+    def __post_init__(self):
+        for m in self.modes:
+            check.choice("modes", m, MODES)
+
+
 def noise_study(
     sigmas=SIGMAS,
     outlier_probs=OUTLIER_PROBS,
-    methods=METHODS,
-    modes=MODES,
+    detectors: Detectors | None = None,
     reps: int = 5,
     base: Scenario | None = None,
     seed: int = SEED,
-    min_points: int = MIN_POINTS,
     executor: Executor | None = None,
     progress: bool = False,
 ) -> NoiseStudy:
@@ -84,29 +107,26 @@ def noise_study(
         Range noise levels [m], swept without outliers.
     outlier_probs : sequence of float
         Outlier probabilities, swept without range noise.
-    methods : sequence of str
-        Enclosing methods (``DetectionParams.method``).
-    modes : sequence of {"separate", "cooperative"}
+    detectors : Detectors, optional
+        The methods, modes and n_data compared; default every method of ``METHODS`` in every
+        mode of ``MODES`` with ``MIN_POINTS``.
     reps : int
         Noise seeds per point (``seed``, ``seed + 1``, ...); a noiseless point runs once.
     base : Scenario, optional
         Default: the paper's scenario.
-    min_points : int
-        n_data before the first detection, for every method (see ``MIN_POINTS``).
     executor, progress
         See :func:`~formation_lib.studies.batch.run_summaries`.
     """
     if not isinstance(reps, int) or reps < 1:
         raise ValueError(f"reps must be a positive integer, got {reps!r}")
-    for m in modes:
-        check.choice("modes", m, MODES)
+    detectors = Detectors() if detectors is None else check.instance("detectors", detectors, Detectors)
     base = Scenario() if base is None else base
     todo, keys = [], []
     for sweep, sigma, p in conditions(sigmas, outlier_probs):
         sensors = replace(base.sensors, noise_std=sigma, outlier_prob=p)  # validated again
-        for method in methods:
-            det = replace(base.detection, method=method, min_points=min_points)
-            for mode in modes:
+        for method in detectors.methods:
+            det = replace(base.detection, method=method, min_points=detectors.min_points)
+            for mode in detectors.modes:
                 for rep in range(1 if sigma == 0.0 and p == 0.0 else reps):
                     todo.append(base.replace(mode=mode, sensors=sensors, detection=det, seed=seed + rep))
                     keys.append((sweep, sigma, p, method, mode, rep))

@@ -34,9 +34,8 @@ from .montecarlo import InitialConditions, random_scenarios
 #: seed of the starts. choice: the Monte Carlo study's (2012), and one seed for every cell
 #: (common random numbers): neighbouring cells differ in their parameter, not in their luck.
 SEED = 2012
-#: random starts per cell. choice: 20, the fewest that resolve a fraction to 0.05; with the
-#: runs that cells share made once (see :func:`validity_study`) the full map is about 2 400
-#: runs, 12-20 s on two cores.
+#: random starts per cell. choice: 20, the fewest that resolve a fraction to 0.05; the runs
+#: that cells share are made once (see :func:`validity_study`).
 STARTS = 20
 
 #: [m/s] the leader's speed, and [s] its straight start and each ramp of its turn: those of
@@ -282,7 +281,7 @@ def cell_scenarios(
 
 def _shared(sc: Scenario, base_sensors) -> Scenario:
     """The run that stands for ``sc``: an exact-mode run does not read its beams."""
-    return sc.replace(sensors=base_sensors) if sc.mode == "exact" else sc
+    return sc if sc.detects else sc.replace(sensors=base_sensors)
 
 
 def validity_study(

@@ -129,7 +129,7 @@ class FormationAnimation:
     def _draw_beams(self, k: int) -> None:
         v, sc = self.view, self.view.scenario
         directions = sc.sensors.directions
-        sensing = sc.mode != "exact"  # the exact mode uses no range data
+        sensing = sc.detects  # the exact mode uses no range data
         points, _ = cast_rays(
             v.pose[k], sc.robot.radius, directions, sc.sensors.max_range, v.leader[k], sc.leader.side
         )
@@ -146,7 +146,7 @@ class FormationAnimation:
 
     def _draw_ellipses(self, k: int) -> None:
         v = self.view
-        shared = v.scenario.mode == "cooperative"  # one pooled ellipse for the whole group
+        shared = v.scenario.pooled  # one pooled ellipse for the whole group
         for i, patch in enumerate(self._ellipses):
             h, kk, a, b, angle = v.ellipse[k, i]
             show = bool(np.isfinite(h)) and not (shared and i > 0)

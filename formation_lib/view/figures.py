@@ -75,7 +75,7 @@ def paper_figure(number: int, result: SimResult, style: str | FigureStyle = DEFA
     import matplotlib.pyplot as plt
 
     with figure_style(style) as st:
-        ellipses = 0 if mode == "exact" else 6
+        ellipses = 6 if result.scenario.detects else 0
         if not st.compact:
             if kind == "trajectory":
                 return TrajectoryPlot(result, ellipses=ellipses).figure

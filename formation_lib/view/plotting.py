@@ -260,7 +260,7 @@ class TrajectoryPlot:
         ax, sc, drawn = self.ax, result.scenario, []
         if self._ellipses <= 0:
             return drawn
-        shared = sc.mode == "cooperative"  # one pooled ellipse; otherwise one per robot
+        shared = sc.pooled  # one pooled ellipse; otherwise one per robot
         for i in range(1 if shared else sc.n_robots):
             e = result.ellipse[:, i]
             found = np.nonzero(np.isfinite(e[:, 0]))[0]
@@ -397,7 +397,7 @@ class ErrorsPlot:
     def _draw_change(self, result) -> list:
         mark = self._mark_change
         if mark is None:
-            mark = result.scenario.mode != "exact"
+            mark = result.scenario.detects
         if not mark:
             return []
         t_c = result.change_time()
@@ -561,7 +561,7 @@ def plot_detection(result, axes=None):
         fig = axes[0].figure
     ax_e, ax_ab, ax_n = axes
     sc = result.scenario
-    shared = sc.mode == "cooperative"
+    shared = sc.pooled
     err = result.estimate_error
     for i in range(1 if shared else sc.n_robots):
         col = "tab:red" if shared else robot_color(i)
@@ -622,7 +622,7 @@ def plot_leader_frame(result, ax=None, k: int | None = None, zoom: float | None 
     if not 0 <= k < len(result.t):
         raise ValueError(f"k must be a sample in [0, {len(result.t) - 1}], got {k!r}")
     draw_formation(ax, view, k)
-    shared = sc.mode == "cooperative"
+    shared = sc.pooled
     for i in range(1 if shared else sc.n_robots):
         col = "tab:red" if shared else robot_color(i)
         e = view.ellipse[k, i]
