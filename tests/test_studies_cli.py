@@ -1,9 +1,11 @@
 """``python -m formation_lib.studies``: one-line errors, and figures that are byte-reproducible."""
 
+import importlib
+
 from formation_lib import Scenario
-from formation_lib.studies import SerialExecutor, montecarlo
+from formation_lib.studies import SerialExecutor, montecarlo, obstacles
 from formation_lib.studies.__main__ import main
-from formation_lib.studies.figures import StudySizes, markdown_table, short_run
+from formation_lib.studies.figures import StudySizes, markdown_table, qualified, short_run
 from formation_lib.view.figures import save_figure
 
 
@@ -33,3 +35,10 @@ def test_study_figure_bytes_are_reproducible(tmp_path):
         assert x.read_bytes() == y.read_bytes(), x.suffix
     table = markdown_table(montecarlo.summary_table(mc))
     assert table.splitlines()[0].startswith("| mode | runs | median [mm]")
+
+
+def test_a_caption_names_a_function_that_exists():
+    """The tables' captions take a function's name from the function: it imports back to it."""
+    for function in (obstacles.obstacle_table, obstacles.headline, markdown_table):
+        module, _, name = qualified(function).rpartition(".")
+        assert getattr(importlib.import_module(module), name) is function

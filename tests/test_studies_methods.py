@@ -1,6 +1,7 @@
 """Enclosing methods side by side: the same data, the square and the elongated leader."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from formation_lib import Scenario
@@ -41,6 +42,14 @@ def test_an_ellipse_fits_the_elongated_leader_a_circle_does_not(comparison):
     assert t.loc[("rectangle", "circle"), "area / MVEE, median"] > 2.0
     assert t.loc[("square", "circle"), "area / MVEE, median"] < 1.5
     assert t.loc[("rectangle", "heuristic"), "area / MVEE, median"] > 2.0
+
+
+def test_the_reproducible_table_is_the_table_without_its_timing(comparison):
+    """``make figures`` tracks the table without the time per call, a measurement of the machine."""
+    full = methods.method_table(comparison)
+    tracked = methods.method_table(comparison, timing=False)
+    assert methods.TIME_COLUMN in full and methods.TIME_COLUMN not in tracked
+    pd.testing.assert_frame_equal(tracked, full.drop(columns=methods.TIME_COLUMN))
 
 
 def test_figures(comparison):

@@ -2,8 +2,11 @@
 
 Figures go through :func:`formation_lib.view.figures.save_figure` (no time stamps: the same code
 and library versions give the same bytes); tables are written atomically as CSV (every run)
-and Markdown (the summary). The time-per-call column of the methods table is a measurement
-of this machine and varies from run to run; it appears in no figure.
+and Markdown (the summary). Nothing that depends on the machine or the run (a timing, a
+date, a path, a worker count) goes into them: the same code gives the same tables, so a
+rerun leaves the tracked ones unchanged. The one measurement the studies make, the methods'
+time per call, goes to ``timings/`` beside the tables (:data:`TIMINGS`), which git ignores.
+A caption that names a function takes the name from the function itself (:func:`qualified`).
 
 In the ``paper`` style (:mod:`formation_lib.view.styles`) every figure is one IEEE column
 wide, its side-by-side panels stacked into one column.
@@ -24,6 +27,9 @@ from ..parameters import Scenario
 from ..view.figures import save_figure
 from ..view.styles import DEFAULT_STYLE, FigureStyle, figure_style, get_style
 from . import methods, montecarlo, obstacles, real_sensor, robots, robustness, validity
+
+#: Folder, under the tables' folder, of the measurements of the machine (untracked).
+TIMINGS = "timings"
 
 #: environment variable that selects the short sizes (set by the test harness)
 SHORT_ENV = "FORMATION_LAB_SHORT"
@@ -83,6 +89,11 @@ def markdown_table(frame: pd.DataFrame, digits: int = 3) -> str:
     for key, row in frame.iterrows():
         lines.append("| " + " | ".join([name(key)] + [cell(v) for v in row.tolist()]) + " |")
     return "\n".join(lines) + "\n"
+
+
+def qualified(function: Callable) -> str:
+    """The importable name of ``function``, e.g. ``formation_lib.studies.obstacles.headline``."""
+    return f"{function.__module__}.{function.__qualname__}"
 
 
 def _write_table(frame: pd.DataFrame, path: Path) -> Path:
@@ -162,6 +173,7 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
 
     def table(frame, name):
         if data is not None:
+            (data / name).parent.mkdir(exist_ok=True)
             written.append(_write_table(frame, data / name))
 
     say(f"Monte Carlo: {sizes.mc_runs} runs per mode")
@@ -197,28 +209,22 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
     figure(fig, "study_methods_data")
     figure(methods.plot_method_scores(comp, axes=_column(style, 2, 2.3)), "study_methods")
     table(comp.scores.drop(columns="time"), "study_methods.csv")
-    table(methods.method_table(comp), "study_methods.md")
+    table(methods.method_table(comp, timing=False), "study_methods.md")
+    table(methods.method_table(comp)[[methods.TIME_COLUMN]], f"{TIMINGS}/study_methods.md")
     say("enclosing methods in the loop")
     loop = methods.methods_in_simulation(base=base, executor=executor, progress=bars)
     table(loop, "study_methods_loop.csv")
     table(loop.pivot(index="method", columns="mode", values="error") * 1000.0, "study_methods_loop.md")
 
     say("more robots")
-    rob = robots.robots_study(
-        beams=sizes.beams, ranges=(0.30,), reps=sizes.robots_reps, base=base, executor=executor, progress=bars
+    rob = robots.robots_and_ranges_study(
+        beams=sizes.beams,
+        ranges=sizes.ranges,
+        reps=sizes.robots_reps,
+        base=base,
+        executor=executor,
+        progress=bars,
     )
-    extra = [r for r in sizes.ranges if abs(r - 0.30) > 1e-12]
-    if extra:
-        more = robots.robots_study(
-            modes=("separate", "cooperative"),
-            beams=(6,),
-            ranges=tuple(extra),
-            reps=sizes.robots_reps,
-            base=base,
-            executor=executor,
-            progress=bars,
-        )
-        rob = robots.RobotsStudy(runs=pd.concat([rob.runs, more.runs], ignore_index=True))
     figure(robots.plot_robots(rob, axes=_column(style, 2, 2.3)), "study_robots")
     figure(robots.plot_sensor_knobs(rob, ax=_column(style, 1, 2.6, single=True)), "study_robots_sensors")
     table(rob.runs, "study_robots.csv")
@@ -269,12 +275,11 @@ def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) ->
     table(study.centres, "study_obstacles_centres.csv")
     markdown(
         f"Per variant, {study.n_worlds} random worlds of {study.count} obstacles "
-        "(formation_lib.studies.obstacles.obstacle_table)\n\n"
+        f"({qualified(obstacles.obstacle_table)})\n\n"
         + markdown_table(obstacles.obstacle_table(study).T, digits=4)
         + "\nThe claim of ref. [25]: the elliptic cycle loses less path than the circular one at equal "
         f"safety (collision-free rates within {100 * obstacles.SAFETY_TOLERANCE:g} points; "
-        "formation_lib.studies.obstacles.headline)\n\n"
-        + markdown_table(obstacles.headline(study).T, digits=4),
+        f"{qualified(obstacles.headline)})\n\n" + markdown_table(obstacles.headline(study).T, digits=4),
         "study_obstacles.md",
     )
 

@@ -28,7 +28,8 @@ import pandas as pd
 from .. import _validate as check
 from ..enclosing import METHODS, get_method
 from ..hull import convex_hull
-from ..parameters import Scenario
+from ..parameters import MODES, Scenario
+from ..scenarios import DETECTING
 from ..sensing import cast_rays
 from ..simulation import simulate
 from .batch import run_summaries
@@ -169,24 +170,32 @@ def compare_methods(
     return MethodComparison(scores=pd.DataFrame(rows), ellipses=ellipses, data=data)
 
 
-def method_table(comparison: MethodComparison) -> pd.DataFrame:
-    """Per body and method: median centre error [mm], median area ratio, enclosing share, time [us]."""
+#: The column of :func:`method_table` that a measurement of the machine fills: it differs from
+#: run to run and from machine to machine, unlike every other column.
+TIME_COLUMN = "time per call, median [us]"
+
+
+def method_table(comparison: MethodComparison, timing: bool = True) -> pd.DataFrame:
+    """Per body and method: median centre error [mm], median area ratio, enclosing share, time [us].
+
+    ``timing=False`` leaves out the time per call (:data:`TIME_COLUMN`), the one column that
+    is not the same on every machine: the table is then reproducible to the byte.
+    """
     g = comparison.scores.groupby(["body", "method"], sort=False)
-    table = pd.DataFrame(
-        {
-            "centre error, median [mm]": g["center_error"].median() * 1000.0,
-            "centre error, max [mm]": g["center_error"].max() * 1000.0,
-            "area / MVEE, median": g["area_ratio"].median(),
-            "encloses all points [%]": g["encloses"].mean() * 100.0,
-            "time per call, median [us]": g["time"].median() * 1e6,
-        }
-    )
-    return table
+    columns = {
+        "centre error, median [mm]": g["center_error"].median() * 1000.0,
+        "centre error, max [mm]": g["center_error"].max() * 1000.0,
+        "area / MVEE, median": g["area_ratio"].median(),
+        "encloses all points [%]": g["encloses"].mean() * 100.0,
+    }
+    if timing:
+        columns[TIME_COLUMN] = g["time"].median() * 1e6
+    return pd.DataFrame(columns)
 
 
 def methods_in_simulation(
     methods=tuple(METHODS),
-    modes=("separate", "cooperative"),
+    modes=DETECTING,
     base: Scenario | None = None,
     executor: Executor | None = None,
     progress: bool = False,
@@ -201,7 +210,7 @@ def methods_in_simulation(
     """
     base = Scenario() if base is None else base
     for m in modes:
-        check.choice("modes", m, ("exact", "separate", "cooperative"))
+        check.choice("modes", m, MODES)
     todo = [
         base.replace(mode=mode, detection=replace(base.detection, method=get_method(m).name))
         for m in methods
