@@ -161,16 +161,6 @@ def draw_beams(ax, poses, radius: float, directions, ranges, labels, max_range: 
     return drawn
 
 
-def draw_robots(ax, poses, radius: float, **style) -> list:
-    """Each robot's disc and heading, in its colour."""
-    drawn = []
-    for i, (x, y, th) in enumerate(np.asarray(poses, dtype=float)):
-        col = robot_color(i)
-        drawn.append(ax.add_patch(CirclePatch((x, y), radius, fc="none", ec=col, lw=1.0, **style)))
-        drawn += ax.plot([x, x + radius * math.cos(th)], [y, y + radius * math.sin(th)], color=col, lw=1.0)
-    return drawn
-
-
 def draw_clusters(ax, points, cluster, leader=None, ms: float = 6.0) -> list:
     """Range points coloured by cluster; the leader's clusters (``leader`` flags) in the leader's colour."""
     points = np.asarray(points, dtype=float).reshape(-1, 2)
