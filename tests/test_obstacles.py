@@ -29,7 +29,7 @@ from formation_lib.parameters import AvoidanceParams
 from formation_lib.segmentation import MAX_PARTS, gap_clusters, mark_leader, split_ellipses
 from formation_lib.sensing import cast_rays
 from formation_lib.simulation import CollisionWarning, leader_motion
-from formation_lib.world import Circle, Polygon, Rectangle, World, obstacle_order, random_world
+from formation_lib.world import Circle, KeepClear, Polygon, Rectangle, World, obstacle_order, random_world
 
 RNG = np.random.default_rng(20261215)
 
@@ -289,7 +289,7 @@ def _cluttered(seed, count=10):
     base = scenarios.paper("cooperative", seed=seed)
     keep = np.vstack([leader_motion(base).pose[::20, :2], np.asarray(base.initial_poses)[:, :2]])
     world = random_world(
-        seed, count, region=(-0.8, -0.8, 2.2, 2.0), size=(0.03, 0.1), keep_clear=keep, clearance=0.3
+        seed, count, region=(-0.8, -0.8, 2.2, 2.0), size=(0.03, 0.1), keep_clear=KeepClear(keep, 0.3)
     )
     return base.replace(world=world)
 
