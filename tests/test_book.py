@@ -8,7 +8,8 @@ JavaScript). On each page the test waits for MathJax, then checks that every mat
 was typeset (pages whose source has math must have some) and that no raw ``\\(``, ``\\[`` or
 ``$`` is left in the text outside code, that every image loaded, and that each output that
 carries a picture (``image/png``, among them the still of notebook 05's explorer) shows one.
-The claims page must hold the tables of ``data/claims*.md``.
+A page of the book must hold every table of the files of ``data/`` it includes (the claims page
+those of ``data/claims*.md``).
 
 Fast tests check that the table of contents lists every notebook of ``notebooks/`` and that a
 failing notebook leaves the previous book in place.
@@ -36,7 +37,7 @@ NOTEBOOKS = ROOT / "notebooks"
 BUILD_TIMEOUT = 600  # [s] for the short build on a loaded machine (about 50 s alone)
 MATHJAX_TIMEOUT = 30  # [s] for MathJax to load on a loaded machine (it takes well under 1 s)
 #: The pages of the book: its own pages, one per notebook, and Sphinx's index and search pages.
-DOCS = ["index", "claims", *(p.stem for p in book_module.notebooks(NOTEBOOKS))]
+DOCS = [*(Path(p).stem for p in book_module.PAGES), *(p.stem for p in book_module.notebooks(NOTEBOOKS))]
 PAGES = [*DOCS, "genindex", "search"]
 #: Mime types that myst-nb's HTML priority puts before image/png: an output carrying one of
 #: them shows that instead of its picture (the widget view is taken out by the book's config).
@@ -78,7 +79,10 @@ def test_the_toc_lists_every_notebook():
     assert len(entries) == len(set(entries)), "a page is listed twice"
     missing = [p.stem for p in book_module.notebooks(NOTEBOOKS) if p.stem not in entries]
     assert missing == [], f"notebooks/index.md does not list {missing}"
-    assert "claims" in entries
+    pages = [Path(p).stem for p in book_module.PAGES if p != "index.md"]
+    assert [p for p in pages if p not in entries] == [], "a page of the book is not in its table of contents"
+    unlisted = [p.name for p in NOTEBOOKS.glob("*.md") if p.name not in book_module.PAGES]
+    assert unlisted == [], f"Markdown pages beside the notebooks that the book leaves out: {unlisted}"
     for entry in entries:  # and lists nothing that is not there
         assert (NOTEBOOKS / f"{entry}.ipynb").is_file() or (NOTEBOOKS / f"{entry}.md").is_file(), entry
 
@@ -202,12 +206,21 @@ TABLES = """
 """
 
 
-def _markdown_table(path: Path) -> list[list[str]]:
-    rows = []
-    for line in path.read_text(encoding="utf-8").splitlines():
-        if line.startswith("|") and not re.fullmatch(r"[|\s:-]+", line):
-            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
-    return rows
+def _markdown_tables(path: Path) -> list[list[list[str]]]:
+    """The tables of the Markdown file ``path``, each a list of rows of cell texts."""
+    tables, rows = [], []
+    for line in [*path.read_text(encoding="utf-8").splitlines(), ""]:
+        if line.startswith("|"):
+            if not re.fullmatch(r"[|\s:-]+", line):
+                rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+        elif rows:
+            tables.append(rows)
+            rows = []
+    return tables
+
+
+#: A MyST include of a file of data/ in a page of the book.
+INCLUDE = re.compile(r"^```\{include\}\s+\.\./(data/\S+\.md)\s*$", re.M)
 
 
 def _wait_for_mathjax(page, outside: list[str]) -> None:
@@ -262,12 +275,17 @@ def test_page_in_the_browser(book, browser, doc):
         # a widget view is not rendered: its script tag would need the widget JavaScript
         assert page.locator('script[type="application/vnd.jupyter.widget-view+json"]').count() == 0
 
-        if doc == "claims":
+        page_source = NOTEBOOKS / f"{doc}.md"
+        if page_source.is_file():  # every table a page includes from data/ is on the page
             tables = page.evaluate(TABLES)
-            for name in ("claims.md", "claims_unicycle.md"):
-                want_rows = _markdown_table(ROOT / "data" / name)
-                assert len(want_rows) >= 2, f"data/{name} holds no table"
-                assert want_rows in tables, f"the table of data/{name} is not on the claims page"
+            for name in INCLUDE.findall(page_source.read_text(encoding="utf-8")):
+                expected = _markdown_tables(ROOT / name)
+                assert expected and all(len(rows) >= 2 for rows in expected), f"{name} holds no table"
+                assert all(rows in tables for rows in expected), f"a table of {name} is not on the page {doc}"
+        if doc == "claims":
+            assert {"data/claims.md", "data/claims_unicycle.md"} <= set(
+                INCLUDE.findall((NOTEBOOKS / "claims.md").read_text(encoding="utf-8"))
+            )
             figures = (NOTEBOOKS / "claims.md").read_text(encoding="utf-8").count("```{figure}")
             assert figures >= 1 and shown >= figures  # the paper's figures
         assert failed == [], f"files of the book missing: {failed}"

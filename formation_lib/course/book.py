@@ -3,9 +3,13 @@
 Every notebook of ``notebooks/`` is run top to bottom in a fresh kernel (nbclient, working
 folder ``notebooks/``, one progress line each with its time); then Sphinx with myst-nb and the
 sphinx-book-theme builds HTML from the executed copies, with myst-nb's own execution off. The
-front page and table of contents is ``notebooks/index.md``; ``notebooks/claims.md`` shows the
-paper's claims with the tables of ``data/claims*.md`` and the figures of ``figures/``. The
-book lands in ``OUT/html/index.html``, whose path is printed at the end.
+front page and table of contents is ``notebooks/index.md``; the book's other pages (``PAGES``)
+are Markdown files beside the notebooks: ``claims.md`` shows the paper's claims with the
+tables of ``data/claims*.md`` and the figures of ``figures/``, ``studies.md`` the studies'
+tables, and the manual (``manual.md``, ``choices.md``, ``model.md``, ``guarantees.md``) what
+the README leaves out. A page includes a study's table (``{include}`` of ``../data/*.md``)
+rather than retyping it. The book lands in ``OUT/html/index.html``, whose path is printed at
+the end.
 
 ``--short`` (or ``FORMATION_LAB_SHORT=1``) runs the notebooks with the short sizes the tests
 use, and says so on the front page.
@@ -42,7 +46,8 @@ import nbformat
 
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
-PAGES = ("index.md", "claims.md")  # the book's own pages, beside the notebooks
+#: The book's own pages, beside the notebooks; each but index.md is listed in its table of contents.
+PAGES = ("index.md", "claims.md", "studies.md", "manual.md", "choices.md", "model.md", "guarantees.md")
 SIBLINGS = ("data", "figures")  # folders beside notebooks/ that the pages include from
 MARKER = ".formation-lab-book"
 CELL_TIMEOUT = 3600  # [s] per cell; a full study cell takes minutes on two cores
