@@ -32,9 +32,10 @@ $(STAMP): requirements.txt pyproject.toml
 STYLE ?= screen
 FIGURES_OUT = $(if $(filter screen,$(STYLE)),figures,figures/$(STYLE))
 
-figures: $(STAMP)  ## all paper and study figures into figures/, logs and tables into data/
+figures: $(STAMP)  ## all paper and study figures into figures/, logs and tables into data/, the tables into README.md
 	$(PY) -m formation_lib figures --style $(STYLE) --out $(FIGURES_OUT) --data data
 	$(PY) -m formation_lib.studies figures --style $(STYLE) --out $(FIGURES_OUT) --data data
+	$(PY) -m formation_lib.course.includes README.md
 
 studies: $(STAMP)  ## only the studies beyond the paper
 	$(PY) -m formation_lib.studies figures --style $(STYLE) --out $(FIGURES_OUT) --data data
