@@ -92,17 +92,9 @@ def axes_of_shape(h, k, sxx, sxy, syy, out):
 
 
 @kernel
-def mvee_fit(x, y, n, tol, out):
-    """Minimum-volume enclosing ellipse, Khachiyan's algorithm with away steps, into ``out``.
-
-    Khachiyan's barycentric coordinate ascent on the dual of the MVEE problem: weights ``u``
-    on the points, lifted to ``q_i = (x_i, y_i, 1)``; ``X(u) = sum u_i q_i q_i^T``; each step
-    moves weight towards the point of largest ``M_i = q_i^T X^-1 q_i`` (Khachiyan 1996), or
-    away from the weighted point of smallest ``M_i`` (Todd and Yildirim 2007), whichever
-    gains more. At the optimum ``max M_i = d + 1 = 3``. The result is scaled by the largest
-    Mahalanobis distance, so it encloses every point. Collinear points give a flat ellipse
-    around their segment, coincident ones a point.
-    """
+def _mean_and_degenerate(x, y, n, out):
+    """The mean ``(cx, cy)`` of the points, and whether they are degenerate: all coincident (a
+    point) or collinear (their segment), which is then written into ``out``."""
     cx = 0.0
     cy = 0.0
     big = 1.0
@@ -132,41 +124,56 @@ def mvee_fit(x, y, n, tol, out):
         off = max(off, abs(-dx * ey + dy * ex))
     if hi - lo <= 1e-12 * big:  # all points coincide
         out[0], out[1], out[2], out[3], out[4] = cx, cy, 0.0, 0.0, 0.0
-        return
+        return cx, cy, True
     if off <= 1e-9 * (hi - lo):  # collinear: the segment itself
         mid = 0.5 * (lo + hi)
         out[0], out[1], out[2], out[3] = cx + mid * ex, cy + mid * ey, 0.5 * (hi - lo), 0.0
         out[4] = (ang + 0.5 * np.pi) % np.pi - 0.5 * np.pi
-        return
+        return cx, cy, True
+    return cx, cy, False
+
+
+@kernel
+def _mahalanobis(x, y, n, centre, u, m):
+    """``M_i = q_i^T X(u)^-1 q_i`` of every point into ``m``, with ``q_i`` the lifted point about
+    ``centre``; returns ``(j, k)``: the point of largest M and the weighted one of smallest."""
+    cx, cy = centre
+    # X = sum u q q^T over q = (dx, dy, 1), and its inverse by cofactors (symmetric 3x3)
+    a11 = a12 = a13 = a22 = a23 = a33 = 0.0
+    for q in range(n):
+        dx, dy, w = x[q] - cx, y[q] - cy, u[q]
+        a11 += w * dx * dx
+        a12 += w * dx * dy
+        a13 += w * dx
+        a22 += w * dy * dy
+        a23 += w * dy
+        a33 += w
+    c11 = a22 * a33 - a23 * a23
+    c12 = a13 * a23 - a12 * a33
+    c13 = a12 * a23 - a13 * a22
+    c22 = a11 * a33 - a13 * a13
+    c23 = a12 * a13 - a11 * a23
+    c33 = a11 * a22 - a12 * a12
+    det = a11 * c11 + a12 * c12 + a13 * c13
+    j = 0
+    k = -1
+    for q in range(n):
+        dx, dy = x[q] - cx, y[q] - cy
+        m[q] = (c11 * dx * dx + c22 * dy * dy + c33 + 2.0 * (c12 * dx * dy + c13 * dx + c23 * dy)) / det
+        if m[q] > m[j]:
+            j = q
+        if u[q] > 0.0 and (k < 0 or m[q] < m[k]):
+            k = q
+    return j, k
+
+
+@kernel
+def _khachiyan(x, y, n, centre, tol):
+    """The weights ``u`` of Khachiyan's algorithm with away steps, to ``max M_i <= (1 + tol) 3``."""
     u = np.full(n, 1.0 / n)
     m = np.empty(n)
     for _ in range(MVEE_MAX_ITER):
-        # X = sum u q q^T over q = (dx, dy, 1), and its inverse by cofactors (symmetric 3x3)
-        a11 = a12 = a13 = a22 = a23 = a33 = 0.0
-        for q in range(n):
-            dx, dy, w = x[q] - cx, y[q] - cy, u[q]
-            a11 += w * dx * dx
-            a12 += w * dx * dy
-            a13 += w * dx
-            a22 += w * dy * dy
-            a23 += w * dy
-            a33 += w
-        c11 = a22 * a33 - a23 * a23
-        c12 = a13 * a23 - a12 * a33
-        c13 = a12 * a23 - a13 * a22
-        c22 = a11 * a33 - a13 * a13
-        c23 = a12 * a13 - a11 * a23
-        c33 = a11 * a22 - a12 * a12
-        det = a11 * c11 + a12 * c12 + a13 * c13
-        j = 0
-        k = -1
-        for q in range(n):
-            dx, dy = x[q] - cx, y[q] - cy
-            m[q] = (c11 * dx * dx + c22 * dy * dy + c33 + 2.0 * (c12 * dx * dy + c13 * dx + c23 * dy)) / det
-            if m[q] > m[j]:
-                j = q
-            if u[q] > 0.0 and (k < 0 or m[q] < m[k]):
-                k = q
+        j, k = _mahalanobis(x, y, n, centre, u, m)
         mj, mk = m[j], m[k]
         if mj <= (1.0 + tol) * 3.0:
             break
@@ -180,6 +187,25 @@ def mvee_fit(x, y, n, tol, out):
             for q in range(n):
                 u[q] *= 1.0 + step
             u[k] = max(u[k] - step, 0.0)
+    return u
+
+
+@kernel
+def mvee_fit(x, y, n, tol, out):
+    """Minimum-volume enclosing ellipse, Khachiyan's algorithm with away steps, into ``out``.
+
+    Khachiyan's barycentric coordinate ascent on the dual of the MVEE problem: weights ``u``
+    on the points, lifted to ``q_i = (x_i, y_i, 1)``; ``X(u) = sum u_i q_i q_i^T``; each step
+    moves weight towards the point of largest ``M_i = q_i^T X^-1 q_i`` (Khachiyan 1996), or
+    away from the weighted point of smallest ``M_i`` (Todd and Yildirim 2007), whichever
+    gains more. At the optimum ``max M_i = d + 1 = 3``. The result is scaled by the largest
+    Mahalanobis distance, so it encloses every point. Collinear points give a flat ellipse
+    around their segment, coincident ones a point.
+    """
+    cx, cy, done = _mean_and_degenerate(x, y, n, out)
+    if done:
+        return
+    u = _khachiyan(x, y, n, (cx, cy), tol)
     hx = hy = 0.0
     for q in range(n):
         hx += u[q] * (x[q] - cx)

@@ -34,8 +34,9 @@ into the table's response and noise. A cone of rays would need a weighting of th
 no calibration here provides; the ray keeps the model exactly the calibrated one, and cast
 as the paper's loop casts it (:func:`formation_lib.sensing.beam_range`).
 
-:func:`formation_lib.parameters.khepera3_sensors` is the robot's sensor set: its nine sensors ds0-ds8 and a ray cast
-to the end of the table. Every function but the validating public ones is a kernel
+:func:`formation_lib.parameters.khepera3_sensors` is the robot's sensor set: its nine
+sensors ds0-ds8 and a ray cast to the end of the table. Every function but the validating
+public ones is a kernel
 (:mod:`formation_lib.jit`); the closed loop runs :func:`measure` through
 :func:`formation_lib.sensing.sense` when ``SensorParams.model`` is ``"khepera3"``.
 """
@@ -78,9 +79,9 @@ _DISTANCE_DOWN = np.ascontiguousarray(TABLE_DISTANCE[::-1])
 #: 0.153 m one reading in 80 still passes, and is inferred short (at most 0.117 m).
 THRESHOLD = 50.0
 
-#: [m] ray-cast cut-off of :func:`formation_lib.parameters.khepera3_sensors`: the table's last distance. Beyond it the
-#: reading is the table's end value, the one of a beam that sees nothing, so a longer ray
-#: changes no reading.
+#: [m] ray-cast cut-off of :func:`formation_lib.parameters.khepera3_sensors`: the table's last
+#: distance. Beyond it the reading is the table's end value, the one of a beam that sees
+#: nothing, so a longer ray changes no reading.
 MAX_RANGE = float(TABLE_DISTANCE[-1])
 
 #: [m] positions (x forward, y left, robot frame) of the Khepera III's infrared sensors

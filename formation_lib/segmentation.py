@@ -94,9 +94,10 @@ def gap_clusters(px, py, m, gap, cluster, parent):
 
 
 @kernel
-def mark_leader(px, py, m, cluster, count, cx, cy, gate, leader):
-    """Which of ``count`` clusters are the leader's: those with a point within ``gate`` [m] of
-    the predicted centre ``(cx, cy)``. Writes a flag per point into ``leader`` (bool, m)."""
+def mark_leader(px, py, m, cluster, centre, gate, leader):
+    """Which clusters are the leader's: those with a point within ``gate`` [m] of the predicted
+    ``centre`` (cx, cy). Writes a flag per point into ``leader`` (bool, m)."""
+    cx, cy = centre[0], centre[1]
     for a in range(m):
         leader[a] = False
     for a in range(m):
@@ -411,7 +412,7 @@ def segment(pool, m, g, centre, seg, objects):
     if objects.slots == 0 or m == 0:
         return objects, m
     count = gap_clusters(pool.x, pool.y, m, seg.gap, pool.cluster, pool.parent)
-    mark_leader(pool.x, pool.y, m, pool.cluster, count, centre[0], centre[1], seg.gate, pool.theirs)
+    mark_leader(pool.x, pool.y, m, pool.cluster, centre, seg.gate, pool.theirs)
     _score(pool, m)
     objects = add_to_objects(objects, g, pool, m, count, seg)
     kept = 0  # the leader's points, for its estimate

@@ -40,15 +40,17 @@ _PARALLEL = 1e-15  # a beam direction component below this is parallel to the bo
 
 
 @kernel
-def beam_range(ox, oy, ux, uy, lx, ly, c, s, half_x, half_y, max_range):
+def beam_range(ox, oy, ux, uy, frame, box, max_range):
     """Range along one beam from ``(ox, oy)`` in direction ``(ux, uy)`` to the leader's body.
 
-    The body is the box ``[-half_x, half_x] x [-half_y, half_y]`` of the leader's own frame at
-    ``(lx, ly)``, turned by the angle of cosine ``c`` and sine ``s``; the slab test runs in
-    that frame. Returns the distance [m] to the first
-    point of the body within ``max_range``, 0 if the beam starts inside it (a collision), NaN
-    if it sees nothing.
+    The body is the box ``[-half_x, half_x] x [-half_y, half_y]`` (``box``) of the leader's own
+    frame ``frame = (lx, ly, c, s)``: its centre, turned by the angle of cosine ``c`` and sine
+    ``s``; the slab test runs in that frame. Returns the distance [m] to the first point of
+    the body within ``max_range``, 0 if the beam starts inside it (a collision), NaN if it
+    sees nothing.
     """
+    lx, ly, c, s = frame
+    half_x, half_y = box
     px, py = rotate_into(ox - lx, oy - ly, c, s)
     dx, dy = rotate_into(ux, uy, c, s)
     t_near = -np.inf
@@ -291,9 +293,7 @@ def sense(poses, leader, box, sensor, obstacles, rng, out):
             points[i, j, 0], points[i, j, 1] = ox, oy
             ranges[i, j] = np.nan
             if near:
-                ranges[i, j] = beam_range(
-                    ox, oy, ux[i, j], uy[i, j], lx, ly, c, s, box.half_x, box.half_y, max_range
-                )
+                ranges[i, j] = beam_range(ox, oy, ux[i, j], uy[i, j], (lx, ly, c, s), box, max_range)
             labels[i, j] = -1 if math.isnan(ranges[i, j]) else 0
             if obstacles.bounds.shape[0] > 0:
                 t, q = obstacle_range(ox, oy, ux[i, j], uy[i, j], obstacles, max_range)
@@ -353,7 +353,7 @@ def obstacle_arrays(world=None) -> Obstacles:
     return Obstacles(circles, poly, poly_n, bounds)
 
 
-def cast_rays(
+def cast_rays(  # noqa: PLR0913, the public form of sense: the sensor's fields, then keyword options
     robot_poses,
     radius,
     directions,

@@ -147,7 +147,7 @@ def test_the_leader_clusters_are_those_near_its_prediction():
     py = np.zeros(5)
     cluster = np.array([0, 0, 1, 1, 2])
     flags = np.empty(5, dtype=bool)
-    mark_leader(px, py, 5, cluster, 3, 0.1, 0.0, 0.2, flags)
+    mark_leader(px, py, 5, cluster, (0.1, 0.0), 0.2, flags)
     assert flags.tolist() == [True, True, False, False, False]
 
 

@@ -253,10 +253,8 @@ def _swap(stage: Path, out: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path:
-    """Execute every notebook of ``folder`` and build the book into ``out``; its index.html."""
-    out = Path(out).absolute()
-    folder = Path(folder).absolute()
+def _check_sources(folder: Path) -> list[Path]:
+    """The notebooks of ``folder``, after checking its pages and the book's packages are there."""
     names = notebooks(folder)
     if not names:
         raise BookError(f"no notebooks in {folder}")
@@ -271,6 +269,56 @@ def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path
         raise BookError(
             f"{exc.name} is missing: pip install -r requirements.txt (or the 'book' extra)"
         ) from None
+    return names
+
+
+def _lay_out(work: Path, folder: Path, short: bool) -> Path:
+    """The sources of the book in ``work``: the pages, and links to the folders they include from."""
+    src = work / folder.name
+    src.mkdir(parents=True)
+    for sibling in SIBLINGS:
+        if (folder.parent / sibling).is_dir():
+            (work / sibling).symlink_to(folder.parent / sibling, target_is_directory=True)
+    for page in PAGES:
+        text = (folder / page).read_text(encoding="utf-8")
+        if page == "index.md" and short:
+            title, _, rest = text.partition("\n")
+            text = f"{title}\n{SHORT_NOTE}{rest}"
+        (src / page).write_text(text, encoding="utf-8")
+    return src
+
+
+def _build(stage: Path, folder: Path, names: list[Path], short: bool) -> float:
+    """Run the notebooks and build the HTML into ``stage``; the notebooks' time [s]."""
+    work = stage / "work"
+    src = _lay_out(work, folder, short)
+    started = time.monotonic()
+    for k, path in enumerate(names, 1):
+        t0 = time.monotonic()
+        nb = execute(path, folder, work / f"{path.stem}.kernel.log")
+        nbformat.write(nb, src / path.name)
+        _say(f"[{k}/{len(names)}] {path.stem} ran in {time.monotonic() - t0:.1f} s")
+    ran = time.monotonic() - started
+    t0 = time.monotonic()
+    warnings = _sphinx(src, stage / "html", work / "doctrees")
+    for line in warnings:
+        _say(f"sphinx: {_one_line(line)}")
+    _say(f"HTML built in {time.monotonic() - t0:.1f} s ({len(warnings)} warnings)")
+    if not (stage / "html" / "index.html").is_file():
+        raise BookError("the HTML build wrote no index.html")
+    shutil.rmtree(work)
+    shutil.rmtree(stage / "jupyter_execute", ignore_errors=True)  # myst-nb's, empty here
+    (stage / MARKER).write_text(
+        f"built by python -m formation_lib.course.book{' --short' if short else ''}\n", encoding="utf-8"
+    )
+    return ran
+
+
+def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path:
+    """Execute every notebook of ``folder`` and build the book into ``out``; its index.html."""
+    out = Path(out).absolute()
+    folder = Path(folder).absolute()
+    names = _check_sources(folder)
     if not _replaceable(out):
         raise BookError(f"{out} exists and is not a book built by this command: choose another --out")
     if short:
@@ -280,37 +328,7 @@ def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path
     stage = out.parent / f".{out.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
     stage.mkdir()
     try:
-        work = stage / "work"
-        src = work / folder.name
-        src.mkdir(parents=True)
-        for sibling in SIBLINGS:
-            if (folder.parent / sibling).is_dir():
-                (work / sibling).symlink_to(folder.parent / sibling, target_is_directory=True)
-        for page in PAGES:
-            text = (folder / page).read_text(encoding="utf-8")
-            if page == "index.md" and short:
-                title, _, rest = text.partition("\n")
-                text = f"{title}\n{SHORT_NOTE}{rest}"
-            (src / page).write_text(text, encoding="utf-8")
-        started = time.monotonic()
-        for k, path in enumerate(names, 1):
-            t0 = time.monotonic()
-            nb = execute(path, folder, work / f"{path.stem}.kernel.log")
-            nbformat.write(nb, src / path.name)
-            _say(f"[{k}/{len(names)}] {path.stem} ran in {time.monotonic() - t0:.1f} s")
-        ran = time.monotonic() - started
-        t0 = time.monotonic()
-        warnings = _sphinx(src, stage / "html", work / "doctrees")
-        for line in warnings:
-            _say(f"sphinx: {_one_line(line)}")
-        _say(f"HTML built in {time.monotonic() - t0:.1f} s ({len(warnings)} warnings)")
-        if not (stage / "html" / "index.html").is_file():
-            raise BookError("the HTML build wrote no index.html")
-        shutil.rmtree(work)
-        shutil.rmtree(stage / "jupyter_execute", ignore_errors=True)  # myst-nb's, empty here
-        (stage / MARKER).write_text(
-            f"built by python -m formation_lib.course.book{' --short' if short else ''}\n", encoding="utf-8"
-        )
+        ran = _build(stage, folder, names, short)
         _swap(stage, out)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
