@@ -29,8 +29,7 @@ from .simulation import (
     check_feasibility,
     simulate,
 )
-
-__version__ = "0.1.0"
+from .version import __version__  # noqa: E402
 
 __all__ = [
     "ControllerParams",

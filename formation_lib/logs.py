@@ -27,6 +27,7 @@ import pandas as pd
 from . import _validate as check
 from .files import atomic_write, read_bounded
 from .parameters import Scenario
+from .version import __version__
 
 FORMAT = "formation-lab log"
 #: 4: the scenario's world and avoidance, the obstacle columns (clearance, controller, cycle,
@@ -115,8 +116,6 @@ def write_log(frame: pd.DataFrame, scenario: Scenario, path, summary: dict | Non
     Path
         The CSV path.
     """
-    from . import __version__
-
     _check_frame(frame)
     check.instance("scenario", scenario, Scenario)
     if summary is not None and not isinstance(summary, dict):

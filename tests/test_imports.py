@@ -13,6 +13,7 @@ module reaching into another's private names, ``from ..batch import _run_chunk``
 """
 
 import ast
+import re
 from pathlib import Path
 
 import formation_lib
@@ -130,14 +131,9 @@ def test_cycle_finder_finds_a_cycle():
     assert _cycles(graph) == [["a", "b", "c"]]
 
 
-#: KNOWN, NOT YET FIXED: cycles whose fix lies in a file outside this change, each with why.
-#: The package's ``__init__`` defines ``__version__``, which ``logs.write_log`` records in a
-#: log's header (``from . import __version__``), while ``__init__`` imports ``logs``. The fix
-#: is in ``formation_lib/__init__.py``: take ``__version__`` from a leaf module that ``logs``
-#: imports too. Remove the entry with the fix (the test fails while it is listed but fixed).
-KNOWN_CYCLES = {
-    ("formation_lib", "formation_lib.logs"): "__version__ lives in formation_lib/__init__.py",
-}
+#: Cycles known and not yet fixed, each with why (none today: ``__version__`` lives in a leaf
+#: module that the package and ``logs`` both import). A fixed one must leave too.
+KNOWN_CYCLES: dict[tuple, str] = {}
 
 
 def test_no_import_cycle():
@@ -204,3 +200,20 @@ def test_the_model_is_below_the_view_and_the_view_below_the_studies():
     assert not upward, "imports from a higher layer:\n" + "\n".join(upward)
     assert _layer("formation_lib.view.interactive") == 1 and _layer("formation_lib.studies") == 2
     assert _layer("formation_lib.world") == 0 and _layer("formation_lib.cli") == 3
+
+
+def test_no_mode_name_is_compared_outside_the_modes_table():
+    """A detection mode's meaning is asked of the scenario (``Scenario.detects``, ``pooled``) or
+    of ``parameters.MODE_TABLE``; no module compares a mode's name, only parameters defines them."""
+    from formation_lib.parameters import MODES
+
+    names = "|".join(MODES)
+    compared = re.compile(rf"""(==|!=)\s*["']({names})["']|["']({names})["']\s*(==|!=)""")
+    found = [
+        f"{path.relative_to(ROOT)}:{n}: {line.strip()}"
+        for module, path in MODULES.items()
+        if module != "formation_lib.parameters"
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if compared.search(line)
+    ]
+    assert not found, "mode names compared: " + " | ".join(found)
