@@ -40,10 +40,9 @@ world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p 
   target lies inside the cycle it avoids (the node passes over the obstacle), the robot
   drives no faster than the target itself, so it keeps alongside while the node crosses and
   leaves the cycle where the node comes out, instead of lapping the obstacle at top speed
-  until the node has left. Measured on the first 200 worlds of the obstacle study: a robot
-  that avoided drove 33 mm more than in the empty world (median) against 0.86 m without this
-  rule, and 2 % instead of 7 % of the robots were not back within 5 cm of their node at the
-  end.
+  until the node has left. On the obstacle study's worlds this shortens the extra path of a
+  robot that avoided many times over and brings more robots back to their nodes by the end
+  (the study's table, ``data/study_obstacles.md``, gives the paths with the rule).
 * *The turn comes first* (:func:`turning_speed`): a robot on two wheels drives no faster than
   its wheels allow while they turn at the rate the cycle asks; otherwise a robot at top speed
   could turn at only a fraction of a radian per second and would cut the cycle. The unicycle
