@@ -257,7 +257,7 @@ def new_selection(robots: int) -> Selection:
 
 
 @kernel
-def select(i, pose, node, speeds, objects, g, avoider, sel):
+def select_controller(i, pose, node, speeds, objects, g, avoider, sel):
     """The "select" phase, section III's hierarchical action selection, for robot ``i``.
 
     The robot at ``pose`` (x, y, theta), its secondary target at ``node`` (x, y) in the world,

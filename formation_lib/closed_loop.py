@@ -12,7 +12,7 @@ At every sample each follower
    (:func:`formation_lib.detection.detect`), or the truth in ``exact`` mode; until
    ``n_data >= 3``, its initial guess carried along with the leader's known motion;
 5. **selects** the controller, attraction or the limit-cycle avoidance of a detected
-   obstacle (:func:`formation_lib.avoidance.select`);
+   obstacle (:func:`formation_lib.avoidance.select_controller`);
 6. **controls**: places its secondary target with eq. (1) in its local frame and applies
    eqs. (14)-(19) for ``(v, omega)`` (:mod:`formation_lib.controller`);
 7. **limits** the commands to what its drive delivers (:func:`formation_lib.drives.limit`);
@@ -37,7 +37,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .avoidance import ATTRACTION, AVOIDANCE, Selection, select
+from .avoidance import ATTRACTION, AVOIDANCE, Selection, select_controller
 from .bodies import overlaps
 from .controller import setpoint, speed, turn_rate
 from .detection import Pool, carry_estimate, count_readings, share, store_add, store_carry, store_ellipse
@@ -215,7 +215,9 @@ def closed_loop(plan, state, stores, objects, rng, log):  # noqa: C901, one kern
             applied = ATTRACTION
             if objects.slots:  # select: the hierarchical action selection of section III
                 node = world_point(tx, ty, rx, ry, th)  # the secondary target in the world
-                applied, heading, v = select(i, (rx, ry, th), node, (v, vs), objects, st, plan.avoider, sel)
+                applied, heading, v = select_controller(
+                    i, (rx, ry, th), node, (v, vs), objects, st, plan.avoider, sel
+                )
                 if applied == AVOIDANCE:
                     spi, sat = wrap(heading - th), False
                 if applied != sel.controller[i]:
@@ -236,7 +238,7 @@ def closed_loop(plan, state, stores, objects, rng, log):  # noqa: C901, one kern
                 log.cycle[k, i, q] = sel.cycle[i, q]
             log.n_points[k, i] = stores.gathered[st] if plan.detects else 0
             log.saturated[k, i], log.limited[k, i] = sat, limited
-            log.source[k, i] = source(plan.detects, ell[st, H])
+            log.source[k, i] = estimate_source(plan.detects, ell[st, H])
             log.hits[k, i], log.mislabelled[k, i] = pool.seen[i], pool.wrong[i]
             log.collision[k, i], log.clearance[k, i] = state.touching[i], state.gap[i]
             log.controller[k, i] = applied
@@ -256,7 +258,7 @@ def closed_loop(plan, state, stores, objects, rng, log):  # noqa: C901, one kern
 
 
 @kernel
-def source(detects, h):
+def estimate_source(detects, h):
     """Where a robot's leader estimate comes from, SOURCES: ``h`` is its ellipse's centre x."""
     if not detects:
         return TRUTH
