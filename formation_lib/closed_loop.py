@@ -9,7 +9,7 @@ At every sample each follower
 3. **segments** them into the leader's and obstacle objects, in a world with obstacles
    (:func:`formation_lib.segmentation.segment`; in an empty world every point is the leader's);
 4. **detects** the leader: the centre of the enclosing ellipse of its store
-   (:func:`formation_lib.detection.detect`), or the truth in ``exact`` mode; until
+   (:func:`formation_lib.detection.store_add`, ``store_ellipse``), or the truth in ``exact`` mode; until
    ``n_data >= 3``, its initial guess carried along with the leader's known motion;
 5. **selects** the controller, attraction or the limit-cycle avoidance of a detected
    obstacle (:func:`formation_lib.avoidance.select_controller`);
@@ -153,14 +153,11 @@ class State(NamedTuple):
     pose: np.ndarray  # (N, 3) the followers' world poses
     est: np.ndarray  # (S, 2) each store's estimate of the leader's position
     ell: np.ndarray  # (S, 5) and the ellipse behind it, NaN before the first detection
-    used: np.ndarray  # (N, 2) the estimate each robot steered by this sample
     sp: np.ndarray  # (N,) the set-point of the sample, eq. (14) (theta_tilde, eq. 18)
     sp_prev: np.ndarray  # (N,) and of the last one, for eq. (19); NaN after a switch
-    saturated: np.ndarray  # (N,) bool, whether eq. (14)'s arcsin was clipped
     vcmd: np.ndarray  # (N,) the commands delivered [m/s]
     wcmd: np.ndarray  # (N,) [rad/s]
     w_prev: np.ndarray  # (N,) the last sample's
-    limited: np.ndarray  # (N,) bool, whether the drive cut them
     touching: np.ndarray  # (N,) int8 overlap flags, bodies
     gap: np.ndarray  # (N,) [m] clearance to the nearest obstacle (ground truth)
     readings: Readings  # the sample's readings

@@ -268,19 +268,6 @@ def carry_estimate(est, ell, dx, dy, dth):
     ell[ANGLE] = (ell[ANGLE] + dth + 0.5 * np.pi) % np.pi - 0.5 * np.pi
 
 
-@kernel
-def detect(stores, st, points, m, detector, est, ell):
-    """The "detect" phase for store ``st``: its new points ``points`` = (x, y) (m of them),
-    then, when due, the enclosing ellipse into ``ell[st]`` and its centre, the leader
-    estimate, into ``est[st]``. Returns the stores (they may have grown)."""
-    x, y = points
-    stores, due = store_add(stores, st, x, y, m, detector.current, detector.keep_all, detector.min_points)
-    if due:
-        store_ellipse(stores, st, detector.method, detector.eps, ell[st])
-        est[st, 0], est[st, 1] = ell[st, H], ell[st, K]
-    return stores
-
-
 class PointStore:
     """The range points one robot (or, pooled, the whole group) has gathered on the leader.
 
