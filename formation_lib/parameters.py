@@ -502,11 +502,6 @@ class Scenario:
         """Whether the robots pool their range data into one estimate (``cooperative`` mode)."""
         return MODE_TABLE[self.mode].pooled
 
-    @property
-    def n_estimates(self) -> int:
-        """How many estimates of the leader the robots keep: one pooled, or one each."""
-        return 1 if self.pooled else self.n_robots
-
     def replace(self, **changes) -> Scenario:
         """A copy with some fields changed (validated again)."""
         unknown = sorted(set(changes) - {f.name for f in fields(self)})

@@ -140,8 +140,9 @@ def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
     }
 
 
-def plan_run(scenario: Scenario, leader: LeaderTrajectory | None = None, node=None) -> RunPlan:
-    """The :class:`RunPlan` of ``scenario`` (``leader`` and ``node`` = (v_S, beta) if already computed)."""
+def plan_run(scenario: Scenario, leader: LeaderTrajectory | None = None, node=None, guesses=None) -> RunPlan:
+    """The :class:`RunPlan` of ``scenario`` (``leader``, ``node`` = (v_S, beta) and the robots'
+    ``guesses`` (N, 2) if already computed)."""
     sc = scenario
     leader = leader_motion(sc) if leader is None else leader
     node_v, node_beta = nodes_of(sc, leader) if node is None else node
@@ -149,7 +150,7 @@ def plan_run(scenario: Scenario, leader: LeaderTrajectory | None = None, node=No
     return RunPlan(
         track=Track(leader.pose, leader.v, leader.omega, node_v, node_beta),
         pose0=np.asarray(sc.initial_poses, dtype=float),
-        guess=store_guesses(sc, guesses_of(sc)),
+        guess=store_guesses(sc, guesses_of(sc) if guesses is None else guesses),
         detects=sc.detects,
         pooled=sc.pooled,
         senses=sc.detects or len(obstacles.bounds) > 0,

@@ -258,11 +258,11 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
         feas = _feasibility(node[0], leader.t, sc.robot.v_max)
         if not feas.feasible:
             warnings.warn(FeasibilityWarning(feas.message(sc.robot.v_max)), stacklevel=2)
-    plan = plan_run(sc, leader, node)
+    guesses = guesses_of(sc)
+    plan = plan_run(sc, leader, node, guesses)
     state, stores, objects, log = new_run(plan)
     _, objects = closed_loop(plan, state, stores, objects, np.random.default_rng(sc.seed), log)
     detected = Detected.from_loop(objects, len(plan.guess)) if objects.slots else None
-    guesses = guesses_of(sc)
     result = SimResult(scenario=sc, t=leader.t, leader=leader.pose, guess=guesses, log=log, detected=detected)
     if warn:
         for category, message in warnings_of(result):
