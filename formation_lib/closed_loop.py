@@ -119,6 +119,10 @@ TRUTH, GUESS, DETECTION = range(3)
 #: The logged arrays of one run, each of shape (T, N) or (T, N, components).
 Log = namedtuple("Log", [name for name, *_ in LOG_FIELDS])
 
+#: The loop's log table: one record a sample and robot, a field for each of LOG_FIELDS. The
+#: loop writes a row at a time (``log[k, i]``); :func:`as_log` gives its fields as a :class:`Log`.
+LOG_DTYPE = np.dtype([(name, dtype, (len(c),) if len(c) > 1 else ()) for name, c, dtype, _ in LOG_FIELDS])
+
 
 #: [bytes] most memory the log of one run may take. choice: 4 GiB, a few long runs side by
 #: side on a machine of a few tens of GiB.
@@ -127,7 +131,7 @@ MAX_LOG_MEMORY = 4 << 30
 
 def log_bytes(samples: int, robots: int) -> int:
     """Bytes of the :class:`Log` of ``samples`` samples of ``robots`` robots."""
-    return samples * robots * sum(len(c) * np.dtype(d).itemsize for _, c, d, _ in LOG_FIELDS)
+    return samples * robots * LOG_DTYPE.itemsize
 
 
 def check_log_size(samples: int, robots: int) -> None:
@@ -140,118 +144,167 @@ def check_log_size(samples: int, robots: int) -> None:
         )
 
 
-def new_log(samples: int, robots: int) -> Log:
-    """An unfilled :class:`Log` for ``samples`` samples of ``robots`` robots (at most ``MAX_LOG_MEMORY``)."""
+def new_log(samples: int, robots: int) -> np.ndarray:
+    """An unfilled log table (``LOG_DTYPE``) for ``samples`` samples of ``robots`` robots
+    (at most ``MAX_LOG_MEMORY``)."""
     check_log_size(samples, robots)
-    shape = (samples, robots)
-    return Log(*(np.empty(shape + ((len(c),) if len(c) > 1 else ()), dtype=d) for _, c, d, _ in LOG_FIELDS))
+    return np.empty((samples, robots), dtype=LOG_DTYPE)
 
 
-class State(NamedTuple):
-    """What the loop carries from one sample to the next, allocated once for a run (:func:`new_state`)."""
+def as_log(table: np.ndarray) -> Log:
+    """The fields of a log table as a :class:`Log` of arrays (views of the table)."""
+    return Log(*(table[name] for name in Log._fields))
+
+
+class Robots(NamedTuple):
+    """What the followers carry from one sample to the next, allocated once for a run."""
 
     pose: np.ndarray  # (N, 3) the followers' world poses
     est: np.ndarray  # (S, 2) each store's estimate of the leader's position
     ell: np.ndarray  # (S, 5) and the ellipse behind it, NaN before the first detection
-    sp: np.ndarray  # (N,) the set-point of the sample, eq. (14) (theta_tilde, eq. 18)
-    sp_prev: np.ndarray  # (N,) and of the last one, for eq. (19); NaN after a switch
-    vcmd: np.ndarray  # (N,) the commands delivered [m/s]
-    wcmd: np.ndarray  # (N,) [rad/s]
-    w_prev: np.ndarray  # (N,) the last sample's
+    sp_prev: np.ndarray  # (N,) the last sample's set-point, for eq. (19); NaN after a switch
+    w_prev: np.ndarray  # (N,) the last sample's angular velocity [rad/s]
     touching: np.ndarray  # (N,) int8 overlap flags, bodies
     gap: np.ndarray  # (N,) [m] clearance to the nearest obstacle (ground truth)
+
+
+class State(NamedTuple):
+    """The loop's state, allocated once for a run (:func:`formation_lib.run_plan.new_run`)."""
+
+    robots: Robots
     readings: Readings  # the sample's readings
     pool: Pool  # the points of a store group, and per-robot counts
     selection: Selection  # what the action selection remembers
 
 
 @kernel
-def closed_loop(plan, state, stores, objects, rng, log):  # noqa: C901, one kernel, see below
-    """Run the loop of Fig. 2 over the leader's samples, writing ``log``.
+def closed_loop(plan, state, stores, objects, rng, log):
+    """Run the loop of Fig. 2 over the leader's samples, writing the log table ``log``.
 
     ``plan`` is the run's :class:`~formation_lib.run_plan.RunPlan`, ``state`` its
     :class:`State`, ``stores`` the leader's point stores (one per estimate) and ``objects``
     the obstacle objects (:class:`~formation_lib.segmentation.Objects`); ``rng`` is the
     source of range noise. Returns the stores and objects as they end (they may have grown).
 
-    The phases are kernels of their modules, called once a sample; what a robot does in a
-    sample is written here, with scalar kernels only. A kernel that takes records counts the
-    references of every array in them at each call, so per-robot phases taking the state
-    would cost more than the arithmetic of the sample (why this is one function).
+    Every phase is a kernel of the module of its idea; the driver hands each the records it
+    reads, no more (a kernel counts the references of every array it is handed, once a call).
     """
-    track, f, sel, pool, readings = plan.track, plan.follower, state.selection, state.pool, state.readings
-    pose, est, ell, sp_prev, w_prev = state.pose, state.est, state.ell, state.sp_prev, state.w_prev
-    T, N, S = track.leader_pose.shape[0], pose.shape[0], est.shape[0]
-    gains = (f.v_max, f.sigma)
-    hits = (readings.ranges, readings.points, readings.labels)
+    robots, readings, pool, sel = state.robots, state.readings, state.pool, state.selection
+    # every record and array taken out once: an attribute read inside the loop counts references
+    track, det, box, sensor, obstacles = plan.track, plan.detector, plan.box, plan.sensor, plan.obstacles
+    pose, est, ell, touching, gap = robots.pose, robots.est, robots.ell, robots.touching, robots.gap
+    dt, radius = plan.follower.dt, plan.follower.radius
+    rules = (track, plan.follower, plan.avoider, plan.wheels, plan.detects, plan.pooled)
+    hits, into = (readings.ranges, readings.points, readings.labels), (pool.x, pool.y, pool.owner, pool.truth)
+    counts = (pool.seen, pool.wrong, stores.gathered)  # a store's counts stay put when it grows
+    T = track.leader_pose.shape[0]
     for k in range(T):
-        lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
-        overlaps(pose, f.radius, track.leader_pose[k], plan.box, plan.obstacles, state.touching, state.gap)
+        leader = track.leader_pose[k]
+        overlaps(pose, radius, leader, box, obstacles, touching, gap)
         if plan.senses:  # sense, share, segment, detect
-            sense(pose, track.leader_pose[k], plan.box, plan.sensor, plan.obstacles, rng, readings)
-            count_readings(readings.ranges, readings.labels, (pool.seen, pool.wrong), objects.struck)
-            for st in range(S):
-                m = share(hits, st, plan.pooled, (pool.x, pool.y, pool.owner, pool.truth))
+            sense(pose, leader, box, sensor, obstacles, rng, readings)
+            count_readings(readings.ranges, readings.labels, counts[:2], objects.struck)
+            for st in range(est.shape[0]):
+                m = share(hits, st, plan.pooled, into)
                 if objects.slots:
-                    centre = est[st] if plan.detects else track.leader_pose[k, :2]
+                    centre = est[st] if plan.detects else leader[:2]
                     objects, m = segment(pool, m, st, centre, plan.segmenter, objects)
                 if plan.detects:
-                    dt_ = plan.detector
                     stores, due = store_add(
-                        stores, st, pool.x, pool.y, m, dt_.current, dt_.keep_all, dt_.min_points
+                        stores, st, into[0], into[1], m, det.current, det.keep_all, det.min_points
                     )
                     if due:
-                        store_ellipse(stores, st, dt_.method, dt_.eps, ell[st])
+                        store_ellipse(stores, st, det.method, det.eps, ell[st])
                         est[st, 0], est[st, 1] = ell[st, H], ell[st, K]
-        for i in range(N):
-            st = 0 if plan.pooled else i
-            ex, ey = (est[st, 0], est[st, 1]) if plan.detects else (lx, ly)
-            rx, ry, th = pose[i, 0], pose[i, 1], pose[i, 2]
-            vs, beta = track.node_v[k, i], track.node_beta[k, i]
-            v, spi, sat, tx, ty = attraction((rx, ry, th), (ex, ey, lth), (vs, beta, f.D[i], f.phi[i]), gains)
-            applied = ATTRACTION
-            if objects.slots:  # select: the hierarchical action selection of section III
-                node = world_point(tx, ty, rx, ry, th)  # the secondary target in the world
-                applied, heading, v = select_controller(
-                    i, (rx, ry, th), node, (v, vs), objects, st, plan.avoider, sel
-                )
-                if applied == AVOIDANCE:
-                    spi, sat = wrap(heading - th), False
-                if applied != sel.controller[i]:
-                    sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
-                sel.controller[i] = applied
-            w = turn_rate(spi, sp_prev[i], w_prev[i], f.dt, f.k_p)
-            v, w, limited = limit(plan.wheels, v, w, applied == AVOIDANCE)
-            state.sp[i], state.vcmd[i], state.wcmd[i] = spi, v, w
-            gx, gy = node_position(lx, ly, lth, f.D[i], f.phi[i])  # record: the true node, for the log
-            log.pose[k, i, 0], log.pose[k, i, 1], log.pose[k, i, 2] = rx, ry, th
-            log.target[k, i, 0], log.target[k, i, 1] = gx, gy
-            log.estimate[k, i, 0], log.estimate[k, i, 1] = ex, ey
-            log.d_S[k, i] = math.hypot(gx - rx, gy - ry)
-            log.e_theta[k, i] = wrap(th - (lth + beta))
-            log.theta_tilde[k, i], log.v[k, i], log.omega[k, i] = spi, v, w
-            for q in range(5):
-                log.ellipse[k, i, q] = ell[st, q] if plan.detects else np.nan
-                log.cycle[k, i, q] = sel.cycle[i, q]
-            log.n_points[k, i] = stores.gathered[st] if plan.detects else 0
-            log.saturated[k, i], log.limited[k, i] = sat, limited
-            log.source[k, i] = estimate_source(plan.detects, ell[st, H])
-            log.hits[k, i], log.mislabelled[k, i] = pool.seen[i], pool.wrong[i]
-            log.collision[k, i], log.clearance[k, i] = state.touching[i], state.gap[i]
-            log.controller[k, i] = applied
-            log.spin[k, i] = int(sel.spin[i]) if applied == AVOIDANCE else 0
-        if k == T - 1:
-            break
-        for i in range(N):  # advance: the robots along their arcs, eq. (2), then the data
-            dx, dy, dth = arc(pose[i, 2], state.vcmd[i], state.wcmd[i], f.dt)
-            pose[i, 0], pose[i, 1], pose[i, 2] = pose[i, 0] + dx, pose[i, 1] + dy, wrap(pose[i, 2] + dth)
-            sp_prev[i], w_prev[i] = state.sp[i], state.wcmd[i]
-        if plan.detects:  # the data and the estimates ride on the leader's known motion
-            dx, dy, dth = arc(lth, track.leader_v[k], track.leader_omega[k], f.dt)
-            for st in range(S):
+        control(k, rules, robots, counts, sel, objects, log)  # select, control, limit, record, advance
+        if plan.detects and k < T - 1:  # the data ride on the leader's known motion
+            dx, dy, dth = arc(leader[2], track.leader_v[k], track.leader_omega[k], dt)
+            for st in range(est.shape[0]):
                 store_carry(stores, st, (est[st, 0], est[st, 1]), dx, dy, dth)
                 carry_estimate(est[st], ell[st], dx, dy, dth)
     return stores, objects
+
+
+@kernel
+def control(k, rules, robots, counts, sel, objects, log):
+    """Phases 5 to 8 and the robots' advance, for every robot at sample ``k``.
+
+    **select** the controller (attraction, or the limit cycle of a detected obstacle), apply
+    it (**control**: eqs. (1), (14)-(19)), **limit** the command to the drive, **record** the
+    sample into row ``log[k, i]``, then **advance** the robot along its arc, eq. (2).
+    ``rules`` = (track, follower, avoider, wheels, detects, pooled) of the run plan;
+    ``counts`` = (readings, mislabelled points, n_data of each store) of the sample.
+    """
+    track, f, avoider, wheels, detects, pooled = rules
+    # every array taken out of its record once: an attribute read in the loop counts a reference
+    pose, est, ell, sp_prev, w_prev, touching, gap = robots
+    node_v, node_beta, D, phi = track.node_v, track.node_beta, f.D, f.phi
+    seen, wrong, gathered = counts
+    controller, spin, cycle = sel.controller, sel.spin, sel.cycle
+    lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
+    last = k == track.leader_pose.shape[0] - 1
+    for i in range(pose.shape[0]):
+        st = 0 if pooled else i
+        ex, ey = (est[st, 0], est[st, 1]) if detects else (lx, ly)
+        x, y, th = pose[i, 0], pose[i, 1], pose[i, 2]
+        vs, beta = node_v[k, i], node_beta[k, i]
+        v, spi, sat, tx, ty = attraction(
+            (x, y, th), (ex, ey, lth), (vs, beta, D[i], phi[i]), (f.v_max, f.sigma)
+        )
+        applied = ATTRACTION
+        if objects.slots:  # select: the hierarchical action selection of section III
+            node = world_point(tx, ty, x, y, th)  # the secondary target in the world
+            applied, heading, v = select_controller(i, (x, y, th), node, (v, vs), objects, st, avoider, sel)
+            if applied == AVOIDANCE:
+                spi, sat = wrap(heading - th), False
+            if applied != controller[i]:
+                sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
+            controller[i] = applied
+        w = turn_rate(spi, sp_prev[i], w_prev[i], f.dt, f.k_p)
+        v, w, limited = limit(wheels, v, w, applied == AVOIDANCE)
+        row = log[k, i]
+        row["theta_tilde"], row["v"], row["omega"], row["saturated"], row["limited"] = spi, v, w, sat, limited
+        row["controller"], row["spin"] = applied, int(spin[i]) if applied == AVOIDANCE else 0
+        row["estimate"][0], row["estimate"][1] = ex, ey
+        knows = (
+            (ell[st, 0], ell[st, 1], ell[st, 2], ell[st, 3], ell[st, 4]),
+            gathered[st],
+            seen[i],
+            wrong[i],
+        )
+        at = ((lx, ly, lth), beta, D[i], phi[i])
+        record(row, (x, y, th), at, detects, knows, (touching[i], gap[i]), cycle[i])
+        if not last:  # advance: along the exact arc of eq. (2) held over the sample
+            dx, dy, dth = arc(th, v, w, f.dt)
+            pose[i, 0], pose[i, 1], pose[i, 2] = x + dx, y + dy, wrap(th + dth)
+            sp_prev[i], w_prev[i] = spi, w
+
+
+@kernel
+def record(row, pose, node, detects, knows, bodies, cycle):
+    """The "record" phase: a robot's sample, the ground truth and what it knows, into ``row``.
+
+    ``pose`` (x, y, theta) of the robot; ``node`` = (the leader's pose, the node's heading
+    relative to it, D_i, Phi_i); ``knows`` = (the ellipse of its store, that store's n_data,
+    its readings of the leader and its mislabelled points of the sample); ``bodies`` = (its
+    overlap flags, its clearance); ``cycle`` (5,) the limit cycle it follows (NaN under
+    attraction).
+    """
+    rx, ry, th = pose
+    leader, beta, D, phi = node
+    ellipse, n_points, seen, wrong = knows
+    gx, gy = node_position(leader[0], leader[1], leader[2], D, phi)  # the true node
+    row["pose"][0], row["pose"][1], row["pose"][2] = rx, ry, th
+    row["target"][0], row["target"][1] = gx, gy
+    row["d_S"] = math.hypot(gx - rx, gy - ry)
+    row["e_theta"] = wrap(th - (leader[2] + beta))
+    for q in range(5):
+        row["ellipse"][q] = ellipse[q] if detects else np.nan
+        row["cycle"][q] = cycle[q]
+    row["n_points"] = n_points if detects else 0
+    row["source"] = estimate_source(detects, ellipse[H])
+    row["hits"], row["mislabelled"] = seen, wrong
+    row["collision"], row["clearance"] = bodies
 
 
 @kernel

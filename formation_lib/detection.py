@@ -163,20 +163,20 @@ def _update(stores, s, nx, ny, m, current):
 
     The arrays must have room for n[s] + m rows.
     """
-    hx, hy, hs, ws = stores.x, stores.y, stores.split, stores.ws
-    n_old = stores.n[s]
+    hx, hy, hn, hs, gathered, ws = stores  # once: each attribute read counts references
+    n_old = hn[s]
     if current:
         changed = m > 0 or n_old > 0
-        stores.gathered[s] = m
+        gathered[s] = m
         if m == 0:
-            stores.n[s] = 0
+            hn[s] = 0
             return changed
         u = sorted_union(hx[s], hy[s], 0, 0, nx, ny, m, ws[0], ws[1], ws[2], ws[3], ws[4], ws[5])
-        stores.n[s], hs[s] = monotone_chain(ws[4], ws[5], u, hx[s], hy[s], ws[0], ws[1])
+        hn[s], hs[s] = monotone_chain(ws[4], ws[5], u, hx[s], hy[s], ws[0], ws[1])
         return changed
     if m == 0:
         return False
-    stores.gathered[s] += m
+    gathered[s] += m
     u = sorted_union(hx[s], hy[s], n_old, hs[s], nx, ny, m, ws[0], ws[1], ws[2], ws[3], ws[4], ws[5])
     h, split = monotone_chain(ws[4], ws[5], u, ws[2], ws[3], ws[0], ws[1])
     changed = h != n_old
@@ -188,7 +188,7 @@ def _update(stores, s, nx, ny, m, current):
     if changed:
         for i in range(h):
             hx[s, i], hy[s, i] = ws[2, i], ws[3, i]
-        stores.n[s], hs[s] = h, split
+        hn[s], hs[s] = h, split
     return changed
 
 
@@ -217,7 +217,7 @@ def store_add(stores, s, nx, ny, m, current, keep_all, min_points):
     the first detection must not wait for it).
     """
     need = stores.n[s] + m
-    if need > stores.x.shape[1]:
+    if need > stores.x.shape[1]:  # the counts stay the same arrays: the loop holds them
         x = grow(stores.x, need)
         ws = grow(stores.ws, x.shape[1])
         stores = Stores(x, grow(stores.y, need), stores.n, stores.split, stores.gathered, ws)

@@ -99,6 +99,14 @@ def orientation(ox, oy, ax, ay, qx, qy):
     det = left - right
     if abs(det) > _ORIENT_BOUND * (abs(left) + abs(right)):
         return 1 if det > 0.0 else -1
+    return exact_orientation(ox, oy, ax, ay, qx, qy)
+
+
+@kernel
+def exact_orientation(ox, oy, ax, ay, qx, qy):
+    """The sign of ``(a - o) x (q - o)`` from the exact sum of its terms (the rare path of
+    :func:`orientation`, a kernel of its own so that the common path stays small enough to
+    inline into the hull's loops)."""
     terms = np.empty(16)
     k = product_terms(terms, 0, ax, ox, qy, oy)
     k = product_terms(terms, k, -ay, -oy, qx, ox)

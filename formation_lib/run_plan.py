@@ -16,7 +16,7 @@ import numpy as np
 
 from .avoidance import CYCLES, Avoider, new_selection
 from .bodies import Box, Obstacles
-from .closed_loop import State, new_log
+from .closed_loop import Robots, State, new_log
 from .detection import Detector, new_pool, new_stores
 from .drives import DRIVES, Wheels
 from .enclosing import METHODS
@@ -159,23 +159,18 @@ def plan_run(scenario: Scenario, leader: LeaderTrajectory | None = None, node=No
 
 
 def new_run(plan: RunPlan):
-    """What the loop writes into: ``(state, stores, objects, log)`` for ``plan``."""
+    """What the loop writes into: ``(state, stores, objects, log)`` for ``plan`` (``log`` a log table)."""
     N, M = plan.pose0.shape[0], plan.sensor.directions.shape[0]
     S = plan.guess.shape[0]
-    state = State(
+    robots = Robots(
         pose=plan.pose0.copy(),
         est=plan.guess.copy(),
         ell=np.full((S, 5), np.nan),
-        sp=np.empty(N),
         sp_prev=np.full(N, np.nan),
-        vcmd=np.empty(N),
-        wcmd=np.empty(N),
         w_prev=np.zeros(N),
         touching=np.zeros(N, dtype=np.int8),
         gap=np.empty(N),
-        readings=new_readings(N, M),
-        pool=new_pool(N, M),
-        selection=new_selection(N),
     )
+    state = State(robots, new_readings(N, M), new_pool(N, M), new_selection(N))
     objects = new_objects(S, len(plan.obstacles.bounds))
     return state, new_stores(S), objects, new_log(plan.track.leader_pose.shape[0], N)

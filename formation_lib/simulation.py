@@ -17,7 +17,7 @@ import pandas as pd
 from . import _validate as check
 from .bodies import WITH_LEADER, WITH_OBSTACLE, WITH_ROBOT
 from .claims import STEADY_FRACTION
-from .closed_loop import DETECTION, LOG_FIELDS, Log, check_log_size, closed_loop
+from .closed_loop import DETECTION, LOG_FIELDS, Log, as_log, check_log_size, closed_loop
 from .leader import LeaderTrajectory
 from .parameters import MODES, Scenario
 from .run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run
@@ -191,13 +191,21 @@ class SimResult:
 
     def collisions(self) -> pd.DataFrame:
         """Every overlap of a follower's body: robot, the other body, first and last time [s], samples."""
+        return pd.DataFrame(
+            self.collision_spans(), columns=["robot", "other", "first_t", "last_t", "samples"]
+        )
+
+    def collision_spans(self) -> list[tuple[int, str, float, float, int]]:
+        """The rows of :meth:`collisions`, as tuples."""
         rows = []
+        if not self.collision.any():
+            return rows
         for i in range(self.collision.shape[1]):
             for flag, what in ((WITH_ROBOT, "robot"), (WITH_LEADER, "leader"), (WITH_OBSTACLE, "obstacle")):
                 ks = np.flatnonzero(self.collision[:, i] & flag)
                 if len(ks):
                     rows.append((i, what, float(self.t[ks[0]]), float(self.t[ks[-1]]), len(ks)))
-        return pd.DataFrame(rows, columns=["robot", "other", "first_t", "last_t", "samples"])
+        return rows
 
     def change_time(self, threshold: float = 5e-4) -> float:
         """t_c: the last abrupt change of the ellipse the robots use [s].
@@ -263,7 +271,9 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
     state, stores, objects, log = new_run(plan)
     _, objects = closed_loop(plan, state, stores, objects, np.random.default_rng(sc.seed), log)
     detected = Detected.from_loop(objects, len(plan.guess)) if objects.slots else None
-    result = SimResult(scenario=sc, t=leader.t, leader=leader.pose, guess=guesses, log=log, detected=detected)
+    result = SimResult(
+        scenario=sc, t=leader.t, leader=leader.pose, guess=guesses, log=as_log(log), detected=detected
+    )
     if warn:
         for category, message in warnings_of(result):
             warnings.warn(category(message), stacklevel=2)
@@ -303,10 +313,10 @@ def warnings_of(result: SimResult) -> list[tuple[type, str]]:
                         f"is then carried from the data it had"
                     )
                 out.append((InformationWarning, f"{text} ({1e3 * off[i]:.1f} mm off at the end)"))
-    for row in result.collisions().itertuples():
+    for robot, other, first_t, last_t, samples in result.collision_spans():
         out.append((CollisionWarning, (
-            f"robot {row.robot + 1} overlaps {_OTHER[row.other]} "
-            f"in {row.samples} samples from t = {row.first_t:.2f} s to {row.last_t:.2f} s"
+            f"robot {robot + 1} overlaps {_OTHER[other]} "
+            f"in {samples} samples from t = {first_t:.2f} s to {last_t:.2f} s"
         )))  # fmt: skip
     return out
 
