@@ -1,0 +1,51 @@
+"""The Wilson score interval: known values, its shape on arrays, and its bad input."""
+
+import numpy as np
+import pytest
+
+from formation_lib.intervals import wilson
+
+
+@pytest.mark.parametrize(
+    "successes, n, lo, hi",
+    [
+        (0, 10, 0.0, 0.27754),  # Brown, Cai and DasGupta (2001), and statsmodels' "wilson"
+        (5, 10, 0.23659, 0.76341),
+        (60, 60, 0.93983, 1.0),
+        (1, 20, 0.00888, 0.23614),
+        (17, 20, 0.63958, 0.94763),
+    ],
+)
+def test_known_values(successes, n, lo, hi):
+    got = wilson(successes, n)
+    assert got == pytest.approx((lo, hi), abs=5e-5)
+    assert isinstance(got[0], float) and isinstance(got[1], float)
+
+
+def test_the_interval_holds_the_fraction_and_stays_in_the_unit_interval():
+    n = np.arange(1, 81)
+    for k in (np.zeros_like(n), n // 3, n):
+        lo, hi = wilson(k, n)
+        assert lo.shape == hi.shape == n.shape
+        assert np.all((0.0 <= lo) & (lo <= k / n) & (k / n <= hi) & (hi <= 1.0))
+    assert np.all(wilson(np.zeros_like(n), n)[0] == 0.0) and np.all(wilson(n, n)[1] == 1.0)
+    a, b = wilson(30, 60), wilson(10, 20)
+    assert b[1] - b[0] > a[1] - a[0]  # more starts, a narrower interval
+    assert wilson(30, 60, z=2.576)[0] < a[0]  # 99 % is wider than 95 %
+
+
+def test_bad_input_is_named_in_one_line():
+    for args, message in [
+        ((1, 0), "n must be >= 1"),
+        ((11, 10), "successes must be in 0..n, got 11 of 10"),
+        ((-1, 10), "successes must be in 0..n"),
+        ((0.5, 10), "successes must hold whole numbers"),
+        ((1, 2.5), "n must hold whole numbers"),
+        ((np.array([1, 2]), np.array([3, 4, 5])), "successes and n must broadcast"),
+        (("3", 10), "successes must be an array of numbers"),
+    ]:
+        with pytest.raises(ValueError, match=message) as info:
+            wilson(*args)
+        assert "\n" not in str(info.value)
+    with pytest.raises(ValueError, match="z must be > 0"):
+        wilson(1, 10, z=0.0)
