@@ -14,6 +14,7 @@ wide, its side-by-side panels stacked into one column.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from collections.abc import Callable
 from concurrent.futures import Executor
@@ -22,14 +23,20 @@ from pathlib import Path
 
 import pandas as pd
 
+from .. import _validate as check
 from ..files import atomic_write as _atomic_write
 from ..parameters import Scenario
 from ..view.figures import save_figure
 from ..view.styles import DEFAULT_STYLE, FigureStyle, figure_style, get_style
-from . import methods, montecarlo, obstacles, real_sensor, robots, robustness, validity
+from . import methods, montecarlo, obstacles, real_sensor, robots, robustness, validity, validity_regions
 
 #: Folder, under the tables' folder, of the measurements of the machine (untracked).
 TIMINGS = "timings"
+#: Folder, under the tables' folder, of the studies' cached runs (untracked): rerun with the
+#: same scenarios and code, a study reads its runs back instead of simulating them again.
+CACHE = "cache"
+#: The studies that ``make_study_figures(only=...)`` runs alone.
+ONLY = ("validity",)
 
 #: environment variable that selects the short sizes (set by the test harness)
 SHORT_ENV = "FORMATION_LAB_SHORT"
@@ -112,6 +119,7 @@ def make_study_figures(
     progress: Callable[[str], None] | None = None,
     bars: bool = False,
     style: str | FigureStyle = DEFAULT_STYLE,
+    only: str | None = None,
 ) -> list[Path]:
     """Run the studies and write their figures (and tables if ``data_dir``).
 
@@ -129,14 +137,18 @@ def make_study_figures(
         Show tqdm progress bars for the sweeps.
     style : str or FigureStyle
         ``screen`` (default) or ``paper``: see :data:`formation_lib.view.styles.STYLES`.
+    only : str, optional
+        One study of :data:`ONLY` alone, its outputs as the full call writes them; default all.
 
     Returns
     -------
     list of Path
     """
     style = get_style(style)  # a wrong name fails before any study runs
+    if only is not None:
+        check.choice("only", only, ONLY)
     with figure_style(style):
-        return _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, style)
+        return _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, style, only)
 
 
 def _column(style: FigureStyle, rows: int, row_height: float, single: bool = False, **kw):
@@ -154,7 +166,7 @@ def _column(style: FigureStyle, rows: int, row_height: float, single: bool = Fal
     return axes[0, 0] if single else list(axes[:, 0])
 
 
-def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, style) -> list[Path]:
+def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, style, only) -> list[Path]:
     import matplotlib.pyplot as plt
 
     sizes = (StudySizes.short() if short_run() else StudySizes()) if sizes is None else sizes
@@ -175,6 +187,10 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
         if data is not None:
             (data / name).parent.mkdir(exist_ok=True)
             written.append(_write_table(frame, data / name))
+
+    if only == "validity":
+        written += _validity_outputs(sizes, executor, say, bars, style, figure, table, data)
+        return written
 
     say(f"Monte Carlo: {sizes.mc_runs} runs per mode")
     mc = montecarlo.monte_carlo(sizes.mc_runs, base=base, executor=executor, progress=bars)
@@ -230,15 +246,7 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
     table(rob.runs, "study_robots.csv")
     table(robots.robots_table(rob, "estimate_error"), "study_robots.md")
 
-    say(f"validity map: {sizes.validity_starts} starts per cell")
-    val = validity.validity_study(starts=sizes.validity_starts, base=base, executor=executor, progress=bars)
-    axes = _validity_axes(style, val)
-    fig = validity.plot_validity(val, axes=axes)
-    if axes is not None:
-        _validity_in_column(fig, axes)
-    figure(fig, "study_validity")
-    table(val.cells, "study_validity.csv")
-    table(validity.validity_table(val), "study_validity.md")
+    written += _validity_outputs(sizes, executor, say, bars, style, figure, table, data)
 
     say(f"a real infrared sensor: {sizes.real_sensor_runs} starts per formation")
     real = real_sensor.real_sensor_study(sizes.real_sensor_runs, base=base, executor=executor, progress=bars)
@@ -252,6 +260,42 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
     table(real_sensor.real_sensor_table(real).set_index("D_RR"), "study_real_sensor.md")
 
     written += _obstacle_studies(sizes, executor, say, bars, style, figure, table, data)
+    return written
+
+
+def _validity_outputs(sizes, executor, say, bars, style, figure, table, data) -> list[Path]:
+    """The validity map (:mod:`formation_lib.studies.validity`): its heatmaps and intervals, the
+    table of its cells, its region statements (:mod:`~formation_lib.studies.validity_regions`)
+    and the out-of-reach runs. Its runs are cached under ``data/cache`` (keyed by their
+    scenarios and the model's code: :func:`formation_lib.studies.sweep.keyed_store`). Returns
+    the Markdown files written here; ``figure`` and ``table`` record their own."""
+    written: list[Path] = []
+    base = Scenario(duration=sizes.duration)
+    cache = None if data is None or importlib.util.find_spec("pyarrow") is None else data / CACHE
+    say(f"validity map: {sizes.validity_starts} starts per cell")
+    val = validity.validity_study(
+        starts=sizes.validity_starts, base=base, executor=executor, progress=bars, store=cache
+    )
+    axes = _validity_axes(style, len(val.slices))
+    fig = validity.plot_validity(val, axes=axes)
+    if axes is not None:
+        _validity_in_column(fig, axes)
+    figure(fig, "study_validity")
+    along = sum("D" in (s.x, s.y) for s in val.slices)
+    axes = _validity_axes(style, along)
+    figure(validity.plot_validity_intervals(val, axes=axes), "study_validity_intervals")
+    table(val.cells, "study_validity.csv")
+    table(validity.validity_table(val), "study_validity.md")
+    say(f"validity map: the out-of-reach runs, {len(validity.FAR_SEEDS)} seeds")
+    text, far = validity.out_of_reach_table(validity.out_of_reach(base=base, executor=executor))
+    if data is not None:
+        for name, body in (
+            ("study_validity_summary.md", validity_regions.summary_markdown(val)),
+            ("study_validity_regions.md", validity_regions.regions_markdown(val)),
+            ("study_validity_far.md", f"{text}\n\n{markdown_table(far)}"),
+        ):
+            _atomic_write(data / name, body.encode())
+            written.append(data / name)
     return written
 
 
@@ -305,7 +349,7 @@ def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) ->
     return written
 
 
-def _validity_axes(style: FigureStyle, study):
+def _validity_axes(style: FigureStyle, slices: int):
     """In one column, each slice's claims two a row: axes of shape (slices, claims)."""
     if not style.compact:
         return None
@@ -313,9 +357,9 @@ def _validity_axes(style: FigureStyle, study):
     import numpy as np
 
     n, per_slice = len(validity.CLAIMS), -(-len(validity.CLAIMS) // 2)
-    rows = per_slice * len(study.slices)
+    rows = per_slice * slices
     fig, grid = plt.subplots(rows, 2, figsize=(style.width, 1.4 * rows), layout="constrained", squeeze=False)
-    blocks = np.asarray(grid, dtype=object).reshape(len(study.slices), 2 * per_slice)
+    blocks = np.asarray(grid, dtype=object).reshape(slices, 2 * per_slice)
     for ax in blocks[:, n:].flat:  # an odd number of claims leaves a cell empty
         fig.delaxes(ax)
     return blocks[:, :n]

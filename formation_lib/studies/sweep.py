@@ -42,6 +42,8 @@ import json
 import math
 import numbers
 import queue
+import re
+import shutil
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, field, fields, is_dataclass
@@ -214,6 +216,47 @@ def code_hash(reduce: Callable) -> str:
         except OSError:
             pass
     return digest.hexdigest()
+
+
+def keyed_store(folder, runs: Iterable[Scenario], prefix: str, reduce: Callable = summarize) -> Path:
+    """The store of these runs in a folder of stores: ``folder/<prefix>-<key>``.
+
+    ``key`` is a hash of the runs' scenarios and of the code (:func:`scenarios_hash`,
+    :func:`code_hash`), so a cache of a study's runs is found again by the same runs and the
+    same code, and any other scenarios or code get a store of their own rather than a refusal.
+    The other stores of ``prefix`` in ``folder``, made by older runs or code, are removed: they
+    can never be read again. Nothing is made here; :func:`sweep` makes the store.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The folder of stores (made by :func:`sweep` if missing).
+    runs : iterable of Scenario
+    prefix : str
+        The stores' name before the key, letters, digits, ``_`` or ``-``: one per study.
+    reduce : callable
+        As given to :func:`sweep`.
+
+    Returns
+    -------
+    Path
+    """
+    check.path("folder", folder)
+    if not isinstance(prefix, str) or not _PREFIX.fullmatch(prefix):
+        raise ValueError(f"prefix must be letters, digits, '_' or '-', got {prefix!r}")
+    runs = check_scenarios(runs)
+    key = hashlib.sha256(f"{scenarios_hash(runs)} {code_hash(reduce)}".encode()).hexdigest()[:_KEY]
+    target = Path(folder) / f"{prefix}-{key}"
+    if Path(folder).is_dir():
+        for old in Path(folder).iterdir():
+            stale = re.fullmatch(rf"{re.escape(prefix)}-[0-9a-f]{{{_KEY}}}", old.name) and old != target
+            if stale and old.is_dir() and (old / MANIFEST).is_file():
+                shutil.rmtree(old, ignore_errors=True)
+    return target
+
+
+_PREFIX = re.compile(r"[A-Za-z0-9_-]+")
+_KEY = 16  # hexadecimal digits of a keyed store's name
 
 
 def _batch_size(value) -> int | None:

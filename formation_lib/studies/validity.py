@@ -26,17 +26,28 @@ import pandas as pd
 
 from .. import _validate as check
 from ..claims import evaluate
+from ..intervals import wilson
 from ..parameters import MODES, Formation, LeaderProfile, Scenario
 from ..simulation import check_feasibility
 from .batch import run_summaries
 from .montecarlo import InitialConditions, random_scenarios
+from .sweep import keyed_store
 
 #: seed of the starts. choice: the Monte Carlo study's (2012), and one seed for every cell
 #: (common random numbers): neighbouring cells differ in their parameter, not in their luck.
 SEED = 2012
-#: random starts per cell. choice: 20, the fewest that resolve a fraction to 0.05; the runs
-#: that cells share are made once (see :func:`validity_study`).
-STARTS = 20
+#: random starts per cell. choice: 60. A fraction measured over n starts is uncertain by far
+#: more than its resolution 1/n: its 95 % Wilson interval (:func:`formation_lib.intervals.wilson`)
+#: spans +/-0.2 around a toss-up at 20 starts, too wide to tell a cell of the boundary from its
+#: neighbours, and +/-0.12 at 60; a cell where every one of 60 starts holds has a lower bound of
+#: 0.94. The runs that cells share are made once (see :func:`validity_study`).
+STARTS = 60
+#: [-] a claim holds "for most starts" in a cell, with 95 % confidence, when the lower end of its
+#: interval is above MOST; it fails for most starts when the upper end is below; otherwise the
+#: starts cannot tell (the cell is undecided).
+MOST = 0.5
+#: [-] the normal quantile of the intervals: 1.96, two-sided 95 %.
+Z = 1.96
 
 #: [m/s] the leader's speed, and [s] its straight start and each ramp of its turn: those of
 #: the paper scenario's profile (formation_lib.parameters._paper_profile); only the turn
@@ -226,9 +237,9 @@ class ValidityStudy:
         ``turn_rate`` [rad/s], ``layout``, ``max_range`` [m]), ``paper`` (the paper's point),
         ``feasible`` and ``excess`` (the nodes' largest speed over v_max [m/s], <= 0 when
         feasible), ``starts``, the fraction of starts for which each claim holds (``c1``,
-        ``c2_both``, ``c2_worse``, ``c3``) and the median over the starts of the worse
-        robot's steady-state error per mode (``error_exact``, ``error_separate``,
-        ``error_cooperative`` [m]).
+        ``c2_both``, ``c2_worse``, ``c3``), its 95 % Wilson interval (``c1_lo``, ``c1_hi``,
+        ...) and the median over the starts of the worse robot's steady-state error per mode
+        (``error_exact``, ``error_separate``, ``error_cooperative`` [m]).
     runs : DataFrame
         One row per cell and start: ``slice``, the point, ``paper``, ``start``, each claim (bool) and
         the worse robot's steady-state error per mode (``error_<mode>`` [m]).
@@ -318,8 +329,12 @@ def validity_study(
     progress : bool
         Show a progress bar.
     store : path, optional
-        A folder to keep each finished batch in (:func:`formation_lib.studies.sweep.sweep`): an
-        interrupted sweep, run again, computes only the missing batches. None: nothing kept.
+        A folder for the study's runs, a cache: they go to a subfolder of it named by a hash of
+        their scenarios and of the model's code (:func:`formation_lib.studies.sweep.keyed_store`),
+        each finished batch committed whole (:func:`formation_lib.studies.sweep.sweep`). Rerun
+        with the same scenarios and code, the study reads them back, and an interrupted one
+        computes only the batches it lacks; other scenarios or another code get a subfolder of
+        their own (the stale ones are removed). None: nothing kept.
 
     Returns
     -------
@@ -343,7 +358,10 @@ def validity_study(
             for k, sc in enumerate(runs):
                 index.setdefault(_shared(sc, base.sensors), len(index))
                 plan.append(((s.name, p, k, mode), index[_shared(sc, base.sensors)]))
-    summaries = run_summaries(list(index), executor, progress, desc="validity map", store=store)
+    runs = list(index)
+    if store is not None:
+        store = keyed_store(store, runs, prefix="validity")
+    summaries = run_summaries(runs, executor, progress, desc="validity map", store=store)
     errors = {key: summaries[i].steady_state_error for key, i in plan}
     run_rows, cell_rows = [], []
     for s, p in cells:
@@ -358,14 +376,7 @@ def validity_study(
                 | {f"error_{m}": max(getattr(claims, m)) for m in MODES}
             )
         run_rows.extend(rows)
-        frame = pd.DataFrame(rows)
-        feasibility = check_feasibility(p.scenario(base))
-        cell_rows.append(
-            point
-            | {"feasible": feasibility.feasible, "excess": feasibility.excess, "starts": starts}
-            | {c: float(frame[c].mean()) for c in CLAIMS}
-            | {f"error_{m}": float(frame[f"error_{m}"].median()) for m in MODES}
-        )
+        cell_rows.append(point | _cell(pd.DataFrame(rows), check_feasibility(p.scenario(base))))
     return ValidityStudy(
         cells=pd.DataFrame(cell_rows),
         runs=pd.DataFrame(run_rows),
@@ -373,6 +384,23 @@ def validity_study(
         starts=starts,
         seed=seed,
     )
+
+
+def _cell(frame: pd.DataFrame, feasibility) -> dict:
+    """A cell's columns from its starts' rows: feasibility, fractions, intervals, median errors."""
+    starts = len(frame)
+    out = {"feasible": feasibility.feasible, "excess": feasibility.excess, "starts": starts}
+    for c in CLAIMS:
+        held = int(frame[c].sum())
+        lo, hi = wilson(held, starts, Z)
+        out |= {c: held / starts, f"{c}_lo": lo, f"{c}_hi": hi}
+    return out | {f"error_{m}": float(frame[f"error_{m}"].median()) for m in MODES}
+
+
+def verdict(lo: float, hi: float) -> str:
+    """``"holds"`` for most starts (``lo`` > :data:`MOST`), ``"fails"`` (``hi`` < MOST) or
+    ``"undecided"``: what an interval [lo, hi] of a claim's fraction says, with its confidence."""
+    return "holds" if lo > MOST else "fails" if hi < MOST else "undecided"
 
 
 def validity_table(study: ValidityStudy) -> pd.DataFrame:
@@ -386,9 +414,10 @@ def validity_table(study: ValidityStudy) -> pd.DataFrame:
     -------
     DataFrame
         ``cell`` (the slice's two values, "(paper)" at the paper's point), ``feasible``
-        ("yes", or by how much a node exceeds v_max), ``starts``, the fraction of starts for
-        which each claim holds (``C1``, ``C2 both``, ``C2 worse``, ``C3``) and the median
-        steady-state error of the worse robot per mode [mm].
+        ("yes", or by how much a node exceeds v_max), ``starts``, for each claim (``C1``,
+        ``C2 both``, ``C2 worse``, ``C3``) the fraction of starts for which it holds with its
+        95 % Wilson interval, as text ("0.95 [0.86, 0.98]"), and the median steady-state error
+        of the worse robot per mode [mm].
     """
     check.instance("study", study, ValidityStudy)
     c = study.cells
@@ -403,11 +432,27 @@ def validity_table(study: ValidityStudy) -> pd.DataFrame:
     ]
     table = pd.DataFrame({"cell": label, "feasible": feasible, "starts": c["starts"]})
     for claim, (short, _) in CLAIMS.items():
-        table[short] = c[claim]
+        table[short] = [interval_text(*v) for v in zip(c[claim], c[f"{claim}_lo"], c[f"{claim}_hi"])]
     for mode in MODES:
         table[f"{mode} [mm]"] = 1000.0 * c[f"error_{mode}"]
     table.index = pd.Index(c["slice"], name="slice")
     return table
+
+
+def interval_text(fraction: float, lo: float, hi: float) -> str:
+    """A fraction with its interval, to two decimals, the interval rounded outwards (never
+    narrower than computed): ``"0.95 [0.86, 0.99]"``."""
+    return f"{fraction:.2f} [{round_down(lo):.2f}, {round_up(hi):.2f}]"
+
+
+def round_down(x: float) -> float:
+    """``x`` rounded down to two decimals: a lower bound printed never overstates."""
+    return math.floor(100.0 * x + 1e-9) / 100.0
+
+
+def round_up(x: float) -> float:
+    """``x`` rounded up to two decimals: an upper bound printed never understates."""
+    return math.ceil(100.0 * x - 1e-9) / 100.0
 
 
 def _fmt(v) -> str:
@@ -417,8 +462,9 @@ def _fmt(v) -> str:
 def plot_validity(study: ValidityStudy, axes=None):
     """Heatmaps of the fraction of starts for which each claim holds: one row per slice.
 
-    Each panel shows one claim over one slice, the fraction (0-1) written in every cell; the
-    paper's cell is outlined in black and cells that are infeasible (a node faster than
+    Each panel shows one claim over one slice, the fraction (0-1) written in every cell, with a
+    "?" where its 95 % interval holds :data:`MOST` (the cell is undecided); the paper's cell is
+    outlined in black and cells that are infeasible (a node faster than
     v_max on the leader's path) are hatched and marked "inf.".
 
     Parameters
@@ -453,7 +499,9 @@ def plot_validity(study: ValidityStudy, axes=None):
             for i, y in enumerate(s.y_values):
                 for j, x in enumerate(s.x_values):
                     c = grid[y, x]
-                    text = f"{c[claim]:.2f}"
+                    text = f"{c[claim]:.2f}" + (
+                        "?" if verdict(c[f"{claim}_lo"], c[f"{claim}_hi"]) == "undecided" else ""
+                    )
                     if not c["feasible"]:
                         text += "\ninf."
                         ax.add_patch(
@@ -469,8 +517,158 @@ def plot_validity(study: ValidityStudy, axes=None):
             ax.set_title(f"{short}: {label}", fontsize=9)
     fig.colorbar(image, ax=axes, shrink=0.6, label="fraction of starts for which the claim holds")
     fig.suptitle(
-        f"Where the paper's claims hold: fraction of {study.starts} random starts per cell; "
-        "the paper's cell outlined, infeasible cells (a node faster than v_max) hatched",
+        f"Where the paper's claims hold: fraction of {study.starts} random starts per cell, '?' where its "
+        f"95 % interval holds {MOST:g}; the paper's cell outlined, infeasible cells (a node faster than "
+        "v_max) hatched",
         fontsize=10,
     )
     return fig
+
+
+def plot_validity_intervals(study: ValidityStudy, axes=None):
+    """The fractions with their 95 % intervals along D: one row per slice that varies D.
+
+    Each panel shows one claim: the fraction of starts for which it holds against the node
+    distance, one series per value of the slice's other axis (shifted a little sideways to
+    be told apart), error bars the Wilson interval, a dashed line at :data:`MOST`. A cell holds
+    for most starts where its whole bar is above the line, fails where it is below.
+
+    Parameters
+    ----------
+    study : ValidityStudy
+        With at least one slice that varies ``D``.
+    axes : array of Axes, optional
+        Shape (slices that vary D, claims).
+
+    Returns
+    -------
+    Figure
+    """
+    import matplotlib.pyplot as plt
+
+    check.instance("study", study, ValidityStudy)
+    slices = [s for s in study.slices if "D" in (s.x, s.y)]
+    if not slices:
+        raise ValueError("study must hold a slice that varies D")
+    shape = (len(slices), len(CLAIMS))
+    if axes is None:
+        fig, axes = plt.subplots(*shape, figsize=(13.0, 3.0 * shape[0]), layout="constrained", squeeze=False)
+    else:
+        axes = np.asarray(axes, dtype=object)
+        if axes.shape != shape:
+            raise ValueError(f"axes must have shape {shape} (slices that vary D, claims), got {axes.shape}")
+        fig = axes.flat[0].figure
+    for row, s in zip(axes, slices):
+        other = s.x if s.y == "D" else s.y
+        values = s.x_values if other == s.x else s.y_values
+        cells = study.cells[study.cells["slice"] == s.name].sort_values("D")
+        for ax, (claim, (short, label)) in zip(row, CLAIMS.items()):
+            for j, value in enumerate(values):
+                c = cells[cells[other] == value]
+                shift = 0.12 * (j - (len(values) - 1) / 2)
+                bars = np.vstack([c[claim] - c[f"{claim}_lo"], c[f"{claim}_hi"] - c[claim]])
+                ax.errorbar(
+                    c["D"] + shift, c[claim], yerr=bars, fmt="o-", ms=3, lw=1, capsize=2,
+                    label=f"{AXIS_LABELS[other].split(' [')[0]} = {_fmt(value)}",
+                )  # fmt: skip
+            ax.axhline(MOST, color="0.4", ls="--", lw=0.8)
+            ax.set_ylim(-0.03, 1.03)
+            ax.set_xticks(sorted(set(cells["D"])))
+            ax.set_xlabel(AXIS_LABELS["D"], fontsize=8)
+            ax.set_title(f"{short}: {label}", fontsize=9)
+        row[0].set_ylabel("fraction of starts", fontsize=8)
+        row[0].legend(fontsize=7, loc="lower left")
+    fig.suptitle(
+        f"The fractions of {study.starts} starts with their 95 % Wilson intervals: a claim holds for "
+        f"most starts where its bar lies above {MOST:g}, fails where it lies below",
+        fontsize=10,
+    )
+    return fig
+
+
+#: [R_R] node distance of the out-of-reach runs: the widest of the map, where the leader's
+#: nearest corner is beyond the paper's range from a robot at its node (see D_VALUES).
+FAR_D = 8.0
+#: Seeds of the out-of-reach runs (the robots' initial guesses; the paper's starts otherwise).
+#: choice: ten, so that the range of the table is that of more than a couple of guesses.
+FAR_SEEDS = tuple(range(10))
+
+
+def out_of_reach(
+    seeds=FAR_SEEDS, base: Scenario | None = None, executor: Executor | None = None
+) -> pd.DataFrame:
+    """The paper's scenario with its nodes at :data:`FAR_D` R_R, in the three modes, per seed.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        Scenario seeds: each draws the robots' initial guesses.
+    base : Scenario, optional
+        Default the paper's scenario; its formation's D is replaced.
+    executor : concurrent.futures.Executor, optional
+        See :func:`~formation_lib.studies.batch.run_summaries`.
+
+    Returns
+    -------
+    DataFrame
+        One row per seed (the index): each robot's steady-state error per mode
+        (``<mode> <i>`` [m], robots from 1) and, for each mode that detects, ``<mode>: first
+        detection [s]``, the time of its first detection by any robot (NaN: none ever did).
+    """
+    if not isinstance(seeds, list | tuple | range) or not seeds:
+        raise ValueError(f"seeds must be a non-empty sequence of integers, got {seeds!r}")
+    seeds = [check.integer(f"seeds[{i}]", s, minimum=0) for i, s in enumerate(seeds)]
+    base = Scenario() if base is None else check.instance("base", base, Scenario)
+    point = Point(D=FAR_D, phi=PAPER.phi, turn_rate=PAPER.turn_rate, layout=PAPER.layout)
+    far = point.scenario(base).replace(sensors=base.sensors, leader=base.leader)
+    runs = [far.replace(mode=m, seed=s) for s in seeds for m in MODES]
+    summaries = iter(zip(runs, run_summaries(runs, executor)))
+    rows = []
+    for s in seeds:
+        row, first = {"seed": s}, {}
+        for m in MODES:
+            sc, got = next(summaries)
+            row |= {f"{m} {i}": e for i, e in enumerate(got.steady_state_error, start=1)}
+            if sc.detects:  # a mode that detects: when it first did
+                first[f"{m}: first detection [s]"] = got.first_detection
+        rows.append(row | first)
+    return pd.DataFrame(rows).set_index("seed")
+
+
+def out_of_reach_table(frame: pd.DataFrame) -> tuple[str, pd.DataFrame]:
+    """The out-of-reach runs to read: a sentence of their ranges, and the errors in mm.
+
+    Parameters
+    ----------
+    frame : DataFrame
+        Of :func:`out_of_reach`.
+
+    Returns
+    -------
+    (str, DataFrame)
+        The sentence, and ``frame`` with each error column in mm (``<mode> <i> [mm]``).
+    """
+    check.instance("frame", frame, pd.DataFrame)
+    errors = [c for c in frame.columns if c[-1].isdigit()]
+    worse = {m: 1000.0 * frame[[c for c in errors if c.startswith(f"{m} ")]].max(axis=1) for m in MODES}
+    seeds = list(frame.index)
+    span = ", ".join(map(str, seeds))
+    if seeds == list(range(seeds[0], seeds[-1] + 1)):
+        span = f"{seeds[0]}–{seeds[-1]}"
+
+    def spread(m, digits):
+        lo, hi = f"{worse[m].min():.{digits}f}", f"{worse[m].max():.{digits}f}"
+        return f"{lo} mm" if lo == hi else f"{lo}–{hi} mm"
+
+    text = (
+        f"The paper's scenario with the nodes at D = {FAR_D:g} R_R, over seeds {span} (the robots' "
+        f"initial guesses): the worse robot's steady-state error is {spread('separate', 0)} with "
+        f"separate detection, {spread('cooperative', 0)} with pooled detection and "
+        f"{spread('exact', 2)} with the exact leader (`formation_lib.studies.validity.out_of_reach`)."
+    )
+    table = frame.rename(columns={c: f"{c} [mm]" for c in errors})
+    for c in errors:
+        table[f"{c} [mm]"] = 1000.0 * frame[c]
+    for first in (c for c in table.columns if c.endswith("first detection [s]")):
+        table[first] = [f"{t:.3g}" if t == t else "never" for t in table[first]]
+    return text, table
