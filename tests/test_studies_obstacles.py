@@ -150,7 +150,3 @@ def test_bad_input():
         ob.obstacle_study(1, variants=(("square", "one"),))
     with pytest.raises(ValueError, match="variants must be"):
         ob.obstacle_study(1, variants=("elliptic",))
-    with pytest.raises(ValueError, match="successes"):
-        ob.wilson_interval(5, 4)
-    lo, hi = ob.wilson_interval(0, 10)
-    assert lo == 0.0 and 0.25 < hi < 0.35  # the rule of three's neighbourhood: 0.278

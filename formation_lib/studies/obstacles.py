@@ -62,6 +62,7 @@ import pandas as pd
 from .. import _validate as check
 from .. import scenarios
 from ..batch import simulate_many
+from ..intervals import wilson
 from ..parameters import CYCLES, OBJECT_ELLIPSES, AvoidanceParams, LeaderParams, LeaderProfile, Scenario
 from ..segmentation import object_ellipses
 from ..simulation import SimResult, simulate
@@ -95,8 +96,6 @@ FREE = "free"
 NEAR_NODE = 0.05
 #: [-] formation error over the last 30 % of the run.
 LAST_FRACTION = 0.3
-#: Two-sided 95 % normal quantile, for the Wilson interval.
-Z95 = 1.959963984540054
 #: [-] the headline's "equal safety": collision-free rates within 2 percentage points.
 SAFETY_TOLERANCE = 0.02
 
@@ -416,16 +415,6 @@ def _tabulate(worlds, todo, keys, summaries, n_worlds, seed, count, seconds) -> 
     )
 
 
-def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion: ``(low, high)``, each in [0, 1]."""
-    n = check.integer("n", n, minimum=1)
-    successes = check.integer("successes", successes, minimum=0, maximum=n)
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
 def _quantiles(values, scale=1.0):
     """Median, 25 % and 75 % of ``values`` times ``scale``; NaN (never) counts as +inf.
 
@@ -458,7 +447,7 @@ def obstacle_table(study: ObstacleStudy) -> pd.DataFrame:
         r = study.runs[study.runs["variant"] == variant]
         w = study.worlds[study.worlds["variant"] == variant]
         n, ok = len(w), int(w["collision_free"].sum())
-        lo, hi = wilson_interval(ok, n)
+        lo, hi = wilson(ok, n)
         extra, e25, e75 = _quantiles(r["extra_path"], mm)
         avoided = r[r["avoid_time"] > 0]
         cross, c25, c75 = _quantiles(r["cross_time"])
