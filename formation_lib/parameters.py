@@ -118,16 +118,20 @@ class RobotParams:
 
     The paper's model is the unicycle of eq. (2), whose commands ``(v, omega)`` are applied as
     computed. A real robot of this paper's class (the Khepera III) drives two wheels, each
-    with a top speed, so a command a wheel cannot follow is cut at the wheel: with
-    ``drive="differential"`` each wheel's speed ``v -/+ omega b/2`` is clipped to
-    ``+/- wheel_speed_max`` (each motor saturates on its own, as a motor controller does),
-    which bounds the turn rate by ``2 wheel_speed_max / b`` and slows a robot that turns hard.
-    ``drive="unicycle"`` keeps the paper's unbounded model.
+    with a top speed: the wheel speeds ``v -/+ omega b/2`` stay within ``+/- wheel_speed_max``,
+    which bounds the turn rate by ``2 wheel_speed_max / b``. With ``drive="differential"`` a
+    command the wheels cannot follow keeps its turn and gives up speed
+    (:func:`formation_lib.drives.turn_first`); ``"wheel-clipped"`` clips each wheel on its own
+    and ``"curvature"`` scales both, and ``drive="unicycle"`` keeps the paper's unbounded
+    model (:data:`formation_lib.drives.DRIVES`).
     """
 
     radius: float = 0.065  # [m] R_R, paper section V
     v_max: float = 0.4  # [m/s] maximum linear velocity, paper section V
-    # choice: a real robot's wheels by default; "unicycle" is the paper's ideal, unbounded model.
+    # choice: a real robot's wheels, the turn kept and the speed given up when they cannot follow
+    # (the default of DRIVES' rows, here alone): clipping each wheel on its own leaves a robot
+    # near top speed too little turn, and at K_p = 1 1/s it circles its node (the drive study);
+    # "unicycle" is the paper's ideal, unbounded model.
     drive: str = "differential"
     # [m] distance between the wheels. Khepera III: wheels at +/-0.0458 m from the centre in
     # the Webots robot model (cyberbotics/webots, projects/robots/k-team/khepera3, Khepera3.proto).
@@ -147,7 +151,7 @@ class RobotParams:
     def max_turn_rate(self) -> float:
         """[rad/s] the largest turn rate the wheels allow (both at top speed, opposite ways); inf
         for the unicycle."""
-        return 2.0 * self.wheel_speed_max / self.wheel_base if self.drive == "differential" else math.inf
+        return 2.0 * self.wheel_speed_max / self.wheel_base if DRIVES[self.drive].wheels else math.inf
 
 
 @dataclass(frozen=True)

@@ -397,7 +397,11 @@ FUNCTIONS = [
         r"radius must be a finite number, got an integer of 401",
         "big-int",
     ),
-    case(lambda: RobotParams(drive="tracks"), r"drive must be one of 'differential', 'unicycle'", "drive"),
+    case(
+        lambda: RobotParams(drive="tracks"),
+        r"drive must be one of 'differential', 'curvature', 'wheel-clipped', 'unicycle'",
+        "drive",
+    ),
     case(lambda: RobotParams(wheel_base=0.0), r"wheel_base must be > 0", "wheel-base"),
     case(
         lambda: heuristic_ellipse(np.ma.masked_array(TRI)),

@@ -9,6 +9,7 @@ that take that data and an optional ``ax``:
 * :mod:`~formation_lib.studies.robots`: N = 2 to 6 followers, sensor count and range;
 * :mod:`~formation_lib.studies.real_sensor`: the Khepera III's infrared sensors;
 * :mod:`~formation_lib.studies.validity`: where the paper's claims hold, over D and range;
+* :mod:`~formation_lib.studies.drives`: the drive rules of two wheels against claim C1;
 * :mod:`~formation_lib.studies.obstacles`: cluttered worlds (segmentation, elliptic against
   circular limit cycles), one ellipse or many, the corridor.
 

@@ -22,14 +22,17 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..claims import C1_BOUND
 from ..files import atomic_write as _atomic_write
 from ..parameters import Scenario
 from ..view.figures import save_figure
 from ..view.styles import DEFAULT_STYLE, FigureStyle, figure_style, get_style
-from . import methods, montecarlo, obstacles, real_sensor, robots, robustness, validity
+from . import drives, methods, montecarlo, obstacles, real_sensor, robots, robustness, validity
 
 #: Folder, under the tables' folder, of the measurements of the machine (untracked).
 TIMINGS = "timings"
+#: Folder, under the tables' folder, of the runs a study keeps for its next call (untracked).
+CACHE = "cache"
 
 #: environment variable that selects the short sizes (set by the test harness)
 SHORT_ENV = "FORMATION_LAB_SHORT"
@@ -51,6 +54,7 @@ class StudySizes:
     ranges: tuple[float, ...] = (0.20, 0.30, 0.40)  # [m] sensor ranges of the robots study
     validity_starts: int = validity.STARTS  # random starts per cell of the validity map (>= 20)
     real_sensor_runs: int = 40  # random starts per formation of the real-sensor study (>= 20)
+    drive_starts: int = drives.STARTS  # random starts per cell and drive of the drive study (>= 200)
     obstacle_worlds: int = obstacles.N_WORLDS  # random cluttered worlds of the obstacle study
     many_orientations: int = len(obstacles.ORIENTATIONS)  # object turns of "one ellipse or many"
     duration: float = 30.0  # [s] every run: the paper scenario's
@@ -66,6 +70,7 @@ class StudySizes:
             ranges=(0.30,),
             validity_starts=2,
             real_sensor_runs=2,
+            drive_starts=2,
             obstacle_worlds=3,
             many_orientations=1,
             duration=6.0,
@@ -251,8 +256,30 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
     table(real.runs, "study_real_sensor.csv")
     table(real_sensor.real_sensor_table(real).set_index("D_RR"), "study_real_sensor.md")
 
+    written += _drive_study(sizes, executor, say, bars, data)
     written += _obstacle_studies(sizes, executor, say, bars, style, figure, table, data)
     return written
+
+
+def _drive_study(sizes, executor, say, bars, data) -> list[Path]:
+    """The drive rules against C1 (:mod:`formation_lib.studies.drives`): its Markdown table,
+    the runs kept under the tables' ``cache/`` folder for the next call."""
+    say(f"drive rules: {sizes.drive_starts} starts per cell and drive")
+    base = Scenario(duration=sizes.duration)
+    cache = None if data is None else data / CACHE / "drives"
+    study = drives.drive_study(sizes.drive_starts, base=base, executor=executor, progress=bars, cache=cache)
+    if data is None:
+        return []
+    text = (
+        f"Exact mode, {study.starts} random starts per cell (seed {study.seed}): the starts in which "
+        f"C1 holds (every robot within {1000 * C1_BOUND:g} mm of its node) with their 95 % "
+        f"Wilson interval, and the starts with an overlap of bodies ({qualified(drives.drive_table)})\n\n"
+        + markdown_table(drives.drive_table(study))
+        + f"\nCooperative mode at the paper's gains, the same starts ({qualified(drives.paper_point_table)})"
+        "\n\n" + markdown_table(drives.paper_point_table(study))
+    )
+    _atomic_write(data / "study_drives.md", text.encode())
+    return [data / "study_drives.md"]
 
 
 def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) -> list[Path]:
