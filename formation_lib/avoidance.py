@@ -19,9 +19,16 @@ data (:mod:`formation_lib.segmentation`). In that ellipse's frame, the limit cyc
 
     x' = m (A/B) y + mu x (1 - x^2/A^2 - y^2/B^2),    y' = -m (B/A) x + mu y (1 - x^2/A^2 - y^2/B^2)
 
-(:func:`cycle_field`) has the ellipse of semi-axes A = a + c and B = b + c as its attracting
-orbit, where the clearance c = R_R + margin keeps the robot's disc off the obstacle's
-ellipse; m = +1 turns clockwise, m = -1 counter-clockwise, and mu > 0 sets how fast the
+(:func:`cycle_field`) has the ellipse of semi-axes A, B as its attracting orbit. (A, B) is
+the least-area ellipse of the obstacle ellipse's centre and axes that holds every point
+within the clearance c = R_R + margin of that ellipse (:func:`enclosing_axes`, derived
+there), so a robot centre on the cycle keeps its disc ``margin`` off the obstacle's ellipse
+in every direction, whatever the ellipse's aspect ratio: adding c to both semi-axes,
+``(a + c, b + c)``, does so only for a circle, and about a flat ellipse or a face seen as a
+segment it cuts inside the offset curve near the ends of the major axis. An obstacle seen as
+points on a line is an ellipse at least ``AvoidanceParams.thickness`` across
+(:data:`formation_lib.parameters.MIN_THICKNESS`: what the robots assume of its unseen
+side). m = +1 turns clockwise, m = -1 counter-clockwise, and mu > 0 sets how fast the
 flow joins the orbit. With V = x^2/A^2 + y^2/B^2 the flow gives V' = 2 mu V (1 - V): the
 ellipse V = 1 is the orbit, reached from inside and outside. The rotation is scaled by A/B
 and B/A so that it runs along the ellipse: written as ``m y`` and ``-m x`` alone, as the
@@ -29,7 +36,16 @@ circular cycle of ref. [24] is, it adds ``2 m x y (1/A^2 - 1/B^2)`` to V', and t
 is then another oval that cuts inside the ellipse wherever x y has the wrong sign (tested
 by integrating both). For A = B the two forms are the same circular cycle. The *circular*
 cycle of ref. [24], the comparison of ref. [25], is the same with A = B = a + c (the circle
-about the ellipse's centre through its far ends).
+about the ellipse's centre through its far ends, exact: no point within c of the ellipse
+lies farther from its centre).
+
+**What the margin guarantees, and what not.** The margin holds against the obstacle's
+*ellipse*, for a robot *on* its cycle. The ellipse encloses what the beams have seen; the
+body behind a seen face is assumed at most ``thickness / 2`` deep until its sides are seen,
+and the ellipse and the cycle grow as they are. A robot that finds itself inside a cycle
+(the ellipse grew over it, or it entered late) is pushed out by the flow, across whatever
+the ellipse covers; the hard worlds of the obstacle study measure how often that still ends
+in an overlap (``data/study_hard_worlds.md``).
 The heading set-point is the flow's direction, ``theta_d = atan2(y', x')`` back in the
 world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p theta_tilde``
 (:func:`formation_lib.controller.turn_rate`), at the speed of eq. (16).
@@ -98,18 +114,84 @@ class Avoider(NamedTuple):
     """The obstacle-avoidance controller, as the loop takes it (built once from the scenario)."""
 
     circular: bool  # the circular cycle of ref. [24] instead of the elliptic one
-    clearance: float  # [m] R_R + margin: the cycle's semi-axes exceed the obstacle's by this
+    clearance: float  # [m] R_R + margin: the cycle holds every point this close to the obstacle's ellipse
     influence: float  # [m] the ellipse of influence exceeds the cycle by this
     hysteresis: float  # [m] and by this more to leave avoidance
     mu: float  # [-] the cycle's pull to its orbit
 
 
+#: Newton steps of :func:`enclosing_axes`: from its upper bracket the iteration falls
+#: monotonically to the root of a convex cubic and reaches rounding in well under this.
+_NEWTON_STEPS = 64
+
+
+@kernel
+def _area_root(s, q, lo, hi):
+    """The root in ``[lo, hi]`` of ``g(p) = 2 p^3 + s p^2 - s p - 2 q`` (:func:`enclosing_axes`):
+    Newton's method from ``hi``, where ``g >= 0``; ``g`` is convex for ``p > 0``, so the
+    iterates decrease monotonically to the root (kept within the bracket against rounding)."""
+    p = hi
+    for _ in range(_NEWTON_STEPS):
+        g = 2.0 * p**3 + s * p * p - s * p - 2.0 * q
+        slope = 6.0 * p * p + 2.0 * s * p - s
+        if g <= 0.0 or slope <= 0.0:
+            break
+        step = g / slope
+        p = max(p - step, lo)
+        if step <= 1e-15 * p:
+            break
+    return p
+
+
+@kernel
+def enclosing_axes(a, b, c):
+    """The semi-axes (A, B) [m] of the least-area ellipse, with the centre and axis directions
+    of the ellipse (a, b) (a >= b >= 0), that holds every point within ``c`` >= 0 of it: the
+    ellipse's Minkowski sum with a disc of radius ``c``. A robot centre on it keeps ``c`` from
+    the ellipse in every direction, whatever its aspect ratio.
+
+    Derivation. A convex set lies inside the ellipse of shape matrix Q (``x' Q^-1 x <= 1``) iff
+    its support function does not exceed ``sqrt(l' Q l)`` in every direction ``l``. The
+    support of the sum is that of the ellipse, ``sqrt(l' Q1 l)`` with ``Q1 = diag(a^2, b^2)``,
+    plus ``c``; for every ``p > 0``, ``(1 + 1/p) x^2 + (1 + p) y^2 >= (x + y)^2`` (it is
+    ``(x / sqrt p - sqrt p y)^2 >= 0``), so ``Q(p) = (1 + 1/p) Q1 + (1 + p) c^2 I`` encloses the
+    sum, touching it in the directions where the ellipse's support is ``p c``. In the
+    coordinates ``(A^2, B^2)`` the coaxial ellipses that enclose the sum are an intersection of
+    half-planes, one per direction, whose boundary is ``Q(p)`` for ``p`` in ``[b/c, a/c]``;
+    the least area ``A B`` lies on it. With ``F(p) = det Q(p) = (1 + p)^2 (a^2 + c^2 p)
+    (b^2 + c^2 p) / p^2``, ``d log F / dp = 0`` is the cubic
+
+        ``g(p) = 2 p^3 + s p^2 - s p - 2 q = 0``,  ``s = (a^2 + b^2)/c^2``,  ``q = a^2 b^2/c^4``,
+
+    with one sign change in its coefficients, hence one positive root; ``g(b/c) =
+    (b/c)(1 + b/c)(b^2 - a^2)/c^2 <= 0 <= g(a/c)``, so it lies in ``[b/c, a/c]`` and Newton's
+    method from ``a/c`` finds it (:func:`_area_root`). Then ``A^2 = (1 + 1/p) a^2 + (1 + p) c^2``
+    and ``B^2 = (1 + 1/p) b^2 + (1 + p) c^2``. A circle (a = b) gives ``p = a/c`` and
+    ``A = B = a + c``; a segment (b = 0) gives ``B = c sqrt(1 + p) > c``: it is ellipse enough.
+    Adding ``c`` to both semi-axes instead encloses the sum only for a circle: about a flat
+    ellipse it cuts inside the offset curve near the ends of the major axis.
+    """
+    if c <= 0.0:
+        return a, b
+    if a <= 0.0:
+        return c, c
+    rho_a, rho_b = a / c, b / c
+    p = _area_root(rho_a * rho_a + rho_b * rho_b, (rho_a * rho_b) ** 2, rho_b, rho_a)
+    grow = (1.0 + p) * c * c
+    return math.sqrt((1.0 + 1.0 / p) * a * a + grow), math.sqrt((1.0 + 1.0 / p) * b * b + grow)
+
+
 @kernel
 def cycle_axes(a, b, clearance, circular):
-    """The semi-axes (A, B) [m] of the limit cycle about an obstacle ellipse of semi-axes a >= b."""
+    """The semi-axes (A, B) [m] of the limit cycle about an obstacle ellipse of semi-axes
+    a >= b: the least-area ellipse holding every point within ``clearance`` of it
+    (:func:`enclosing_axes`); for the circular cycle the circle about the same centre through
+    the far ends, radius ``a + clearance``, which is exact: no point within ``clearance`` of the
+    ellipse lies farther than ``a + clearance`` from its centre, and the ends of the major axis
+    grown by ``clearance`` lie that far."""
     if circular:
         return a + clearance, a + clearance
-    return a + clearance, b + clearance
+    return enclosing_axes(a, b, clearance)
 
 
 @kernel

@@ -22,7 +22,7 @@ from .enclosing import METHODS
 from .infrared import KHEPERA3_DIRECTIONS_DEG
 from .infrared import MAX_RANGE as KHEPERA3_RANGE
 from .sensing import SENSOR_MODELS
-from .world import World
+from .world import MAX_EXTENT, World
 
 #: Detection modes (section V): the true leader position, each robot's own range data, or
 #: the pooled data of all robots.
@@ -316,6 +316,15 @@ class DetectionParams:
         )
 
 
+#: [m] least width of an obstacle's ellipse (AvoidanceParams.thickness). choice: 2 cm, the
+#: thinnest obstacle of the studies' random worlds (a rectangle of half-size 3 cm at aspect 3).
+#: The robots see a face from one side: points on a line give a flat ellipse (b = 0) that says
+#: nothing of the body behind it. They assume that an object reaches at least half this
+#: behind (and before) what they saw and no farther; a thicker body is enclosed as its sides
+#: come into the beams, when the ellipse and its cycle grow (segmentation module).
+MIN_THICKNESS = 0.02
+
+
 @dataclass(frozen=True)
 class AvoidanceParams:
     """Obstacle avoidance and the segmentation behind it, beyond the paper (its future work).
@@ -340,6 +349,7 @@ class AvoidanceParams:
     # of the paper's run, mu = 1 left the flow nearly tangent just inside the cycle and 6 % of
     # the runs grazed an obstacle; mu = 5 pushes a robot out and none did.
     mu: float = 5.0
+    thickness: float = MIN_THICKNESS  # [m] least width of an obstacle's ellipse, see MIN_THICKNESS
     gap: float = 0.13  # [m] distance gap of the segmentation: 2 R_R (segmentation module)
     gate: float = 0.2  # [m] the leader's clusters lie this close to its prediction (segmentation)
 
@@ -355,6 +365,7 @@ class AvoidanceParams:
                 f"hysteresis {self.hysteresis!r} m and margin {self.margin!r} m"
             )
         check.positive("mu", self.mu)
+        check.in_range("thickness", self.thickness, 0.0, MAX_EXTENT)
         check.positive("gap", self.gap)
         check.positive("gate", self.gate)
 

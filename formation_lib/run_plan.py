@@ -124,6 +124,7 @@ def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
             many=av.ellipses == "many",
             eps=float(sc.detection.eps),
             clearance=float(sc.robot.radius + av.margin),
+            thickness=float(av.thickness),
         ),
         "avoider": Avoider(
             circular=CYCLES.index(av.cycle) == 1,

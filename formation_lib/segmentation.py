@@ -20,14 +20,21 @@ the robots here do it in three steps each sample, from their readings alone:
    part of it: the segmentation's limit, scored (``mislabelled``) rather than hidden.
 3. **Objects with sequential data** (:func:`add_to_objects`): obstacles are static, so their
    points are kept in the world frame, each object in a store of its own (the leader's are
-   carried with its motion instead). A cluster joins the object whose ellipse, grown by
-   ``gap``, holds one of its points; one that touches several objects joins them into one; one
-   that touches none starts a new object. Each object is enclosed by the heuristic ellipse
-   (:mod:`formation_lib.ellipse`), or, with ``many``, by several (:func:`split_ellipses`): the
-   paper's "one big ellipse or many". Choice: an object's ellipses are computed again only
-   when a new point falls outside them (or objects join). Ellipses that still enclose every
-   point are all the avoidance needs, and the heuristic is at its slowest on the round hulls
-   a robot gathers when it circles an obstacle (many tied farthest pairs).
+   carried with its motion instead). A cluster joins the object that has a stored point within
+   ``2 (R_R + margin)`` (or ``gap`` if larger) of one of its points, or an ellipse that holds
+   one; one that touches several objects joins them into one; one that touches none starts a
+   new object. Choice: the test is on the points, as step 1's, and not on the ellipse grown by
+   ``gap``: an ellipse covers free space beside what was seen, and grown it reaches out to the
+   next obstacle, so in dense clutter objects chained into one whose ellipse spread over free
+   space and over the robots driving in it, whose cycle then gave them no protection; and two
+   objects a robot cannot pass between with its margin on both sides are one, else it tried to
+   squeeze between their overlapping cycles (both seen in the obstacle study's hard worlds).
+   Each object is enclosed by the heuristic ellipse (:mod:`formation_lib.ellipse`), or, with
+   ``many``, by several (:func:`split_ellipses`): the paper's "one big ellipse or many".
+   Choice: an object's ellipses are computed again only when a new point falls outside them
+   (or objects join). Ellipses that still enclose every point are all the avoidance needs, and
+   the heuristic is at its slowest on the round hulls a robot gathers when it circles an
+   obstacle (many tied farthest pairs).
 
 The kernels are what the closed loop runs. The simulator knows what each beam really hit
 (:func:`formation_lib.sensing.sense`'s labels); it only scores the segmentation with it.
@@ -41,11 +48,13 @@ from typing import NamedTuple
 import numpy as np
 
 from . import _validate as check
+from .avoidance import cycle_axes
 from .detection import Stores, new_stores, store_add
 from .ellipse import EPS, heuristic
 from .geometry import ANGLE, A, B, H, K, ellipse_level
 from .jit import kernel
-from .parameters import OBJECT_ELLIPSES
+from .parameters import MIN_THICKNESS, OBJECT_ELLIPSES
+from .world import MAX_EXTENT
 
 #: Most ellipses one object is enclosed by with ``many`` (three halvings).
 MAX_PARTS = 8
@@ -115,19 +124,26 @@ def in_grown_ellipse(x, y, ell, grow_by):
 
 
 @kernel
-def object_ellipse(x, y, n, eps, out):
-    """The heuristic ellipse of an object's ``n`` points (any n >= 1, hull or not) into ``out``."""
+def object_ellipse(x, y, n, eps, out, thickness=0.0):
+    """The heuristic ellipse of an object's ``n`` points (any n >= 1, hull or not) into ``out``,
+    at least ``thickness`` [m] across: its semi-axes no less than ``thickness / 2`` (points on a
+    line, a face seen from one side, give ``b = 0``; see :class:`Segmenter`)."""
     pts = np.empty((n, 2))
     for i in range(n):
         pts[i, 0], pts[i, 1] = x[i], y[i]
     e = heuristic(pts, eps)
     for q in range(5):
         out[q] = e[q]
+    half = 0.5 * thickness
+    out[B] = max(out[B], half)
+    out[A] = max(out[A], out[B])
 
 
 @kernel
 def _grown_area(ell, clearance):
-    return (ell[A] + clearance) * (ell[B] + clearance)
+    """The area over pi of the elliptic cycle about ``ell`` (:func:`formation_lib.avoidance.cycle_axes`)."""
+    a_, b_ = cycle_axes(ell[A], ell[B], clearance, False)
+    return a_ * b_
 
 
 @kernel
@@ -170,14 +186,15 @@ def _two_means(x, y, n, part, p, ell, bx, by):
 
 
 @kernel
-def split_ellipses(x, y, n, eps, clearance, out):
+def split_ellipses(x, y, n, eps, clearance, out, thickness=0.0):
     """Enclose ``n`` points by up to ``MAX_PARTS`` ellipses ("many"); returns how many, in ``out``.
 
     Start from the heuristic ellipse of all the points; split a part in two by 2-means seeded
     at the ends of its ellipse's major axis (the two arms of an L go apart) while the two
     halves' ellipses, grown by ``clearance`` (R_R plus the cycle's margin, what a robot must
     keep away), cover less than ``SPLIT_GAIN`` of the part's grown ellipse (the sum of their
-    areas, an upper bound of their union). Deterministic.
+    areas, an upper bound of their union). Every ellipse is at least ``thickness`` [m] across
+    (:func:`object_ellipse`). Deterministic.
     """
     part = np.zeros(n, dtype=np.int64)
     bx = np.empty(n)
@@ -185,7 +202,7 @@ def split_ellipses(x, y, n, eps, clearance, out):
     e1 = np.empty(5)
     e2 = np.empty(5)
     count = 1
-    object_ellipse(x, y, n, eps, out[0])
+    object_ellipse(x, y, n, eps, out[0], thickness)
     p = 0
     while p < count and count < MAX_PARTS:
         n1, n2 = _two_means(x, y, n, part, p, out[p], bx, by)
@@ -195,8 +212,8 @@ def split_ellipses(x, y, n, eps, clearance, out):
                     part[i] = p
             p += 1
             continue
-        object_ellipse(bx, by, n1, eps, e1)
-        object_ellipse(bx[n - n2 :], by[n - n2 :], n2, eps, e2)
+        object_ellipse(bx, by, n1, eps, e1, thickness)
+        object_ellipse(bx[n - n2 :], by[n - n2 :], n2, eps, e2, thickness)
         if _grown_area(e1, clearance) + _grown_area(e2, clearance) < SPLIT_GAIN * _grown_area(
             out[p], clearance
         ):
@@ -223,6 +240,7 @@ class Segmenter(NamedTuple):
     many: bool  # "many" ellipses per object (every point kept) or one (the hull)
     eps: float  # [m] threshold of the heuristic ellipse
     clearance: float  # [m] R_R + margin, what a split must give back (:func:`split_ellipses`)
+    thickness: float  # [m] least width of an object's ellipse (AvoidanceParams.thickness)
 
 
 class Objects(NamedTuple):
@@ -261,10 +279,15 @@ def _cluster_points(pool, m, cl, xs, ys):
 
 @kernel
 def _touches(objects, s, xs, ys, k, gap):
-    """Whether one of the points ``xs, ys`` (k) lies in an ellipse of object slot s grown by ``gap``."""
-    for e in range(objects.parts[s]):
-        for a in range(k):
-            if in_grown_ellipse(xs[a], ys[a], objects.ell[s, e], gap):
+    """Whether one of the points ``xs, ys`` (k) lies within ``gap`` of a stored point of object
+    slot s, or inside one of its ellipses (module notes, step 3)."""
+    st = objects.stores
+    for a in range(k):
+        for i in range(st.n[s]):
+            if math.hypot(st.x[s, i] - xs[a], st.y[s, i] - ys[a]) < gap:
+                return True
+        for e in range(objects.parts[s]):
+            if in_grown_ellipse(xs[a], ys[a], objects.ell[s, e], 0.0):
                 return True
     return False
 
@@ -346,9 +369,11 @@ def _enclose_object(objects, s, seg):
     """The ellipses of object slot s again: one heuristic ellipse, or with ``many`` the split."""
     st = objects.stores
     if seg.many:  # "many": every point is kept, to split the object where it is not convex
-        objects.parts[s] = split_ellipses(st.x[s], st.y[s], st.n[s], seg.eps, seg.clearance, objects.ell[s])
+        objects.parts[s] = split_ellipses(
+            st.x[s], st.y[s], st.n[s], seg.eps, seg.clearance, objects.ell[s], seg.thickness
+        )
     else:
-        object_ellipse(st.x[s], st.y[s], st.n[s], seg.eps, objects.ell[s, 0])
+        object_ellipse(st.x[s], st.y[s], st.n[s], seg.eps, objects.ell[s, 0], seg.thickness)
         objects.parts[s] = 1
 
 
@@ -369,7 +394,7 @@ def add_to_objects(objects, g, pool, m, count, seg):
         k = _cluster_points(pool, m, cl, xs, ys)
         if k == 0:
             continue
-        nh = _joined(objects, first, objects.slots, xs, ys, k, seg.gap, hits)
+        nh = _joined(objects, first, objects.slots, xs, ys, k, max(seg.gap, 2.0 * seg.clearance), hits)
         s = first + hits[0]
         st = objects.stores
         if seg.many:
@@ -423,18 +448,22 @@ def segment(pool, m, g, centre, seg, objects):
     return objects, kept
 
 
-def object_ellipses(points, ellipses: str, clearance: float, eps: float = EPS) -> np.ndarray:
+def object_ellipses(
+    points, ellipses: str, clearance: float, eps: float = EPS, thickness: float = MIN_THICKNESS
+) -> np.ndarray:
     """The ellipses the segmentation puts on an object with ``points`` (n, 2) [m], (parts, 5):
     one heuristic ellipse (:func:`object_ellipse`) or, with ``"many"``, the split of
-    :func:`split_ellipses` at ``clearance`` [m] (R_R plus the cycle's margin)."""
+    :func:`split_ellipses` at ``clearance`` [m] (R_R plus the cycle's margin), each at least
+    ``thickness`` [m] across."""
     check.choice("ellipses", ellipses, OBJECT_ELLIPSES)
     p = check.points_array("points", points, min_points=1)
     x, y = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
     clearance = check.non_negative("clearance", clearance)
+    thickness = check.in_range("thickness", thickness, 0.0, MAX_EXTENT)
     if ellipses == "one":
         out = np.empty((1, 5))
-        object_ellipse(x, y, len(p), float(eps), out[0])
+        object_ellipse(x, y, len(p), float(eps), out[0], float(thickness))
         return out
     out = np.full((MAX_PARTS, 5), np.nan)
-    n = split_ellipses(x, y, len(p), float(eps), clearance, out)
+    n = split_ellipses(x, y, len(p), float(eps), clearance, out, float(thickness))
     return out[:n].copy()

@@ -25,7 +25,7 @@ from formation_lib.avoidance import (
     segment_nearest,
     turning_speed,
 )
-from formation_lib.parameters import AvoidanceParams
+from formation_lib.parameters import MIN_THICKNESS, AvoidanceParams
 from formation_lib.segmentation import MAX_PARTS, gap_clusters, mark_leader, split_ellipses
 from formation_lib.sensing import cast_rays
 from formation_lib.simulation import CollisionWarning, leader_motion
@@ -262,8 +262,49 @@ def test_direction_passes_on_the_robots_own_side():
     # moving right above a circle of radius 1 is clockwise; a robot heading right keeps m = +1
     assert continued_direction(0.0, 1.0, 0.0, (0.0, 0.0, 1.0, 1.0, 0.0), 1.0) == 1.0
     assert continued_direction(0.0, 1.0, math.pi, (0.0, 0.0, 1.0, 1.0, 0.0), 1.0) == -1.0
-    assert cycle_axes(0.3, 0.1, 0.1, False) == (0.4, 0.2)
+    assert cycle_axes(0.1, 0.1, 0.1, False) == pytest.approx((0.2, 0.2), abs=1e-12)  # a circle: a + c
     assert cycle_axes(0.3, 0.1, 0.1, True) == (0.4, 0.4)
+
+
+def _distance_to_ellipse(px, py, a, b):
+    """Exact distance [m] of each point (px, py) outside the ellipse (a, b) at the origin (a >= b >= 0),
+    by root finding on the foot point (Eberly's method: the root of
+    ``(a x / (t + a^2))^2 + (b y / (t + b^2))^2 = 1`` for t > -b^2, bisected), a method apart from
+    :func:`formation_lib.avoidance.enclosing_axes`'s support functions."""
+    x, y = np.abs(px), np.abs(py)
+    if b == 0.0:  # the segment [-a, a] x {0}
+        return np.hypot(np.maximum(x - a, 0.0), y)
+    lo = np.full_like(x, -b * b) + 1e-300
+    hi = np.full_like(x, a * np.hypot(x, y).max() + a * a + 1.0)
+    for _ in range(200):
+        t = 0.5 * (lo + hi)
+        f = (a * x / (t + a * a)) ** 2 + (b * y / (t + b * b)) ** 2 - 1.0
+        lo, hi = np.where(f > 0, t, lo), np.where(f > 0, hi, t)
+    t = 0.5 * (lo + hi)
+    fx, fy = a * a * x / (t + a * a), b * b * y / (t + b * b)
+    return np.hypot(x - fx, y - fy)
+
+
+THIN = [(0.2, 0.01), (0.2, 0.0), (0.5, 0.005), (0.1, 0.001), (0.3, MIN_THICKNESS / 2)]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_robot_on_the_cycle_keeps_the_margin_from_thin_and_flat_ellipses(seed):
+    # aspect ratios up to 100, a segment (b = 0) and the least thickness: every point of the
+    # cycle, sampled densely, lies at least c from the ellipse (exact distance by root finding)
+    rng = np.random.default_rng(seed)
+    shapes = THIN + [(a, a / rng.uniform(1.0, 100.0)) for a in rng.uniform(0.01, 0.5, 40)]
+    t = np.linspace(0.0, 2.0 * np.pi, 4001)
+    for a, b in shapes:
+        c = float(rng.uniform(0.01, 0.2))
+        A, B = cycle_axes(a, b, c, False)
+        d = _distance_to_ellipse(A * np.cos(t), B * np.sin(t), a, b)
+        assert d.min() >= c - 1e-9, (a, b, c, d.min() - c)
+        # and it is the least such ellipse: it touches the offset curve (no slack beyond 0.1 mm)
+        assert d.min() <= c + 1e-4, (a, b, c)
+    # the old rule, c added to both semi-axes, cuts inside for a flat ellipse
+    a, b, c = 0.2, 0.01, 0.095
+    assert _distance_to_ellipse((a + c) * np.cos(t), (b + c) * np.sin(t), a, b).min() < c - 0.02
 
 
 def test_turning_speed_leaves_the_wheels_room_to_turn():

@@ -69,7 +69,8 @@ def draw_world(ax, world, label: str | None = "obstacles", **style) -> list:
 
 
 def draw_ellipses(ax, ellipses, grow: float = 0.0, label: str | None = None, **style) -> list:
-    """Draw ellipses given as rows ``(h, k, a, b, angle)``, each semi-axis grown by ``grow`` [m].
+    """Draw ellipses given as rows ``(h, k, a, b, angle)``, each grown by ``grow`` [m] in every
+    direction as the elliptic limit cycle is (:func:`~formation_lib.avoidance.cycle_axes`).
 
     Rows with a NaN centre are skipped; the first drawn carries ``label``.
     """
@@ -79,8 +80,9 @@ def draw_ellipses(ax, ellipses, grow: float = 0.0, label: str | None = None, **s
     for h, k, a, b, angle in rows:
         if not np.isfinite(h):
             continue
+        A, B = cycle_axes(a, b, grow, False) if grow > 0 else (a, b)
         patch = EllipsePatch(
-            (h, k), 2.0 * (a + grow), 2.0 * (b + grow), angle=math.degrees(angle),
+            (h, k), 2.0 * A, 2.0 * B, angle=math.degrees(angle),
             label=label if label and not drawn else "_", **opts,
         )  # fmt: skip
         drawn.append(ax.add_patch(patch))
