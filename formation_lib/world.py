@@ -83,6 +83,7 @@ FORMAT_VERSION = 1
 #: Most obstacles a world may hold: every beam of every robot is cast against each of them at
 #: every sample, so clutter beyond this slows a run more than it adds to a study.
 MAX_OBSTACLES = 64
+_WHY_MAX = "every beam is cast against every obstacle at every sample"
 #: Most vertices of a polygon: a round obstacle is a Circle, so more vertices add nothing.
 MAX_VERTICES = 32
 #: [m] largest coordinate or size: a thousand kilometres, far beyond any floor, well within
@@ -424,7 +425,9 @@ class World:
                 f"obstacles must be a tuple of Circle, Rectangle or Polygon, got {type(obs).__name__}"
             )
         if len(obs) > MAX_OBSTACLES:
-            raise ValueError(f"obstacles must number at most MAX_OBSTACLES = {MAX_OBSTACLES}, got {len(obs)}")
+            raise ValueError(
+                f"obstacles must number at most MAX_OBSTACLES = {MAX_OBSTACLES} ({_WHY_MAX}), got {len(obs)}"
+            )
         for i, o in enumerate(obs):
             _shape(f"obstacles[{i}]", o)
         object.__setattr__(self, "obstacles", tuple(obs))
@@ -710,7 +713,9 @@ def random_world(
         Most candidates drawn in all, >= 1; beyond it a ValueError says how many were placed.
     """
     seed = check.integer("seed", seed, minimum=0, maximum=2**63 - 1)
-    count = check.integer("count", count, minimum=0, maximum=MAX_OBSTACLES)
+    count = check.integer("count", count, minimum=0)
+    if count > MAX_OBSTACLES:
+        raise ValueError(f"count must be at most MAX_OBSTACLES = {MAX_OBSTACLES} ({_WHY_MAX}), got {count}")
     reg = _region(region)
     lo, hi = check.real_array("size", size, shape=(2,), what="(2,) = (low, high) [m]").tolist()
     if not 0.0 < lo <= hi <= MAX_EXTENT:
