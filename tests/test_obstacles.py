@@ -389,3 +389,34 @@ def test_a_cluttered_run_is_logged_with_its_world(tmp_path):
     assert back.scenario == sc
     for column in ("clearance", "controller", "cycle_A", "spin", "mislabelled"):
         assert np.array_equal(back.frame[column].to_numpy(), frame[column].to_numpy(), equal_nan=True), column
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: AvoidanceParams(margin=-0.01), r"^margin must be >= 0"),
+        (lambda: AvoidanceParams(thickness=2e6), r"^thickness must be in \[0, 1e\+06\], got 2000000\.0$"),
+        (lambda: AvoidanceParams(thickness=-0.01), r"^thickness must be in \[0, "),
+        (lambda: AvoidanceParams(thickness=float("nan")), r"^thickness must be a finite number"),
+        (
+            lambda: random_world(0, 65, region=(0, 0, 1, 1)),
+            r"^count must be at most MAX_OBSTACLES = 64 \(every beam is cast",
+        ),
+    ],
+)
+def test_bad_avoidance_input_is_one_line_naming_the_parameter(call, message):
+    with pytest.raises(ValueError, match=message) as err:
+        call()
+    assert "\n" not in str(err.value)
+
+
+def test_wilson_interval_names_its_parameters():
+    from formation_lib.intervals import wilson
+
+    with pytest.raises(ValueError, match="^successes must be"):
+        wilson(5, 4)
+    with pytest.raises(ValueError, match="^n must be"):
+        wilson(0, 0)
+    lo, hi = wilson(0, 10)
+    assert lo == 0.0 and 0.25 < hi < 0.35
+    assert wilson(10, 10)[1] == 1.0

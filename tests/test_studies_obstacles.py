@@ -154,3 +154,20 @@ def test_bad_input():
         ob.wilson_interval(5, 4)
     lo, hi = ob.wilson_interval(0, 10)
     assert lo == 0.0 and 0.25 < hi < 0.35  # the rule of three's neighbourhood: 0.278
+
+
+def test_the_hard_worlds_are_scored_for_both_cycles():
+    """A few hard worlds (20 obstacles up to 15 cm, 0.2 m from the leader's path), both cycles:
+    the tables the study writes, and the clearance on these seeds (the full study, 1000 worlds,
+    is ``data/study_hard_worlds.md``)."""
+    hard = ob.hard_world_study(4)
+    assert len(hard.worlds) == 8 and set(hard.worlds["cycle"]) == {"elliptic", "circular"}
+    table = ob.hard_world_table(hard)
+    assert (table["worlds"] == 4).all() and (table["CI low [%]"] <= table["collision-free [%]"]).all()
+    assert (table["deepest overlap [mm]"] >= 0).all()
+    comparison = ob.hard_world_comparison(hard)
+    assert comparison["safer"].iloc[0] in ("elliptic", "circular", "neither")
+    # measured on these seeds: 3 of 4 worlds collision-free with each cycle; world 0's robots
+    # end inside the cycle of a merged object and overlap by centimetres (the study's limit)
+    assert (hard.worlds.groupby("cycle")["collision_free"].sum() >= 3).all()
+    assert hard.worlds.loc[hard.worlds["world"] > 0, "min_clearance"].min() > 0.01

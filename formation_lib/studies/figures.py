@@ -52,6 +52,7 @@ class StudySizes:
     validity_starts: int = validity.STARTS  # random starts per cell of the validity map (>= 20)
     real_sensor_runs: int = 40  # random starts per formation of the real-sensor study (>= 20)
     obstacle_worlds: int = obstacles.N_WORLDS  # random cluttered worlds of the obstacle study
+    hard_worlds: int = obstacles.HARD_WORLDS  # hard worlds of the obstacle study (>= 1000)
     many_orientations: int = len(obstacles.ORIENTATIONS)  # object turns of "one ellipse or many"
     duration: float = 30.0  # [s] every run: the paper scenario's
 
@@ -67,6 +68,7 @@ class StudySizes:
             validity_starts=2,
             real_sensor_runs=2,
             obstacle_worlds=3,
+            hard_worlds=2,
             many_orientations=1,
             duration=6.0,
         )
@@ -281,6 +283,23 @@ def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) ->
         f"safety (collision-free rates within {100 * obstacles.SAFETY_TOLERANCE:g} points; "
         f"{qualified(obstacles.headline)})\n\n" + markdown_table(obstacles.headline(study).T, digits=4),
         "study_obstacles.md",
+    )
+
+    say(f"obstacles: {sizes.hard_worlds} hard worlds, both cycles")
+    hard = obstacles.hard_world_study(sizes.hard_worlds, base=base, executor=executor, progress=bars)
+    say(f"obstacles: the hard worlds took {hard.seconds:.0f} s")
+    table(hard.runs, "study_hard_worlds.csv")
+    markdown(
+        f"Per cycle, {hard.n_worlds} hard worlds of {hard.count} obstacles of half-size "
+        f"{100 * obstacles.HARD_SIZE[0]:g}-{100 * obstacles.HARD_SIZE[1]:g} cm, "
+        f"{100 * obstacles.HARD_KEEP_CLEAR:g} cm from the leader's path; the goal: collision-free in "
+        f"{100 * obstacles.SAFE_GOAL:g} % of the worlds and no overlap deeper than "
+        f"{1000 * obstacles.OVERLAP_GOAL:g} mm ({qualified(obstacles.hard_world_table)})\n\n"
+        + markdown_table(obstacles.hard_world_table(hard).T, digits=4)
+        + "\nRef. [25]'s comparison there, Wilson 95 % intervals "
+        f"({qualified(obstacles.hard_world_comparison)})\n\n"
+        + markdown_table(obstacles.hard_world_comparison(hard).T, digits=4),
+        "study_hard_worlds.md",
     )
 
     say("obstacles: one big ellipse or many")

@@ -16,6 +16,9 @@ paper's attraction controller and elliptic limit-cycle avoidance
 * **One big ellipse or many** (:func:`many_ellipses_study`): an elongated bar and an L made of
   two touching rectangles beside a follower's node row, one ellipse per object against several;
   scored by the free space lost (:func:`free_space`) and by collisions.
+* **Hard worlds** (:func:`hard_world_study`): 20 obstacles of half-size up to 15 cm, 0.2 m
+  from the leader's path, both cycles: is the cycles' margin a clearance that holds
+  (:func:`hard_world_table`), and ref. [25]'s comparison there (:func:`hard_world_comparison`).
 * **The corridor** (:func:`corridor_runs`): the paper's formation through
   :func:`formation_lib.scenarios.corridor`, drawn like Figs. 11-12 (:func:`plot_corridor`,
   :func:`plot_corridor_errors`).
@@ -44,8 +47,8 @@ Definitions (per run and robot):
   summed over the run, scored against the beams' ground truth;
 * **segmentation score** (per world): the objects the group detected against the distinct
   obstacles its beams struck, and against those obstacles' gap groups (joined where two lie
-  closer than the segmentation's gap, 0.13 m: the objects its rule asks for,
-  :func:`gap_groups`); and for every struck obstacle the centre error, the distance from its
+  closer than the segmentation's join distance, :func:`join_distance`: the objects its rule
+  asks for, :func:`gap_groups`); and for every struck obstacle the centre error, the distance from its
   true centre (:func:`obstacle_centre`) to the nearest centre of a detected ellipse.
 """
 
@@ -61,7 +64,9 @@ import pandas as pd
 
 from .. import _validate as check
 from .. import scenarios
+from ..avoidance import cycle_axes
 from ..batch import simulate_many
+from ..intervals import wilson
 from ..parameters import CYCLES, OBJECT_ELLIPSES, AvoidanceParams, LeaderParams, LeaderProfile, Scenario
 from ..segmentation import object_ellipses
 from ..simulation import SimResult, simulate
@@ -192,6 +197,13 @@ def gap_groups(shapes, gap: float) -> int:
     return len({root(a) for a in range(len(shapes))})
 
 
+def join_distance(scenario: Scenario) -> float:
+    """[m] two objects closer than this are one (:mod:`formation_lib.segmentation`, step 3): the
+    gap, or a robot's passage with its margin on both sides, ``2 (R_R + margin)``, if larger."""
+    av = scenario.avoidance
+    return max(av.gap, 2.0 * (scenario.robot.radius + av.margin))
+
+
 def segmentation_score(result: SimResult) -> tuple[int, np.ndarray, int, np.ndarray]:
     """``(objects, struck, groups, centre_error)``: the objects the robots detected (summed over
     store groups), the world indices of the obstacles their beams hit, the groups those form
@@ -210,7 +222,7 @@ def segmentation_score(result: SimResult) -> tuple[int, np.ndarray, int, np.ndar
         if len(centres):
             cx, cy = obstacle_centre(world.obstacles[q])
             errors[j] = float(np.hypot(centres[:, 0] - cx, centres[:, 1] - cy).min())
-    groups = gap_groups([world.obstacles[q] for q in struck], result.scenario.avoidance.gap)
+    groups = gap_groups([world.obstacles[q] for q in struck], join_distance(result.scenario))
     return objects, struck, groups, errors
 
 
@@ -417,13 +429,9 @@ def _tabulate(worlds, todo, keys, summaries, n_worlds, seed, count, seconds) -> 
 
 
 def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion: ``(low, high)``, each in [0, 1]."""
-    n = check.integer("n", n, minimum=1)
-    successes = check.integer("successes", successes, minimum=0, maximum=n)
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
+    """The Wilson score interval of a binomial proportion: ``(low, high)``, each in [0, 1]
+    (:func:`formation_lib.intervals.wilson`)."""
+    return wilson(successes, n, z)
 
 
 def _quantiles(values, scale=1.0):
@@ -554,6 +562,151 @@ def headline(study: ObstacleStudy, tolerance: float = SAFETY_TOLERANCE) -> pd.Da
             }
         )
     return pd.DataFrame(rows).set_index("ellipses")
+
+
+# ---- the hard worlds ---------------------------------------------------------------------------
+
+#: The hard worlds: denser and bigger clutter, nearer the leader's path than the cluttered
+#: worlds, where the cycles' margin is put to the test. World i is ``random_world(HARD_SEED +
+#: i, HARD_COUNT, size=HARD_SIZE)`` kept ``HARD_KEEP_CLEAR`` from the leader's path and the
+#: followers' starts, in the cluttered worlds' region. choice: seeds apart from the cluttered
+#: worlds' (0, 1, ...); 20 obstacles of half-size 3-15 cm (crates up to 30 cm long), 0.2 m
+#: from the path, the gate of the segmentation and no more: the reviewer's configuration.
+HARD_SEED = 100_000
+HARD_WORLDS = 1000
+HARD_COUNT = 20
+HARD_SIZE = (0.03, 0.15)
+HARD_KEEP_CLEAR = 0.2
+#: The goal the hard worlds are scored against: collision-free in at least this share of the
+#: worlds, and no overlap deeper than ``OVERLAP_GOAL`` [m] in any.
+SAFE_GOAL = 0.99
+OVERLAP_GOAL = 0.005
+
+
+@dataclass(frozen=True)
+class HardWorldStudy:
+    """The runs of :func:`hard_world_study`.
+
+    ``runs``: one row per world, cycle and robot (``world``, ``seed``, ``cycle``, ``robot`` and
+    the quantities of :class:`ObstacleRun`); ``worlds``: one row per world and cycle,
+    ``collision_free`` (every robot), ``min_clearance`` [m] (the least over its robots,
+    negative: overlap), ``avoided`` (a robot avoided at all). ``seconds``: wall time of the
+    runs (a measurement of the machine; in no table).
+    """
+
+    runs: pd.DataFrame
+    worlds: pd.DataFrame
+    n_worlds: int
+    seed: int
+    count: int = HARD_COUNT
+    seconds: float = field(default=float("nan"), compare=False)
+
+
+def hard_world_study(
+    n_worlds: int = HARD_WORLDS,
+    seed: int = HARD_SEED,
+    cycles=CYCLES,
+    base: Scenario | None = None,
+    executor: Executor | None = None,
+    progress: bool = False,
+) -> HardWorldStudy:
+    """The paper's cooperative scenario in ``n_worlds`` hard worlds, with each cycle of ``cycles``
+    (one ellipse per object), through the batch simulator; world ``i`` runs with scenario seed
+    ``seed + i``. ``base``, ``executor``, ``progress`` as in :func:`obstacle_study`."""
+    n_worlds = check.integer("n_worlds", n_worlds, minimum=1)
+    seed = check.integer("seed", seed, minimum=0, maximum=2**62)
+    cycles = tuple(check.choice("cycles", c, CYCLES) for c in cycles)
+    if not cycles:
+        raise ValueError("cycles must name at least one of " + ", ".join(CYCLES))
+    base = scenarios.paper("cooperative") if base is None else check.instance("base", base, Scenario)
+    worlds = cluttered_worlds(n_worlds, seed, HARD_COUNT, HARD_SIZE, clearance=HARD_KEEP_CLEAR, base=base)
+    todo, keys = [], []
+    for i, world in enumerate(worlds):
+        for cycle in cycles:
+            todo.append(
+                base.replace(seed=seed + i, world=world, avoidance=replace(base.avoidance, cycle=cycle))
+            )
+            keys.append((i, cycle))
+    start = time.perf_counter()
+    summaries = _summaries(todo, executor, progress, "hard worlds")
+    seconds = time.perf_counter() - start
+    rows, per_world = [], []
+    for (i, cycle), sc, s in zip(keys, todo, summaries):
+        key = {"world": i, "seed": sc.seed, "cycle": cycle}
+        for r in range(sc.n_robots):
+            rows.append(key | {"robot": r + 1} | {name: getattr(s, name)[r] for name in _PER_ROBOT})
+        per_world.append(
+            key
+            | {
+                "collision_free": all(s.collision_free),
+                "min_clearance": min(s.min_clearance),
+                "avoided": any(t > 0 for t in s.avoid_time),
+            }
+        )
+    return HardWorldStudy(pd.DataFrame(rows), pd.DataFrame(per_world), n_worlds, seed, seconds=seconds)
+
+
+def hard_world_table(study: HardWorldStudy) -> pd.DataFrame:
+    """Per cycle: worlds, collision-free [%] with its Wilson 95 % interval, the deepest overlap
+    [mm] (0 without any), the least clearance over each world's robots (1 % and median) [mm],
+    the worlds where a robot avoided [%], the robots that never settle at their node [%], and
+    whether the goal holds (at least ``SAFE_GOAL`` of the worlds collision-free and no overlap
+    deeper than ``OVERLAP_GOAL``)."""
+    mm = 1000.0
+    out = []
+    for cycle in dict.fromkeys(study.worlds["cycle"]):
+        w = study.worlds[study.worlds["cycle"] == cycle]
+        r = study.runs[study.runs["cycle"] == cycle]
+        n, ok = len(w), int(w["collision_free"].sum())
+        lo, hi = wilson(ok, n)
+        clear = w["min_clearance"].to_numpy(dtype=float)
+        deepest = max(0.0, -float(clear.min()))
+        out.append(
+            {
+                "cycle": cycle,
+                "worlds": n,
+                "collision-free [%]": 100.0 * ok / n,
+                "CI low [%]": 100.0 * lo,
+                "CI high [%]": 100.0 * hi,
+                "deepest overlap [mm]": mm * deepest,
+                "least clearance 1 % [mm]": mm * float(np.quantile(clear, 0.01)),
+                "least clearance median [mm]": mm * float(np.median(clear)),
+                "avoided [%]": 100.0 * float(w["avoided"].mean()),
+                "never [%]": 100.0 * float(r["cross_time"].isna().mean()),
+                "goal holds": bool(ok >= SAFE_GOAL * n and deepest <= OVERLAP_GOAL),
+            }
+        )
+    return pd.DataFrame(out).set_index("cycle")
+
+
+def hard_world_comparison(study: HardWorldStudy) -> pd.DataFrame:
+    """Ref. [25]'s comparison on the hard worlds, paired by world: each cycle's collision-free
+    rate [%] with its Wilson 95 % interval, the worlds only one of the two gets through without
+    an overlap, and which cycle is safer: ``elliptic`` or ``circular`` when the intervals do not
+    overlap, else ``neither`` (the difference is within the runs' noise)."""
+    w = {c: study.worlds[study.worlds["cycle"] == c].set_index("world") for c in CYCLES}
+    if any(v.empty for v in w.values()):
+        raise ValueError("study must hold both cycles, " + " and ".join(CYCLES))
+    row = {"worlds": len(w["elliptic"])}
+    bounds = {}
+    for c in CYCLES:
+        n, ok = len(w[c]), int(w[c]["collision_free"].sum())
+        bounds[c] = wilson(ok, n)
+        row |= {
+            f"{c} collision-free [%]": 100.0 * ok / n,
+            f"{c} CI low [%]": 100.0 * bounds[c][0],
+            f"{c} CI high [%]": 100.0 * bounds[c][1],
+        }
+    e, c = w["elliptic"]["collision_free"], w["circular"]["collision_free"]
+    row["only elliptic collides"] = int((~e & c).sum())
+    row["only circular collides"] = int((e & ~c).sum())
+    if bounds["elliptic"][0] > bounds["circular"][1]:
+        row["safer"] = "elliptic"
+    elif bounds["circular"][0] > bounds["elliptic"][1]:
+        row["safer"] = "circular"
+    else:
+        row["safer"] = "neither"
+    return pd.DataFrame([row], index=pd.Index(["hard worlds"], name="worlds of"))
 
 
 _SHORT_NAMES = {"free": "free", "elliptic/one": "ell./one", "elliptic/many": "ell./many",
@@ -775,8 +928,8 @@ class FreeSpace:
 def free_space(ellipses, shapes, clearance: float, step: float = GRID_STEP) -> FreeSpace:
     """Free space lost to an object's ellipses, by counting the cells of a grid.
 
-    The region a robot keeps out of is the union of the ellipses grown by ``clearance`` on both
-    semi-axes (the limit cycles' interiors, :func:`formation_lib.avoidance.cycle_axes`); the
+    The region a robot keeps out of is the union of the elliptic limit cycles' interiors, each
+    ellipse grown by ``clearance`` in every direction (:func:`formation_lib.avoidance.cycle_axes`); the
     object's own is the set within ``clearance`` of the object (its Minkowski sum with a disc).
     Both are counted on the centres of a square grid of ``step`` [m] over the box holding them,
     each cell counting ``step^2``: for a disc of radius 0.1 m grown by 0.095 m the estimate with
@@ -800,7 +953,8 @@ def free_space(ellipses, shapes, clearance: float, step: float = GRID_STEP) -> F
     for h, k, a, b, angle in rows:
         cs, sn = math.cos(angle), math.sin(angle)
         dx, dy = X - h, Y - k
-        inside |= ((cs * dx + sn * dy) / (a + c)) ** 2 + ((-sn * dx + cs * dy) / (b + c)) ** 2 <= 1.0
+        A_, B_ = cycle_axes(a, b, c, False)
+        inside |= ((cs * dx + sn * dy) / A_) ** 2 + ((-sn * dx + cs * dy) / B_) ** 2 <= 1.0
     cell = step * step
     return FreeSpace(
         lost=float((inside & ~near).sum() * cell),
