@@ -76,6 +76,9 @@ from oracle import heuristic_all_pairs  # noqa: E402
 
 #: The version before the model was written once: its compiled engine and its NumPy loop.
 BASELINE = "3dc3058"
+#: The loop before its phases (one 216-line function): P1 of today's loop is held to it on
+#: that version's model, where every wheel was clipped on its own (the drive "wheel-clipped").
+LOOP_BASELINE = "ecf93f3"
 GOALS = {
     "P4_cluster": 0.9,
     "P2": 1.5,
@@ -124,13 +127,19 @@ def baseline_model(mode: str):
     return sc.replace(initial_guess=(sc.leader.start_pose[:2],) * sc.n_robots)
 
 
+def loop_baseline_model(mode: str):
+    """The paper's scenario as LOOP_BASELINE simulated it: two wheels, each clipped on its own."""
+    return scenarios.paper(mode, robot=fl.RobotParams(drive="wheel-clipped"))
+
+
 def p1(reps):
     out = {}
     for mode in ("exact", "separate", "cooperative"):
-        sc, same = scenarios.paper(mode), baseline_model(mode)
+        sc, same, loop = scenarios.paper(mode), baseline_model(mode), loop_baseline_model(mode)
         out[mode] = {
             "compiled": timed(lambda sc=sc: fl.simulate(sc), max(reps, 9)),
             "baseline_model": timed(lambda sc=same: fl.simulate(sc), max(reps, 9)),
+            "loop_baseline_model": timed(lambda sc=loop: fl.simulate(sc), max(reps, 9)),
         }
     done = subprocess.run(
         [sys.executable, "-c", INTERPRETED.replace("REPS", str(reps))],
@@ -145,20 +154,20 @@ def p1(reps):
     return out
 
 
-def baseline(reps):
-    """P1 and P3 of the BASELINE commit, measured now by benchmarks/baseline.py."""
-    folder = ROOT / ".bench" / f"baseline-{BASELINE}"
+def baseline(reps, commit=BASELINE):
+    """P1 and P3 of ``commit``, measured now by benchmarks/baseline.py."""
+    folder = ROOT / ".bench" / f"baseline-{commit}"
     try:
         if not (folder / "formation_lib").is_dir():
             folder.mkdir(parents=True, exist_ok=True)
             archive = subprocess.run(
-                ["git", "-C", str(ROOT), "archive", BASELINE, "formation_lib"],
+                ["git", "-C", str(ROOT), "archive", commit, "formation_lib"],
                 capture_output=True,
                 check=True,
             )
             subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
     except (OSError, subprocess.CalledProcessError) as exc:
-        return {"skipped": f"commit {BASELINE} cannot be extracted from git ({exc})"}
+        return {"skipped": f"commit {commit} cannot be extracted from git ({exc})"}
     env = {**os.environ, "PYTHONPATH": str(folder), "NUMBA_CACHE_DIR": str(folder / "cache")}
     env.pop("FORMATION_LAB_JIT", None)
     done = subprocess.run(
@@ -166,7 +175,7 @@ def baseline(reps):
     )
     if done.returncode != 0:
         return {"skipped": "the baseline failed: " + done.stderr.strip().splitlines()[-1]}
-    return {"commit": BASELINE, **json.loads(done.stdout.strip().splitlines()[-1])}
+    return {"commit": commit, **json.loads(done.stdout.strip().splitlines()[-1])}
 
 
 # --------------------------------------------------------------------------- O
@@ -597,6 +606,16 @@ def table(res) -> str:
         )
         today = "today's defaults (two wheels, a guess)"
         rows.append(f"| P1 | one paper run, {mode}, compiled, {today} | {ms(f['compiled'])} | | |")
+        loop = res.get("loop baseline", {"skipped": "not measured"})
+        if "skipped" in loop:
+            rows.append(f"| P1 | the loop before its phases | {loop['skipped']} | | |")
+        else:
+            b, now = loop["P1"][mode], f["loop_baseline_model"]
+            rows.append(
+                f"| P1 | one paper run, {mode}, compiled, {LOOP_BASELINE}'s model (wheels clipped each) | "
+                f"{ms(now)}; the loop before its phases, {LOOP_BASELINE}, {ms(b)}: "
+                f"{ratio(b, now):.2f}× as long | ≤ {LOOP_BASELINE} | {met(now['median'] <= b['median'])} |"
+            )
     for mode in ("exact", "separate", "cooperative"):
         f = P1[mode]
         rows.append(
@@ -707,6 +726,10 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true", help="fewer runs (to try the script out)")
     p.add_argument("--peer-python", help="a Python with ir-sim installed (default: this one, if it has it)")
     p.add_argument("--out", default=str(HERE / "results.json"), help="where to write the results")
+    p.add_argument(
+        "--only",
+        help="measure only these figures (comma-separated) and print them; results.json is kept",
+    )
     args = p.parse_args(argv)
     reps = 2 if args.quick else 5
     warnings.simplefilter("ignore", fl.FeasibilityWarning)
@@ -723,6 +746,7 @@ def main(argv=None):
     steps = [
         ("P1", lambda: p1(reps)),
         ("baseline", lambda: baseline(reps)),
+        ("loop baseline", lambda: baseline(reps, LOOP_BASELINE)),
         ("O", lambda: o_cluttered(reps)),
         ("P2", lambda: p2(reps)),
         ("P3", lambda: p3(reps)),
@@ -733,12 +757,21 @@ def main(argv=None):
         ("F", lambda: {"figures": f_figures(), "notebooks": f_notebooks()}),
         ("peer", lambda: peer(reps, args.peer_python, res["P1"]["cooperative"])),
     ]
+    if args.only:
+        wanted = {w.strip() for w in args.only.split(",")}
+        unknown = wanted - {name for name, _ in steps}
+        if unknown:
+            p.error(f"--only: unknown figures {sorted(unknown)}; choose from {[n for n, _ in steps]}")
+        steps = [(name, fn) for name, fn in steps if name in wanted]
     for name, fn in steps:
         t0 = time.perf_counter()
         print(f"measuring {name} ...", end=" ", flush=True)
         res[name] = fn()
         print(f"{time.perf_counter() - t0:.0f} s", flush=True)
     res["machine"]["load_average_after"] = list(os.getloadavg())
+    if args.only:  # a partial run: its figures printed, results.json left as it was
+        print(json.dumps({name: res[name] for name, _ in steps}, indent=1))
+        return
     res["table"] = table(res)
     print()
     print(res["table"])

@@ -43,7 +43,7 @@ from .controller import setpoint, speed, turn_rate
 from .detection import Pool, carry_estimate, count_readings, share, store_add, store_carry, store_ellipse
 from .drives import limit
 from .geometry import H, K
-from .jit import kernel
+from .jit import kernel, phase
 from .kinematics import arc, local_point, world_point, wrap
 from .segmentation import segment
 from .sensing import Readings, sense
@@ -186,8 +186,8 @@ def closed_loop(plan, state, stores, objects, rng, log):
     the obstacle objects (:class:`~formation_lib.segmentation.Objects`); ``rng`` is the
     source of range noise. Returns the stores and objects as they end (they may have grown).
 
-    Every phase is a kernel of the module of its idea; the driver hands each the records it
-    reads, no more (a kernel counts the references of every array it is handed, once a call).
+    Every phase is a kernel of the module of its idea; those called once a sample or a store
+    with the run's records are inlined into the driver (:func:`formation_lib.jit.phase`).
     """
     robots, readings, pool, sel = state.robots, state.readings, state.pool, state.selection
     # every record and array taken out once: an attribute read inside the loop counts references
@@ -225,7 +225,7 @@ def closed_loop(plan, state, stores, objects, rng, log):
     return stores, objects
 
 
-@kernel
+@phase
 def control(k, rules, robots, counts, sel, objects, log):
     """Phases 5 to 8 and the robots' advance, for every robot at sample ``k``.
 

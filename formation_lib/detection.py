@@ -36,7 +36,7 @@ from .ellipse import EPS, Ellipse, as_ellipse
 from .enclosing import METHODS, enclose
 from .geometry import ANGLE, H, K
 from .hull import monotone_chain, sorted_union
-from .jit import kernel
+from .jit import kernel, phase
 from .parameters import MAX_MIN_POINTS, MEMORIES
 
 _CAPACITY = 64  # points a new store has room for; it grows by doubling
@@ -110,7 +110,7 @@ def new_pool(robots: int, beams: int) -> Pool:
     )  # fmt: skip
 
 
-@kernel
+@phase
 def count_readings(ranges, labels, counts, struck):
     """Each robot's readings of the sample (``ranges`` (N, m), NaN = none) into ``counts[0]``
     (``counts[1]``, its mislabelled points, cleared), and the beams that hit each true obstacle
@@ -126,7 +126,7 @@ def count_readings(ranges, labels, counts, struck):
                 struck[labels[i, j] - 1] += 1
 
 
-@kernel
+@phase
 def share(readings, st, pooled, into):
     """The "share" phase: the points store ``st`` gets this sample; how many.
 
@@ -206,7 +206,7 @@ def _append(stores, s, nx, ny, m, current):
     return changed
 
 
-@kernel
+@phase
 def store_add(stores, s, nx, ny, m, current, keep_all, min_points):
     """Add one sample's hits ``nx, ny`` (m of them) to store s; returns ``(stores, due)``.
 
@@ -236,7 +236,7 @@ def store_ellipse(stores, s, method, eps, out):
     enclose(method, stores.x[s], stores.y[s], stores.n[s], eps, out, stores.ws)
 
 
-@kernel
+@phase
 def store_carry(stores, s, centre, dx, dy, dth):
     """Move store s's points with the leader's rigid motion over one sample.
 

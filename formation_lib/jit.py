@@ -77,13 +77,13 @@ def _forget(cache):
     return remove
 
 
-def _compile(numba, fn):
-    """``numba.njit`` with :data:`OPTIONS`, and a cache that cannot fail (see the module notes)."""
+def _compile(numba, fn, options=OPTIONS):
+    """``numba.njit`` with ``options``, and a cache that cannot fail (see the module notes)."""
     try:
-        compiled = numba.njit(**OPTIONS)(fn)
+        compiled = numba.njit(**options)(fn)
     except RuntimeError as exc:  # numba finds no folder to cache in
         _tell("uncached", f"compiled kernels cannot be cached here ({exc}); each process compiles them anew")
-        return numba.njit(**{**OPTIONS, "cache": False})(fn)
+        return numba.njit(**{**options, "cache": False})(fn)
     cache = getattr(compiled, "_cache", None)
     if cache is not None and hasattr(cache, "load_overload") and hasattr(cache, "save_overload"):
         cache.load_overload = _guarded(
@@ -183,6 +183,17 @@ if not COMPILED and not WHY_INTERPRETED.startswith(ENV):
 def kernel(fn):
     """Compile ``fn`` with numba (see :data:`OPTIONS`), or return it unchanged if interpreted."""
     return fn if _NUMBA is None else _compile(_NUMBA, fn)
+
+
+def phase(fn):
+    """A phase of the loop: a :func:`kernel` that numba inlines into its caller.
+
+    A compiled call counts the references of every array in the records it is handed; a
+    phase called once a sample with the run's records would spend more on that than on its
+    arithmetic. Inlined, its body is compiled as part of the caller, as if written there,
+    and stays a function of its own for the reader (and interpreted, for the debugger).
+    """
+    return fn if _NUMBA is None else _compile(_NUMBA, fn, {**OPTIONS, "inline": "always"})
 
 
 def python_function(fn):

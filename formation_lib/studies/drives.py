@@ -78,8 +78,8 @@ def reduce_run(result: SimResult) -> DriveRun:
 
 @dataclass(frozen=True)
 class DriveStudy:
-    """The runs of :func:`drive_study`: one row per run, ``drive``, ``mode``, ``sigma``, ``k_p``,
-    ``start`` and the :class:`DriveRun` fields."""
+    """The runs of :func:`drive_study`: one row per run, ``drive``, ``claim`` (C1 or C3),
+    ``mode``, ``sigma``, ``k_p``, ``start`` and the :class:`DriveRun` fields."""
 
     runs: pd.DataFrame
     starts: int
@@ -89,15 +89,18 @@ class DriveStudy:
 def _grid(starts, drives, sigmas, gains, base, seed) -> tuple[list[Scenario], list[dict]]:
     """Every run of the study: the exact mode over the grid, the cooperative mode at the paper's gains."""
     drawn = random_scenarios(starts, base.replace(mode="exact"), seed)
-    cells = [("exact", s, k) for s in sigmas for k in gains] + [("cooperative", *PAPER_POINT)]
+    # each cell: the claim it checks, the mode that claim is about, the gains
+    cells = [("C1", "exact", s, k) for s in sigmas for k in gains] + [("C3", "cooperative", *PAPER_POINT)]
     todo, keys = [], []
     for drive in drives:
-        for mode, sigma, k_p in cells:
+        for claim, mode, sigma, k_p in cells:
             gains_ = ControllerParams(sigma=sigma, k_p=k_p)
             for j, sc in enumerate(drawn):
                 robot = replace(sc.robot, drive=drive)
                 todo.append(sc.replace(mode=mode, robot=robot, controller=gains_))
-                keys.append({"drive": drive, "mode": mode, "sigma": sigma, "k_p": k_p, "start": j})
+                keys.append(
+                    {"drive": drive, "claim": claim, "mode": mode, "sigma": sigma, "k_p": k_p, "start": j}
+                )
     return todo, keys
 
 
@@ -172,7 +175,7 @@ def _rate(ok: np.ndarray) -> str:
 def drive_table(study: DriveStudy) -> pd.DataFrame:
     """Per cell of the grid (sigma, K_p), per drive: C1 [%] with its 95 % interval and the
     starts with an overlap of bodies (exact mode)."""
-    exact = study.runs[study.runs["mode"] == "exact"]
+    exact = study.runs[study.runs["claim"] == "C1"]
     out = {}
     for (drive, sigma, k_p), g in exact.groupby(["drive", "sigma", "k_p"], sort=False):
         row = out.setdefault((sigma, k_p), {})
@@ -186,7 +189,7 @@ def drive_table(study: DriveStudy) -> pd.DataFrame:
 def paper_point_table(study: DriveStudy) -> pd.DataFrame:
     """Per drive, cooperative mode at the paper's gains: the starts within C3's bound [%] (95 %
     interval), the median and largest error of the worse robot [mm], the starts with an overlap."""
-    coop = study.runs[study.runs["mode"] == "cooperative"]
+    coop = study.runs[study.runs["claim"] == "C3"]
     rows = {}
     for drive, g in coop.groupby("drive", sort=False):
         e = g["error"].to_numpy()
