@@ -44,6 +44,15 @@ def test_c2_separate_detection_does_not_converge(paper_results):
     assert sep > 0.003  # 3 mm: the separate robots stay visibly off their nodes
 
 
+def test_c2_holds_for_both_robots_on_the_paper_run(paper_results):
+    """Neither robot locates the leader on its own (notebook 04): each is at least twice as
+    far off as with pooled data, and more than 3 mm."""
+    errors = {mode: paper_results[mode].steady_state_error(0.1) for mode in paper_results}
+    c = claims.evaluate(errors["exact"], errors["separate"], errors["cooperative"])
+    assert c.c2_both
+    assert errors["separate"].min() > 0.003  # [m]
+
+
 def test_c3_cooperative_detection_converges(paper_results):
     assert steady(paper_results["cooperative"]) < 0.01  # 1 cm
 
@@ -125,8 +134,8 @@ def test_c1_holds_from_every_start(claims_over_starts):
 
 def test_c2_holds_for_the_worse_robot_not_for_both(claims_over_starts):
     """Separate detection leaves the formation off its nodes: the worse robot is at least twice
-    as far off as with pooled data in 98 % of starts; for every robot, in about 72 % only (the
-    robot that sees the leader's near flank well converges alone too)."""
+    as far off as with pooled data in 96 % of starts (192 of 200); for every robot, in 69 % only
+    (138 of 200: from the other starts one robot locates the leader alone)."""
     assert _share(claims_over_starts, "c2_worse") >= 0.95
     assert 0.55 <= _share(claims_over_starts, "c2_both") <= 0.85
 
