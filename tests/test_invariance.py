@@ -140,9 +140,11 @@ def test_the_runs_reach_the_cases_that_matter():
 
 #: Cases beyond the 4 s window, each with the bound it meets (measured over five random
 #: motions, translations within 1 m: cooperative 30 s 2.4e-13 m, noise 2.4e-13 m, N = 3
-#: 2.3e-13 m, current memory 1.9e-9 m, separate 30 s 3.6e-6 m: there the loop amplifies
-#: rounding while robot 1's own sparse data give its first ellipses, smoothly, about 8 % a
-#: sample from 2e-12 m at t = 2.3 s to 2e-6 m at 4 s; no frame-dependent rule switches).
+#: 2.3e-13 m, current memory 1.9e-9 m, separate 30 s 3.6e-6 m with the wheel-clipped drive,
+#: 6.6e-8 m with the default one, which turns first: there the loop amplifies rounding while
+#: robot 1's own sparse data give its first ellipses, smoothly, from 3e-14 m at t = 2.3 s to
+#: 1e-10 m at 3 s and 4e-8 m at 20 s, robot 2 staying within 2e-11 m; no frame-dependent rule
+#: switches).
 WIDER = {
     "cooperative, 30 s": (dict(mode="cooperative"), 1e-9),
     "noise, 10 s": (
