@@ -14,7 +14,7 @@ counts per cell:
 * **overlaps**: the starts in which a robot's body ever overlaps the leader's or another
   robot's (the log's ``collision`` bits ``WITH_LEADER`` and ``WITH_ROBOT``).
 
-And at the paper's gains, in the cooperative mode, the starts within C3's bound
+And at the paper's gains, in the cooperative mode, the starts within the C3 bound
 (``claims.C3_BOUND``, every robot): the drive rule must not cost the detection its claim.
 
 The runs can be kept in a cache folder (:func:`drive_study`'s ``cache``), one resumable
@@ -184,14 +184,14 @@ def drive_table(study: DriveStudy) -> pd.DataFrame:
 
 
 def paper_point_table(study: DriveStudy) -> pd.DataFrame:
-    """Per drive, cooperative mode at the paper's gains: the starts within C3's bound [%] (95 %
+    """Per drive, cooperative mode at the paper's gains: the starts within the C3 bound [%] (95 %
     interval), the median and largest error of the worse robot [mm], the starts with an overlap."""
     coop = study.runs[study.runs["mode"] == "cooperative"]
     rows = {}
     for drive, g in coop.groupby("drive", sort=False):
         e = g["error"].to_numpy()
         rows[drive] = {
-            "within C3's bound [%] (95 % CI)": _rate(e < C3_BOUND),
+            "within the C3 bound [%] (95 % CI)": _rate(e < C3_BOUND),
             "median [mm]": float(np.median(e)) * 1000.0,
             "max [mm]": float(e.max()) * 1000.0,
             "overlaps": int((g["robot_overlap"] | g["leader_overlap"]).sum()),
