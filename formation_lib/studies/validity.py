@@ -459,6 +459,20 @@ def _fmt(v) -> str:
     return v if isinstance(v, str) else f"{v:g}"
 
 
+def _claim_axes(rows: int, axes, what: str):
+    """A figure and its (rows, claims) grid of axes: new, or ``axes`` checked for that shape."""
+    import matplotlib.pyplot as plt
+
+    shape = (rows, len(CLAIMS))
+    if axes is None:
+        fig, axes = plt.subplots(*shape, figsize=(13.0, 3.0 * shape[0]), layout="constrained", squeeze=False)
+        return fig, axes
+    axes = np.asarray(axes, dtype=object)
+    if axes.shape != shape:
+        raise ValueError(f"axes must have shape {shape} ({what}, claims), got {axes.shape}")
+    return axes.flat[0].figure, axes
+
+
 def plot_validity(study: ValidityStudy, axes=None):
     """Heatmaps of the fraction of starts for which each claim holds: one row per slice.
 
@@ -481,14 +495,7 @@ def plot_validity(study: ValidityStudy, axes=None):
     from matplotlib.patches import Rectangle
 
     check.instance("study", study, ValidityStudy)
-    shape = (len(study.slices), len(CLAIMS))
-    if axes is None:
-        fig, axes = plt.subplots(*shape, figsize=(13.0, 3.0 * shape[0]), layout="constrained", squeeze=False)
-    else:
-        axes = np.asarray(axes, dtype=object)
-        if axes.shape != shape:
-            raise ValueError(f"axes must have shape {shape} (slices, claims), got {axes.shape}")
-        fig = axes.flat[0].figure
+    fig, axes = _claim_axes(len(study.slices), axes, "slices")
     cmap = plt.get_cmap("RdYlGn")
     for row, s in zip(axes, study.slices):
         cells = study.cells[study.cells["slice"] == s.name]
@@ -544,20 +551,12 @@ def plot_validity_intervals(study: ValidityStudy, axes=None):
     -------
     Figure
     """
-    import matplotlib.pyplot as plt
 
     check.instance("study", study, ValidityStudy)
     slices = [s for s in study.slices if "D" in (s.x, s.y)]
     if not slices:
         raise ValueError("study must hold a slice that varies D")
-    shape = (len(slices), len(CLAIMS))
-    if axes is None:
-        fig, axes = plt.subplots(*shape, figsize=(13.0, 3.0 * shape[0]), layout="constrained", squeeze=False)
-    else:
-        axes = np.asarray(axes, dtype=object)
-        if axes.shape != shape:
-            raise ValueError(f"axes must have shape {shape} (slices that vary D, claims), got {axes.shape}")
-        fig = axes.flat[0].figure
+    fig, axes = _claim_axes(len(slices), axes, "slices that vary D")
     for row, s in zip(axes, slices):
         other = s.x if s.y == "D" else s.y
         values = s.x_values if other == s.x else s.y_values
