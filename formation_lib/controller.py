@@ -72,6 +72,25 @@ def turn_rate(theta_sp, theta_sp_prev, omega_prev, dt, k_p):
     return omega_s + k_p * theta_sp
 
 
+@kernel
+def facing_speed(v, theta_tilde):
+    """Eq. (16)'s speed given up as the robot faces away from its set-point: ``v max(0, cos theta_tilde)``.
+
+    A robot drives forward only as far as it faces where it should head: the projection of
+    its heading on the set-point direction of eq. (14). This is the speed law of Aicardi,
+    Casalino, Bicchi and Balestrino ("Closed loop steering of unicycle-like vehicles via
+    Lyapunov techniques", IEEE Robotics & Automation Magazine 2(1), 1995: ``u = gamma e cos
+    alpha``), cut at zero so that a robot turned away stops and turns rather than backs up.
+    The paper leaves it open: its unicycle turns as fast as eq. (19) asks, so ``theta_tilde``
+    stays near zero and the factor near one. On wheels with a top turn rate the set-point can
+    swing faster than the robot turns (a robot passing within a sample's step of its node), and
+    the heading error left then closes at ``K_p`` alone; driving on at ``v`` meanwhile carries
+    the robot off its node (the drive study). The set-point itself is computed with the
+    speed of eq. (16), ``v``; only the speed driven is scaled.
+    """
+    return v * max(0.0, math.cos(theta_tilde))
+
+
 _speed = np.vectorize(speed, otypes=[float])
 _setpoint = np.vectorize(setpoint, otypes=[float, bool])
 _turn_rate = np.vectorize(turn_rate, otypes=[float])

@@ -1,3 +1,4 @@
+import math
 import warnings
 
 import numpy as np
@@ -11,7 +12,7 @@ from formation_lib import (
     scenarios,
     simulate,
 )
-from formation_lib.controller import D_S_MIN, angular_velocity, linear_velocity, setpoint_angle
+from formation_lib.controller import D_S_MIN, angular_velocity, facing_speed, linear_velocity, setpoint_angle
 
 
 def test_linear_velocity_eq16_limits():
@@ -77,3 +78,9 @@ def test_paper_scenario_is_feasible_and_silent():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         simulate(scenarios.paper("exact", duration=1.0))
+
+
+def test_facing_speed_drives_only_as_far_as_the_robot_faces_its_set_point():
+    assert facing_speed(0.2, 0.0) == 0.2
+    assert facing_speed(0.2, math.pi / 3) == pytest.approx(0.1)
+    assert facing_speed(0.2, 2.0) == 0.0 and facing_speed(0.2, -math.pi) == 0.0  # turned away: stop
