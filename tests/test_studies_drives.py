@@ -26,6 +26,15 @@ def test_the_default_drive_keeps_c1_in_every_cell_and_no_body_overlaps(short_stu
     assert not (exact["robot_overlap"] | exact["leader_overlap"]).any()
 
 
+def test_the_done_when_check(short_study):
+    done = dr.done_when(short_study)
+    assert len(done) == len(dr.SIGMAS) * len(dr.GAINS)
+    assert done.loc[(0.05, 5.0), "met"]  # the paper's point
+    assert not dr.done_when(short_study, "wheel-clipped").loc[(0.02, 1.0), "met"]
+    with pytest.raises(ValueError, match="^drive must"):
+        dr.done_when(short_study, "unicycle")  # not in this study
+
+
 def test_clipping_each_wheel_breaks_c1_at_low_gain(short_study):
     runs = short_study.runs
     low = runs[(runs["drive"] == "wheel-clipped") & (runs["mode"] == "exact") & (runs["k_p"] == 1.0)]

@@ -14,7 +14,8 @@ counts per cell:
 * **overlaps**: the starts in which a robot's body ever overlaps the leader's or another
   robot's (the log's ``collision`` bits ``WITH_LEADER`` and ``WITH_ROBOT``).
 
-And at the paper's gains, in the cooperative mode, the starts within C3's bound
+Issue 20's done-when is :func:`done_when`: C1 in at least :data:`DONE_WHEN` of the starts of
+every cell, with no overlap. And at the paper's gains, in the cooperative mode, the starts within C3's bound
 (``claims.C3_BOUND``, every robot): the drive rule must not cost the detection its claim.
 
 The runs can be kept in a cache folder (:func:`drive_study`'s ``cache``), one resumable
@@ -55,6 +56,8 @@ GAINS = (1.0, 2.0, 5.0, 10.0)
 COMPARED = tuple(DRIVES)
 #: the paper's gains, where the cooperative mode's C3 is checked
 PAPER_POINT = (ControllerParams().sigma, ControllerParams().k_p)
+#: the share of starts in which C1 must hold in every cell, with no overlap of bodies (issue 20)
+DONE_WHEN = 0.995
 
 
 @dataclass(frozen=True)
@@ -181,6 +184,24 @@ def drive_table(study: DriveStudy) -> pd.DataFrame:
     table = pd.DataFrame.from_dict(out, orient="index")
     table.index = pd.MultiIndex.from_tuples(table.index, names=["sigma [m]", "K_p [1/s]"])
     return table.sort_index()
+
+
+def done_when(study: DriveStudy, drive: str = COMPARED[0]) -> pd.DataFrame:
+    """Per cell (sigma, K_p) of the exact mode, for ``drive``: the share of starts in which C1
+    holds, the starts with an overlap of bodies, and ``met``: C1 in at least :data:`DONE_WHEN`
+    of the starts and no overlap."""
+    runs = study.runs
+    exact = runs[(runs["mode"] == "exact") & (runs["drive"] == drive)]
+    if exact.empty:
+        raise ValueError(f"drive must be one of the study's drives, got {drive!r}")
+    rows = {}
+    for (sigma, k_p), g in exact.groupby(["sigma", "k_p"]):
+        held = float((g["error"].to_numpy() < C1_BOUND).mean())
+        overlaps = int((g["robot_overlap"] | g["leader_overlap"]).sum())
+        rows[(sigma, k_p)] = {"C1": held, "overlaps": overlaps, "met": held >= DONE_WHEN and overlaps == 0}
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    table.index = pd.MultiIndex.from_tuples(table.index, names=["sigma [m]", "K_p [1/s]"])
+    return table
 
 
 def paper_point_table(study: DriveStudy) -> pd.DataFrame:
