@@ -40,8 +40,10 @@ figures: $(STAMP)  ## all paper and study figures into figures/, logs and tables
 studies: $(STAMP)  ## only the studies beyond the paper
 	$(PY) -m formation_lib.studies figures --style $(STYLE) --out $(FIGURES_OUT) --data data
 
+# The suite runs on every core (pytest-xdist), a test file to a worker: the files that build
+# something once for their tests (the book, a compiled copy of the package) build it once.
 test: $(STAMP) lint  ## the whole suite
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto --dist loadfile
 
 # Hypothesis marks its tests `hypothesis`; the dev profile (tests/conftest.py) draws fresh
 # examples each run, prints a failure's reproducer and replays it from .hypothesis/ until fixed.

@@ -11,6 +11,12 @@ carries a picture (``image/png``, among them the still of notebook 05's explorer
 A page of the book must hold every table of the files of ``data/`` it includes (the claims page
 those of ``data/claims*.md``).
 
+The book's run of the notebooks is the suite's: every notebook of ``notebooks/`` runs there top
+to bottom in a fresh kernel with ``FORMATION_LAB_SHORT=1`` (an error in a cell fails the
+build), and its executed copy, which the book keeps, is checked for what the notebook wrote to
+standard error and for its figures. (``tests/test_notebooks.py`` moves notebook 05's sliders
+in a kernel of its own.)
+
 Fast tests check that the table of contents lists every notebook of ``notebooks/`` and that a
 failing notebook leaves the previous book in place.
 
@@ -64,6 +70,44 @@ def book(tmp_path_factory):
     for path in book_module.notebooks(NOTEBOOKS):  # a progress line per notebook, with its time
         assert re.search(rf"^book: \[\d+/\d+\] {path.stem} ran in \d+\.\d s$", run.stdout, re.M)
     return index.parent
+
+
+#: Notebooks that write nothing at all to standard error (no progress bar either); the others
+#: may show a progress bar there, never a warning.
+QUIET = (
+    "01_setpoint_derivation",
+    "02_formation_exact",
+    "03_ellipse_heuristic",
+    "04_separate_vs_cooperative",
+    "05_interactive",
+    "11_obstacle_detection",
+    "12_avoidance_in_formation",
+)
+#: The study notebooks: each shows its figures.
+STUDIES = [p.stem for p in book_module.notebooks(NOTEBOOKS) if re.match(r"(0[6-9]|[1-9]\d)_", p.name)]
+
+
+@pytest.mark.parametrize("path", book_module.notebooks(NOTEBOOKS), ids=lambda p: p.stem)
+def test_notebook_ran_top_to_bottom_without_warnings(book, path):
+    ran = _executed(book, path.stem)
+    assert ran is not None, "the book keeps no executed copy"
+    cells = [c for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code"]
+    executed = [c for c in ran.cells if c.cell_type == "code"]
+    assert [c.source for c in executed] == [c.source for c in cells]  # every cell, in order
+    assert all(c.execution_count is not None for c in executed if c.source.strip()), "a cell did not run"
+    outputs = [o for c in executed for o in c.outputs]
+    assert [o for o in outputs if o.output_type == "error"] == []
+    stderr = [o.get("text", "") for o in outputs if o.output_type == "stream" and o.get("name") == "stderr"]
+    assert [t for t in stderr if "Warning" in t] == [], "a notebook must not warn"
+    if path.stem in QUIET:
+        assert stderr == []
+    if path.stem in STUDIES:
+        assert any("image/png" in o.get("data", {}) for o in outputs), "the notebook shows its figures"
+
+
+def test_the_quiet_notebooks_are_there():
+    assert set(QUIET) <= {p.stem for p in book_module.notebooks(NOTEBOOKS)}
+    assert len(STUDIES) >= 7
 
 
 @pytest.fixture(scope="module")

@@ -1,9 +1,9 @@
 """The notebooks: stored clean, and run top to bottom in a fresh kernel.
 
-Each notebook of ``notebooks/`` numbered 01-05 runs in its own kernel with
-``FORMATION_LAB_SHORT=1``, which the notebooks read to shorten their simulations. A run fails
-on any error and on anything written to standard error (a warning in a notebook is a
-defect). Notebook 05 then gets its sliders moved from code in the same kernel.
+Every notebook runs top to bottom in the book's build (``tests/test_book.py``), with
+``FORMATION_LAB_SHORT=1``, which the notebooks read to shorten their simulations; there a run
+fails on any error and on a warning. Here notebook 05 runs once more in a kernel of its own and
+then gets its sliders moved from code in that kernel, as a reader would with the mouse.
 
 The helpers the notebooks display (the heuristic taken apart, the leader's frame) are tested
 here too.
@@ -76,21 +76,19 @@ def _stderr(nb) -> list[str]:
     ]
 
 
-@pytest.mark.parametrize("path", RUN, ids=lambda p: p.stem)
-def test_notebook_runs_top_to_bottom(path, monkeypatch):
+def test_the_sliders_of_notebook_05_move_in_its_kernel(monkeypatch):
     monkeypatch.setenv("FORMATION_LAB_SHORT", "1")  # the kernel inherits the environment
-    nb = nbformat.read(path, as_version=4)
+    nb = nbformat.read(NOTEBOOKS / "05_interactive.ipynb", as_version=4)
     client = NotebookClient(
         nb, timeout=TIMEOUT, kernel_name="python3", resources={"metadata": {"path": str(NOTEBOOKS)}}
     )
     with client.setup_kernel():
         for index, cell in enumerate(nb.cells):
             client.execute_cell(cell, index)  # raises CellExecutionError on an error
-        if path.stem == "05_interactive":
-            check = nbformat.v4.new_code_cell(SLIDER_CHECK)
-            nb.cells.append(check)
-            client.execute_cell(check, len(nb.cells) - 1)
-            assert "sliders ok" in "".join(o.get("text", "") for o in check.outputs)
+        check = nbformat.v4.new_code_cell(SLIDER_CHECK)
+        nb.cells.append(check)
+        client.execute_cell(check, len(nb.cells) - 1)
+        assert "sliders ok" in "".join(o.get("text", "") for o in check.outputs)
     assert _stderr(nb) == []
 
 
