@@ -261,7 +261,7 @@ def control(k, rules, robots, counts, sel, objects, log):
                 sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
             controller[i] = applied
         w = turn_rate(spi, sp_prev[i], w_prev[i], f.dt, f.k_p)
-        v, w, limited = limit(wheels, v, w, applied == AVOIDANCE)
+        v, w, limited = limit(wheels, v, w, spi, applied == AVOIDANCE)
         row = log[k, i]
         row["theta_tilde"], row["v"], row["omega"], row["saturated"], row["limited"] = spi, v, w, sat, limited
         row["controller"], row["spin"] = applied, int(spin[i]) if applied == AVOIDANCE else 0

@@ -11,7 +11,7 @@ When a command lies outside that set, something has to give, and the drive's rul
   as two independent motor controllers do; near top speed this leaves little turn;
 * ``"unicycle"``: the paper's model, without limits.
 
-Each drive is one kernel ``limit(v, omega, avoiding, wheel_base, wheel_speed_max)`` returning
+Each drive is one kernel ``limit(v, omega, theta_tilde, avoiding, wheel_base, wheel_speed_max)`` returning
 the delivered ``(v, omega, limited)``, and one row of :data:`DRIVES`; the row's position is
 the drive's code inside the compiled loop, and :func:`limit` dispatches on it, the one place
 that does. ``avoiding`` says whether the robot follows a limit cycle, where the turn comes
@@ -24,12 +24,13 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from .avoidance import turning_speed
+from .controller import facing_speed
 from .jit import kernel
 from .kinematics import wheel_limits
 
 
 @kernel
-def turn_first(v, omega, avoiding, wheel_base, wheel_speed_max):
+def turn_first(v, omega, theta_tilde, avoiding, wheel_base, wheel_speed_max):
     """Two wheels with a top speed, the turn first: the turn rate is kept, the speed gives way.
 
     The turn is clipped to what the wheels can do at all, ``|omega| <= 2 u / b``; the speed is
@@ -41,7 +42,16 @@ def turn_first(v, omega, avoiding, wheel_base, wheel_speed_max):
     v"), and the priority a unicycle-model controller needs: the heading loop of eq. (17) is
     what brings the robot to its node, and a speed near ``v_max`` (eq. 16, far from the node)
     is the one to give up. Under avoidance it is the same rule (the turn comes first there too).
+
+    Under attraction the robot first drives forward only as far as it faces its set-point,
+    ``v max(0, cos theta_tilde)`` (:func:`formation_lib.controller.facing_speed`): the wheels
+    turn at most ``2 u / b``, so a set-point that swings faster (a robot passing within a
+    sample's step of its node) leaves a heading error that eq. (17) closes at ``K_p`` alone,
+    and a robot that drove on at the speed of eq. (16), never below its node's, would be
+    carried off its node meanwhile.
     """
+    if not avoiding:
+        v = facing_speed(v, theta_tilde)
     half = 0.5 * wheel_base
     top_turn = wheel_speed_max / half
     w = min(max(omega, -top_turn), top_turn)
@@ -51,7 +61,7 @@ def turn_first(v, omega, avoiding, wheel_base, wheel_speed_max):
 
 
 @kernel
-def keep_curvature(v, omega, avoiding, wheel_base, wheel_speed_max):
+def keep_curvature(v, omega, theta_tilde, avoiding, wheel_base, wheel_speed_max):
     """Two wheels with a top speed, the path first: both wheels scaled by one factor.
 
     The faster wheel is brought to the top speed and the other scaled with it, so
@@ -59,7 +69,7 @@ def keep_curvature(v, omega, avoiding, wheel_base, wheel_speed_max):
     Under avoidance the turn comes first (:func:`turn_first`).
     """
     if avoiding:
-        return turn_first(v, omega, avoiding, wheel_base, wheel_speed_max)
+        return turn_first(v, omega, theta_tilde, avoiding, wheel_base, wheel_speed_max)
     fastest = abs(v) + 0.5 * abs(omega) * wheel_base
     if fastest <= wheel_speed_max:
         return v, omega, False
@@ -68,7 +78,7 @@ def keep_curvature(v, omega, avoiding, wheel_base, wheel_speed_max):
 
 
 @kernel
-def clip_each_wheel(v, omega, avoiding, wheel_base, wheel_speed_max):
+def clip_each_wheel(v, omega, theta_tilde, avoiding, wheel_base, wheel_speed_max):
     """Two wheels with a top speed, each clipped on its own; under avoidance the turn first."""
     if avoiding:
         v = turning_speed(v, omega, wheel_base, wheel_speed_max)
@@ -76,7 +86,7 @@ def clip_each_wheel(v, omega, avoiding, wheel_base, wheel_speed_max):
 
 
 @kernel
-def unicycle(v, omega, avoiding, wheel_base, wheel_speed_max):
+def unicycle(v, omega, theta_tilde, avoiding, wheel_base, wheel_speed_max):
     """The paper's unicycle, eq. (2): every command is driven as it is."""
     return v, omega, False
 
@@ -84,7 +94,7 @@ def unicycle(v, omega, avoiding, wheel_base, wheel_speed_max):
 class Drive(NamedTuple):
     """One drive model: its kernel and what it means."""
 
-    kernel: object  # limit(v, omega, avoiding, wheel_base, wheel_speed_max) -> (v, omega, limited)
+    kernel: object  # limit(v, omega, theta_tilde, avoiding, wheel_base, top speed) -> (v, omega, limited)
     description: str
     wheels: bool  # whether the wheels' top speed bounds the commands
 
@@ -112,15 +122,17 @@ class Wheels(NamedTuple):
 
 
 @kernel
-def limit(wheels, v, omega, avoiding):
+def limit(wheels, v, omega, theta_tilde, avoiding):
     """The commands the drive ``wheels`` delivers for ``(v, omega)``: ``(v, omega, limited)``.
+
+    ``theta_tilde`` is the heading error of eq. (18) and ``avoiding`` whether a limit cycle is followed.
 
     The slots are the rows, in order: direct calls (see :func:`formation_lib.enclosing.enclose`)."""
     base, top = wheels.wheel_base, wheels.wheel_speed_max
     if wheels.code == 0:
-        return _D0(v, omega, avoiding, base, top)
+        return _D0(v, omega, theta_tilde, avoiding, base, top)
     if wheels.code == 1:
-        return _D1(v, omega, avoiding, base, top)
+        return _D1(v, omega, theta_tilde, avoiding, base, top)
     if wheels.code == 2:
-        return _D2(v, omega, avoiding, base, top)
-    return _D3(v, omega, avoiding, base, top)
+        return _D2(v, omega, theta_tilde, avoiding, base, top)
+    return _D3(v, omega, theta_tilde, avoiding, base, top)

@@ -120,7 +120,8 @@ class RobotParams:
     computed. A real robot of this paper's class (the Khepera III) drives two wheels, each
     with a top speed: the wheel speeds ``v -/+ omega b/2`` stay within ``+/- wheel_speed_max``,
     which bounds the turn rate by ``2 wheel_speed_max / b``. With ``drive="differential"`` a
-    command the wheels cannot follow keeps its turn and gives up speed
+    command the wheels cannot follow keeps its turn and gives up speed, and under attraction
+    the robot drives forward only as far as it faces its set-point
     (:func:`formation_lib.drives.turn_first`); ``"wheel-clipped"`` clips each wheel on its own
     and ``"curvature"`` scales both, and ``drive="unicycle"`` keeps the paper's unbounded
     model (:data:`formation_lib.drives.DRIVES`).

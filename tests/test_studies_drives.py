@@ -9,7 +9,7 @@ from formation_lib.studies import drives as dr
 #: random starts per cell here (the study's table has dr.STARTS)
 STARTS = 25
 #: C1 must hold in at least this many of the STARTS in every cell
-AT_LEAST = 23
+AT_LEAST = 25
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def test_the_default_drive_keeps_c1_in_every_cell_and_no_body_overlaps(short_stu
 def test_the_done_when_check(short_study):
     done = dr.done_when(short_study)
     assert len(done) == len(dr.SIGMAS) * len(dr.GAINS)
-    assert done.loc[(0.05, 5.0), "met"]  # the paper's point
+    assert done["met"].all(), done[~done["met"]]  # issue 20: every cell, the paper's point among them
     assert not dr.done_when(short_study, "wheel-clipped").loc[(0.02, 1.0), "met"]
     with pytest.raises(ValueError, match="^drive must"):
         dr.done_when(short_study, "unicycle")  # not in this study
