@@ -35,7 +35,7 @@ from . import _validate as check
 from .ellipse import EPS, Ellipse, as_ellipse
 from .enclosing import METHODS, enclose
 from .geometry import ANGLE, H, K
-from .hull import monotone_chain, sorted_union
+from .hull import monotone_chain, sorted_union, still_the_hull
 from .jit import kernel, phase
 from .parameters import MAX_MIN_POINTS, MEMORIES
 
@@ -177,6 +177,8 @@ def _update(stores, s, nx, ny, m, current):
     if m == 0:
         return False
     gathered[s] += m
+    if still_the_hull(hx[s], hy[s], n_old, hs[s], nx, ny, m):
+        return False  # about half the samples with hits: no union, no chain
     u = sorted_union(hx[s], hy[s], n_old, hs[s], nx, ny, m, ws[0], ws[1], ws[2], ws[3], ws[4], ws[5])
     h, split = monotone_chain(ws[4], ws[5], u, ws[2], ws[3], ws[0], ws[1])
     changed = h != n_old

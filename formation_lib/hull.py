@@ -203,6 +203,38 @@ def monotone_chain(x, y, n, hx, hy, sx, sy):
 
 
 @kernel
+def still_the_hull(hx, hy, n, split, nx, ny, m):
+    """Whether the hull of a carried hull (n vertices) and m new points is that hull, vertex for
+    vertex: :func:`monotone_chain` on their union would return it unchanged.
+
+    It is so when every new point lies strictly inside (a left turn from every edge) and the
+    carried vertices are still the chain's own output: strictly convex counter-clockwise
+    (rounding in the rigid motion can flatten a corner), vertex 0 the lexicographically
+    smallest and vertex ``split`` the largest. With the exact :func:`orientation` both tests
+    are exact, so skipping the union and the chain changes nothing. The new points are tested
+    first: a sample that moves the hull usually fails at its first point outside.
+    """
+    if n < 3:
+        return False
+    for q in range(m):
+        px, py = nx[q], ny[q]
+        for i in range(n):
+            j = i + 1 if i + 1 < n else 0
+            if orientation(hx[i], hy[i], hx[j], hy[j], px, py) <= 0:
+                return False
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        k = j + 1 if j + 1 < n else 0
+        if orientation(hx[i], hy[i], hx[j], hy[j], hx[k], hy[k]) <= 0:
+            return False
+        if i > 0 and lex_less(hx[i], hy[i], hx[0], hy[0]):
+            return False
+        if i != split and lex_less(hx[split], hy[split], hx[i], hy[i]):
+            return False
+    return True
+
+
+@kernel
 def hull_of(points):
     """The convex hull of a point set (n, 2): its vertices (h, 2), counter-clockwise from the
     lexicographically smallest, without collinear or repeated points.

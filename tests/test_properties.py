@@ -12,11 +12,11 @@ import numpy as np
 from hypothesis import assume, example, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from oracle import heuristic_all_pairs
+from oracle import exact_hull_vertices, heuristic_all_pairs
 
 from formation_lib import heuristic_ellipse
 from formation_lib.ellipse import TIE_RTOL, chirality, farthest_pair
-from formation_lib.hull import orientation
+from formation_lib.hull import hull_of, orientation, still_the_hull
 
 KINDS = ("spread", "near-collinear", "collinear", "duplicated", "clustered", "mirror", "coincident")
 
@@ -223,3 +223,67 @@ def test_orientation_is_exact(c, near):
     f = [Fraction(v) for v in (ox, oy, ax, ay, qx, qy)]
     exact = (f[2] - f[0]) * (f[5] - f[1]) - (f[3] - f[1]) * (f[4] - f[0])
     assert orientation(ox, oy, ax, ay, qx, qy) == (exact > 0) - (exact < 0)
+
+
+# --------------------------------------------------------------------------- the hull kept as it is
+
+
+def _lex_max(h):
+    return max(range(len(h)), key=lambda i: (h[i, 0], h[i, 1]))
+
+
+@given(
+    unit_sets(kinds=("spread", "near-collinear", "clustered", "mirror"), min_size=3),
+    st.floats(-np.pi, np.pi),
+    st.tuples(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0)),
+    st.lists(
+        st.tuples(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 1.0)), min_size=1, max_size=8
+    ),
+    st.floats(0.0, 0.3),
+)
+def test_a_hull_kept_as_it_is_is_the_hull_of_the_union(points, angle, shift, weights, outward):
+    """``hull.still_the_hull`` may skip the union and the chain only where the chain would
+    return the carried hull unchanged; checked against the chain itself and against the
+    oracle's hull in rational arithmetic (a different method)."""
+    hull = hull_of(points)
+    assume(len(hull) >= 3)
+    c, s = np.cos(angle), np.sin(angle)  # carried with a rigid motion: rounding may flatten a corner
+    moved = np.column_stack(
+        [c * hull[:, 0] - s * hull[:, 1] + shift[0], s * hull[:, 0] + c * hull[:, 1] + shift[1]]
+    )
+    new = []
+    for a, b, w in weights:  # near or on the hull's triangles from vertex 0, some pushed outwards
+        i = 1 + int(a * (len(moved) - 2)) % (len(moved) - 2)
+        p = (1 - b) * moved[i] + b * moved[i + 1]
+        new.append(moved[0] + (w * (1 + outward)) * (p - moved[0]))
+    new = np.asarray(new)
+    split = _lex_max(hull)
+    kept = still_the_hull(
+        moved[:, 0].copy(),
+        moved[:, 1].copy(),
+        len(moved),
+        split,
+        new[:, 0].copy(),
+        new[:, 1].copy(),
+        len(new),
+    )
+    if kept:
+        union = np.vstack([moved, new])
+        assert np.array_equal(hull_of(union), moved)  # the chain's own answer, vertex for vertex
+        vertex = exact_hull_vertices(union)
+        assert vertex[: len(moved)].all() and not vertex[len(moved) :].any()
+
+
+def test_the_hull_is_kept_only_when_nothing_can_change_it():
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])  # CCW from the smallest
+    x, y = square[:, 0].copy(), square[:, 1].copy()
+    inside = np.array([0.5, 0.25]), np.array([0.5, 0.75])
+    assert still_the_hull(x, y, 4, 2, *inside, 2)
+    assert not still_the_hull(x, y, 4, 2, np.array([0.5, 1.5]), np.array([0.5, 0.5]), 2)  # one outside
+    assert not still_the_hull(x, y, 4, 2, np.array([0.5]), np.array([0.0]), 1)  # on an edge
+    assert not still_the_hull(x, y, 4, 2, np.array([1.0]), np.array([1.0]), 1)  # a vertex again
+    assert not still_the_hull(x, y, 4, 1, *inside, 2)  # the lower chain does not end at the largest
+    assert not still_the_hull(np.roll(x, 1), np.roll(y, 1), 4, 3, *inside, 2)  # vertex 0 not the smallest
+    flat = np.array([0.0, 1.0, 1.0, 1.0, 0.0]), np.array([0.0, 0.0, 0.5, 1.0, 1.0])  # a straight corner
+    assert not still_the_hull(*flat, 5, 3, np.array([0.5]), np.array([0.5]), 1)
+    assert not still_the_hull(x[:2], y[:2], 2, 1, np.array([0.5]), np.array([0.0]), 1)  # no polygon
