@@ -139,8 +139,8 @@ def test_the_runs_reach_the_cases_that_matter():
 
 
 #: Cases beyond the 4 s window, each with the bound it meets (measured over five random
-#: motions, translations within 1 m: cooperative 30 s 2.4e-13 m, noise 2.4e-13 m, N = 3
-#: 2.3e-13 m, current memory 1.9e-9 m, separate 30 s 2.3e-4 m with the default drive, 2e-6 m
+#: motions, translations within 1 m: cooperative 30 s 2.4e-13 m, noise 2.4e-13 m, N = 3 30 s
+#: 1e-11 m (20 motions; symmetric guesses: test_a_mirror_symmetric_scenario...), current memory 1.9e-9 m, separate 30 s 2.3e-4 m with the default drive, 2e-6 m
 #: with the wheel-clipped one. In the separate run the loop amplifies rounding while robot 1's
 #: own sparse data give its first ellipses, smoothly, from 4e-12 m at t = 2.5 s to 3e-6 m at
 #: 6-10 s (robot 2 stays within 1e-12 m); then, as the leader's turn begins (t = 10.1 s), one of
@@ -153,10 +153,10 @@ WIDER = {
         dict(mode="cooperative", duration=10.0, sensors=SensorParams(noise_std=0.003), seed=2),
         1e-9,
     ),
-    "N = 3, 10 s": (
+    "N = 3, 30 s": (
         dict(
             mode="cooperative",
-            duration=10.0,
+            duration=30.0,
             formation=Formation(D=(0.325,) * 3, phi_deg=(-120.0, 120.0, 180.0)),
         ),
         1e-9,
@@ -182,3 +182,39 @@ def test_wider_cases_meet_their_stated_bounds(case):
         assert np.abs((a.e_theta - b.e_theta + np.pi) % (2 * np.pi) - np.pi).max() <= 100 * bound, (
             case
         )  # [rad]
+
+
+#: Three robots and their guesses symmetric about the leader's axis: a mirror-symmetric scenario.
+SYMMETRIC = dict(
+    mode="cooperative",
+    duration=9.9,  # the leader drives straight until its turn at 10 s, which is not symmetric
+    formation=Formation(D=(0.325,) * 3, phi_deg=(-120.0, 120.0, 180.0)),
+    initial_guess=((0.0, 0.0),) * 3,
+)
+MIRROR_TOL = 1e-12  # [m] and [rad]: rounding of the ~1 m world, amplified a little
+
+
+def test_a_mirror_symmetric_scenario_runs_as_one_of_its_two_mirror_images():
+    """The beams of robots 1 and 2 meet the body at mirror-image points at the same instant and
+    rounding decides which reads a hit first: in every frame the run is the base run or its
+    mirror image (robots 1 and 2 exchanged, orientation errors negated), never a third run."""
+    sc = scenarios.paper(**SYMMETRIC)
+    a = simulate(sc, warn=False)
+    mirror = [1, 0, 2]
+    assert np.abs(a.d_S[:, 0] - a.d_S[:, 1]).max() > 1e-3  # the run itself breaks the symmetry
+    seen = set()
+    rng = np.random.default_rng(5)
+    for _ in range(8):
+        angle, tx, ty = rng.uniform(-np.pi, np.pi), *rng.uniform(-1.0, 1.0, 2)
+        b = simulate(moved(sc, angle, tx, ty), warn=False)
+        same = max(np.abs(a.d_S - b.d_S).max(), np.abs(wrapped(a.e_theta - b.e_theta)).max())
+        image = max(
+            np.abs(a.d_S[:, mirror] - b.d_S).max(), np.abs(wrapped(a.e_theta[:, mirror] + b.e_theta)).max()
+        )
+        assert min(same, image) <= MIRROR_TOL, (angle, tx, ty, same, image)
+        seen.add("same" if same <= MIRROR_TOL else "image")
+    assert seen == {"same", "image"}  # both images occur over these motions (measured: 5 of 8 mirrored)
+
+
+def wrapped(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
