@@ -140,13 +140,14 @@ def test_the_runs_reach_the_cases_that_matter():
 
 #: Cases beyond the 4 s window, each with the bound it meets (measured over five random
 #: motions, translations within 1 m: cooperative 30 s 2.4e-13 m, noise 2.4e-13 m, N = 3 30 s
-#: 1e-11 m (20 motions; symmetric guesses: test_a_mirror_symmetric_scenario...), current memory 1.9e-9 m, separate 30 s 2.3e-4 m with the default drive, 2e-6 m
-#: with the wheel-clipped one. In the separate run the loop amplifies rounding while robot 1's
-#: own sparse data give its first ellipses, smoothly, from 4e-12 m at t = 2.5 s to 3e-6 m at
-#: 6-10 s (robot 2 stays within 1e-12 m); then, as the leader's turn begins (t = 10.1 s), one of
-#: robot 1's beams grazes the leader's corner and hits it in one frame and misses it in the
-#: other: one reading more or less, a discrete event, moves its estimate by 0.2 mm. No rule of
-#: the model depends on the frame; the bound of this case allows one such grazing beam.
+#: 1e-11 m over 20 motions (with symmetric guesses, see the mirror test below), current memory
+#: 1.9e-9 m, separate 30 s 2.3e-4 m with the default drive, 2e-6 m with the wheel-clipped one.
+#: In the separate run the loop amplifies rounding while robot 1's own sparse data give its
+#: first ellipses, smoothly, from 4e-12 m at t = 2.5 s to 3e-6 m at 6-10 s (robot 2 stays
+#: within 1e-12 m); then, as the leader's turn begins (t = 10.1 s), one of robot 1's beams
+#: grazes the leader's corner and hits it in one frame and misses it in the other: one reading
+#: more or less, a discrete event, moves its estimate by 0.2 mm. No rule of the model depends
+#: on the frame; the bound of this case allows one such grazing beam.
 WIDER = {
     "cooperative, 30 s": (dict(mode="cooperative"), 1e-9),
     "noise, 10 s": (

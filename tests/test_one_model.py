@@ -28,7 +28,6 @@ from cases import CASES
 import formation_lib
 from formation_lib import (
     FeasibilityWarning,
-    LeaderParams,
     PointStore,
     RobotParams,
     jit,
@@ -37,6 +36,7 @@ from formation_lib import (
     simulate_many,
 )
 from formation_lib.kinematics import arc_displacement
+from formation_lib.parameters import default_initial_guess
 from formation_lib.sensing import cast_rays
 
 TOL = 1e-9  # [m] or [rad]
@@ -184,21 +184,22 @@ def test_interpreted_model_gives_the_compiled_results(tmp_path):
         timeout=600,
     )
     interpreted = np.load(out)
-    amplified = 0
+    amplified = []
     for case, sc in CASES.items():
         compiled = simulate(sc, warn=False).log._asdict()
         other = {name: interpreted[f"{case}/{name}"] for name in compiled}
-        # A random start may amplify rounding: there the two may differ as much as the run
-        # differs from itself in a world moved by 1e-15 m, times 1000 (rounding of that size
-        # and more, compounded); on the others, TOL.
+        # A run may amplify rounding (a robot whose own sparse data give its first ellipses):
+        # there the two may differ ten times as much as the run moves when one robot's start
+        # moves by one unit in the last place (conditioning); on the others, TOL.
         tol = TOL
-        if case.startswith("random"):
-            sensitivity = conditioning(sc)
-            if sensitivity > 0.01 * TOL:
-                amplified += 1
-                tol = max(TOL, 1e3 * sensitivity)
+        sensitivity = conditioning(sc)
+        if sensitivity > 0.1 * TOL:
+            amplified.append(case)
+            tol = max(TOL, 10.0 * sensitivity)
         assert_same_run(compiled, other, sc.dt, case, tol)
-    assert amplified <= 2  # measured: none of the ten random starts amplifies rounding (1e-16 m)
+    # measured: the separate runs (2-3e-6 m per ulp) and three random starts (4-5e-10 m);
+    # every other case moves by less than 1e-11 m and is held to TOL
+    assert len(amplified) <= 6 and "cooperative" not in amplified and "exact" not in amplified, amplified
 
 
 def test_interpreted_runs_say_why(tmp_path):
@@ -221,20 +222,19 @@ def test_interpreted_runs_say_why(tmp_path):
     assert "CompileWarning: formation_lib runs interpreted" in missing.stderr
 
 
-def shifted(sc, dx=1e-15):
-    """The same scenario in a world moved by ``dx`` [m] along x."""
-    lead = sc.leader
-    return sc.replace(
-        leader=LeaderParams(side=lead.side, start_pose=(dx, 0.0, 0.0), profile=lead.profile),
-        initial_poses=tuple((x + dx, y, th) for x, y, th in sc.initial_poses),
-        initial_guess=tuple((x + dx, y) for x, y in sc.initial_guess),
-    )
-
-
 def conditioning(sc) -> float:
-    """How far a run moves [m] when the whole world moves by 1e-15 m: what rounding does to it."""
-    a, b = simulate(sc, warn=False), simulate(shifted(sc), warn=False)
-    return float(np.abs(b.pose[..., :2] - a.pose[..., :2] - [1e-15, 0.0]).max())
+    """How far a run moves [m] when one robot's start moves by one unit in the last place (in
+    y), the largest over the robots: what a single rounding does to it."""
+    if sc.initial_guess is None:  # the guesses stay where they were
+        sc = sc.replace(initial_guess=tuple(map(tuple, default_initial_guess(sc))))
+    a = simulate(sc, warn=False)
+    worst = 0.0
+    for i in range(len(sc.initial_poses)):
+        poses = [list(p) for p in sc.initial_poses]
+        poses[i][1] = float(np.nextafter(poses[i][1], np.inf))
+        b = simulate(sc.replace(initial_poses=tuple(map(tuple, poses))), warn=False)
+        worst = max(worst, float(np.abs(b.pose[..., :2] - a.pose[..., :2]).max()))
+    return worst
 
 
 def test_same_scenario_same_bits():

@@ -42,15 +42,14 @@ def test_outliers_ruin_the_heuristic_and_the_consensus_detector_survives(study):
     assert heuristic > 10 * consensus
 
 
-def test_the_consensus_detector_costs_without_outliers(study):
-    """Its price: on clean data it drops sparse true points (a beam's single sweep over a corner),
-    so each robot alone does worse than with the heuristic."""
-    assert error(study, "noise", "separate", "consensus") > 1.5 * error(
-        study, "noise", "separate", "heuristic"
-    )
-    assert error(study, "noise", "cooperative", "consensus") > error(
-        study, "noise", "cooperative", "heuristic"
-    )
+def test_the_consensus_detector_costs_with_noise_not_on_clean_data(study):
+    """Its price is noise: at sigma_r = 5 mm it drops true points whose cells the noise spreads,
+    and the pooled estimate is farther off than the heuristic's (measured 19 against 5 mm);
+    on clean data the two are about even (measured 0.28 against 0.42 mm pooled)."""
+    noisy = {m: error(study, "noise", "cooperative", m, sigma=0.005) for m in ("consensus", "heuristic")}
+    assert noisy["consensus"] > 2.0 * noisy["heuristic"]
+    clean = {m: error(study, "noise", "cooperative", m) for m in ("consensus", "heuristic")}
+    assert abs(clean["consensus"] - clean["heuristic"]) < 1e-3  # [m] within a millimetre
 
 
 def test_range_noise_degrades_the_heuristic_gracefully(study):
