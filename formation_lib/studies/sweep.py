@@ -6,12 +6,16 @@ once all its runs are done, as one Parquet file of the store folder, written who
 all (:func:`formation_lib.files.atomic_write`: one commit per batch). Rerun with the same
 scenarios and the same code, it computes only the batches the store lacks, so a sweep may be
 interrupted at any moment (Ctrl-C, a killed process, a lost cluster) and loses at most the
-batches in flight.
+batches in flight. A batch it finds is used only if it is the file the sweep wrote: its
+checksum and schema are recorded in the manifest, and a batch that differs from its record
+(a value, a column, its rows or runs changed) is computed again, with one warning line
+naming it (:mod:`formation_lib.studies.sweep_store`, where this choice is argued).
 
 The store::
 
     store/
-        manifest.json          what the store holds: written once, before any batch
+        manifest.json          what the store holds: the sweep, and each batch's checksum and
+                               schema, committed before that batch's file
         batch-000000.parquet   runs 0 .. batch_size - 1
         batch-000001.parquet   runs batch_size .. 2 batch_size - 1
         ...
@@ -20,7 +24,9 @@ The manifest records a hash of the scenarios (of their ``to_dict()``, in order),
 the code (every model module of the package, :func:`formation_lib.jit.package_stamp`, and
 the source of the module that defines ``reduce``), the ``reduce`` used and the batch size. A
 store made by other scenarios, another code version, another ``reduce`` or another batch
-size is refused in one line naming it: its batches would not be these runs' results.
+size is refused in one line naming it: its batches would not be these runs' results. So is
+a manifest that is damaged (not JSON, nested past reason, a key missing, a value of another
+type, ``true`` where a number belongs): one line naming the file and the key.
 
 A batch file holds one row per run: ``run`` (the run's index in the sweep) and the value of
 ``reduce`` for that run as flat columns (:func:`columns`): a dataclass's or mapping's fields,
@@ -54,25 +60,39 @@ import pandas as pd
 
 from .. import _validate as check
 from ..batch import check_scenarios, local_executor, plan_chunks, run_chunk, run_cost
-from ..files import TEMP_SUFFIX, atomic_write, clean_stale_temporaries, read_bounded
+from ..files import TEMP_SUFFIX, atomic_write, clean_stale_temporaries
 from ..jit import package_stamp
 from ..parameters import Scenario
 from .summary import summarize
+from .sweep_store import (
+    FORMAT,
+    MANIFEST,
+    BatchRecomputedWarning,
+    Store,
+    _parquet,
+    batch_name,
+    manifest_bytes,
+    read_manifest,
+)
+
+__all__ = [
+    "BATCH_SECONDS",
+    "FORMAT",
+    "MANIFEST",
+    "BatchRecomputedWarning",
+    "SweepResult",
+    "batch_name",
+    "code_hash",
+    "columns",
+    "keyed_store",
+    "scenarios_hash",
+    "sweep",
+]
 
 #: [s] default batch: about this much work of one core (:func:`formation_lib.batch.run_cost`).
 #: choice: long enough that writing a batch file costs little beside its runs, short enough
 #: that an interruption, which loses at most the batches in flight, loses little.
 BATCH_SECONDS = 2.0
-#: Name of the manifest in a store.
-MANIFEST = "manifest.json"
-#: Format of the store; a store of another format is refused.
-FORMAT = 1
-_MANIFEST_LIMIT = 1 << 20  # [bytes] a manifest is a few hundred bytes
-
-
-def batch_name(index: int) -> str:
-    """The file name of batch ``index`` in a store."""
-    return f"batch-{index:06d}.parquet"
 
 
 @dataclass(frozen=True)
@@ -203,9 +223,10 @@ def _reduce_name(reduce) -> str:
 
 
 def code_hash(reduce: Callable) -> str:
-    """SHA-256 of the model's sources (every module of the package) and of ``reduce``'s module."""
+    """SHA-256 of the model's sources (every module of the package), of ``reduce``'s module and
+    of the store's format (:data:`FORMAT`), so that a keyed store of an older format is replaced."""
     digest = hashlib.sha256(package_stamp().encode())
-    digest.update(_reduce_name(reduce).encode())
+    digest.update(f"{_reduce_name(reduce)} store format {FORMAT}".encode())
     try:
         source = inspect.getsourcefile(reduce if inspect.isroutine(reduce) else type(reduce))
     except TypeError:  # a builtin: no source to change
@@ -277,23 +298,8 @@ def _folder(store) -> Path:
     return path
 
 
-def _read_manifest(path: Path) -> dict:
-    try:
-        data = json.loads(read_bounded(path, _MANIFEST_LIMIT, "sweep manifest"))
-    except ValueError as exc:  # json.JSONDecodeError, UnicodeDecodeError and read_bounded's
-        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ValueError(f"{path}: damaged sweep manifest ({text})") from None
-    keys = {"format", "runs", "batch_size", "scenarios", "code", "reduce"}
-    if not isinstance(data, dict) or not keys <= set(data):
-        raise ValueError(f"{path}: damaged sweep manifest (it must record {', '.join(sorted(keys))})")
-    for key in ("runs", "batch_size"):
-        if type(data[key]) is not int or data[key] < 1:
-            raise ValueError(f"{path}: damaged sweep manifest ({key} must be a positive integer)")
-    return data
-
-
-def _open_store(store, runs, reduce, batch_size) -> tuple[Path, int]:
-    """The store folder and its batch size; the manifest is written if new, checked if not."""
+def _open_store(store, runs, reduce, batch_size) -> Store:
+    """The store and its manifest: written if new, checked against these runs if not."""
     path = _folder(store)
     clean_stale_temporaries(path)
     manifest = {
@@ -310,12 +316,10 @@ def _open_store(store, runs, reduce, batch_size) -> tuple[Path, int]:
         if batch_size is None:
             mean = sum(run_cost(sc) for sc in runs) / len(runs)
             batch_size = max(1, min(len(runs), math.ceil(BATCH_SECONDS / mean)))
-        manifest["batch_size"] = batch_size
-        atomic_write(where, (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode())
-        return path, batch_size
-    old = _read_manifest(where)
-    if old["format"] != FORMAT:
-        raise ValueError(f"store {str(path)!r} is of format {old['format']!r}, this code reads {FORMAT}")
+        manifest |= {"batch_size": batch_size, "batches": {}, "schemas": []}
+        atomic_write(where, manifest_bytes(manifest))
+        return Store(path, manifest)
+    old = read_manifest(where)
     if old["runs"] != manifest["runs"] or old["scenarios"] != manifest["scenarios"]:
         raise ValueError(
             f"store {str(path)!r} holds a sweep of other scenarios ({old['runs']} runs, hash "
@@ -332,38 +336,7 @@ def _open_store(store, runs, reduce, batch_size) -> tuple[Path, int]:
             f"store {str(path)!r} holds batches of {old['batch_size']} runs, not {batch_size}: "
             "pass that batch_size or none"
         )
-    return path, old["batch_size"]
-
-
-def _parquet():
-    """pyarrow and its Parquet module, or an ImportError that says how to install them."""
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError as exc:
-        raise ImportError(
-            f"a sweep's store is Parquet, which needs pyarrow ({exc}): pip install 'formation-lab[cluster]'"
-        ) from None
-    return pa, pq
-
-
-def _write_batch(path: Path, frame: pd.DataFrame) -> None:
-    pa, pq = _parquet()
-    sink = pa.BufferOutputStream()
-    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), sink)
-    atomic_write(path, sink.getvalue().to_pybytes())
-
-
-def _read_batch(path: Path, runs: range) -> pd.DataFrame:
-    _, pq = _parquet()
-    try:
-        frame = pq.read_table(path).to_pandas()
-    except Exception as exc:  # pyarrow's errors: a file not written by a sweep
-        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ValueError(f"{path}: damaged batch ({text}); remove it to compute it again") from None
-    if "run" not in frame or not np.array_equal(frame["run"].to_numpy(), np.arange(runs.start, runs.stop)):
-        raise ValueError(f"{path}: damaged batch (it must hold runs {runs.start}-{runs.stop - 1} in order)")
-    return frame
+    return Store(path, old)
 
 
 def _batch_frame(rows: range, values: list) -> pd.DataFrame:
@@ -413,14 +386,20 @@ def sweep(
     Returns
     -------
     SweepResult
-        The table of every run, read back from the store, and which batches were computed.
+        The table of every run, as stored (each batch's bytes checked against its record, or
+        the bytes just written), and which batches were computed.
 
     Raises
     ------
     ValueError
         In one line: no scenarios or not Scenario, a bad batch size, executor or store path;
-        a store of other scenarios, code, ``reduce`` or batch size; a damaged manifest or
-        batch file (each named).
+        a store of other scenarios, code, ``reduce``, batch size or store format; a damaged
+        manifest (named, with the key at fault); a folder in a batch file's place.
+
+    Warns
+    -----
+    BatchRecomputedWarning
+        One line per stored batch that did not match its record and was computed again.
     """
     from tqdm.auto import tqdm
 
@@ -436,21 +415,23 @@ def sweep(
     if on_batch is not None and not callable(on_batch):
         raise ValueError(f"on_batch must be a callable or None, got {type(on_batch).__name__}")
     _parquet()  # before any run: a missing pyarrow is said at once
-    path, size = _open_store(store, runs, reduce, size)
+    kept = _open_store(store, runs, reduce, size)
+    size = kept.manifest["batch_size"]
     n_batches = math.ceil(len(runs) / size)
     spans = [range(k * size, min((k + 1) * size, len(runs))) for k in range(n_batches)]
-    todo = [k for k in range(n_batches) if not (path / batch_name(k)).is_file()]
+    frames = {}  # batch: its table as stored, None to compute (a loop: warnings name the caller)
+    for k in range(n_batches):
+        frames[k] = kept.stored(k, spans[k])
+    todo = [k for k in range(n_batches) if frames[k] is None]
     stored = len(runs) - sum(len(spans[k]) for k in todo)
     with tqdm(
         total=len(runs), initial=stored, desc=desc, unit="run", disable=not progress, leave=False
     ) as bar:
-        missing = _MissingBatches(runs, spans, todo, path, reduce, on_batch, bar)
+        missing = _MissingBatches(runs, spans, todo, kept, reduce, on_batch, bar, frames)
         _compute(missing, executor)
-    table = pd.concat(
-        [_read_batch(path / batch_name(k), spans[k]) for k in range(n_batches)], ignore_index=True
-    )
+    table = pd.concat([frames[k] for k in range(n_batches)], ignore_index=True)
     return SweepResult(
-        table=table, store=path, batch_size=size, batches=n_batches, computed=tuple(missing.computed)
+        table=table, store=kept.path, batch_size=size, batches=n_batches, computed=tuple(missing.computed)
     )
 
 
@@ -465,10 +446,11 @@ class _MissingBatches:
     runs: list
     spans: list  # the runs of each batch of the sweep, a range each
     todo: list  # the batches to compute
-    path: Path  # the store
+    store: Store
     reduce: Callable
     on_batch: Callable | None
     bar: object  # the progress bar, updated by runs
+    frames: dict  # batch: its table as stored, filled in here as each is written
     tasks: list = field(init=False)
     parts: dict = field(init=False)  # batch: {first run of a task: its values}
     left: dict = field(init=False)  # batch: its tasks not yet done
@@ -500,7 +482,7 @@ class _MissingBatches:
             return
         got = self.parts.pop(k)
         values = [v for start in sorted(got) for v in got[start]]
-        _write_batch(self.path / batch_name(k), _batch_frame(self.spans[k], values))
+        self.frames[k] = self.store.write(k, _batch_frame(self.spans[k], values))
         self.computed.append(k)
         if self.on_batch is not None:
             self.on_batch(k)
