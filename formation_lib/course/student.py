@@ -25,8 +25,13 @@ A notebook that breaks the convention (a BEGIN without END, an END without BEGIN
 misspelt markers, markers in a cell not tagged ``solution``, a ``solution`` cell without
 markers, a solution without its heading or its check) is refused by the library functions
 with a one-line ``ValueError`` naming the notebook and the cell; the command prints it on
-standard error and exits with status 2, having written nothing. Each file is written
-atomically (:func:`formation_lib.files.atomic_write`).
+standard error and exits with status 2, having written nothing.
+
+**The output folder** must be apart from the notebooks: one that is the notebooks folder
+(by any spelling or link), lies inside it, holds it, or holds a link to (or a second name
+of) one of the full notebooks is refused in one line before anything is written
+(:mod:`formation_lib.course.apart`). Each file is written atomically
+(:func:`formation_lib.files.atomic_write`).
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ from pathlib import Path
 import nbformat
 
 from ..files import atomic_write, read_bounded
+from . import apart
 
 PROG = "python -m formation_lib.course.student"
 BEGIN = "### BEGIN SOLUTION"
@@ -250,6 +256,12 @@ def build_edition(out, notebooks=NOTEBOOKS) -> list[Written]:
     paths = sorted(source.glob("*.ipynb"))
     if not paths:
         raise ValueError(f"notebooks: no .ipynb file in {str(source)!r}")
+    why = apart.overlap(source, target, [p.name for p in paths])
+    if why is not None:
+        raise ValueError(
+            f"out {str(target)!r}, notebooks {str(source)!r}: {why}; the student edition needs a folder "
+            "apart from the full notebooks, or it would overwrite their solutions"
+        )
     editions = []
     for path in paths:
         try:
