@@ -98,8 +98,10 @@ def test_no_solution_line_remains_and_nothing_else_changes(edition, name):
     seen = {line.strip() for cell in mine.cells for line in cell.source.splitlines()}
     leaked = [line for line in secret if line not in public and line in seen]
     assert leaked == [], f"solution lines left in the student edition: {leaked[:3]}"
+    assert set(mine.metadata) <= {"kernelspec", "language_info"}  # no widget state, no other text
     for a, b in zip(full.cells, mine.cells):
         assert b.cell_type == a.cell_type and b.metadata == a.metadata and b.get("id") == a.get("id")
+        assert "attachments" not in b
         if b.cell_type == "code":
             assert b.outputs == [] and b.execution_count is None
         if "solution" in _tags(a):

@@ -17,27 +17,46 @@ the path written.
 
 In the student edition every BEGIN/END block, markers included, becomes the two lines
 ``# YOUR CODE HERE`` and ``raise NotImplementedError()``, indented as the BEGIN marker was;
-every code cell loses its outputs and execution count; everything else (the check cells, the
-tags and metadata, every other cell) is unchanged. The full notebooks, solutions in, run in
-the test suite, so each solution passes its check there.
+every code cell loses its outputs and execution count. A cell keeps only its kind, id,
+source and the tags of :data:`KEPT_TAGS`: no other cell metadata, no attachments. The
+notebook keeps only the metadata that picks its kernel (:data:`KEPT_METADATA`), so no
+widget state nor any other text stored beside the cells. Everything else (the check cells,
+every other cell's source) is unchanged. The full notebooks, solutions in, run in the test
+suite, so each solution passes its check.
 
-A notebook that breaks the convention (a BEGIN without END, an END without BEGIN, nested or
-misspelt markers, markers in a cell not tagged ``solution``, a ``solution`` cell without
-markers, a solution without its heading or its check) is refused by the library functions
-with a one-line ``ValueError`` naming the notebook and the cell; the command prints it on
-standard error and exits with status 2, having written nothing.
+**What is refused.** A notebook that breaks the convention (a BEGIN without END, an END
+without BEGIN, nested markers, a solution without its heading or its check, a ``solution``
+cell without markers), and one whose student edition would still give a solution away:
+
+* a line that looks like a marker but is not one exactly (``### BEGIN_SOLUTION``,
+  ``# BEGIN-SOLUTION``, ``begin solution``, a zero-width or look-alike character inside;
+  matched after Unicode normalisation, see :mod:`formation_lib.course.leaks`), in any cell;
+* a marker, exact or not, in any cell but a code cell tagged ``solution``: Markdown, raw,
+  check and untagged code cells alike (no other kind of cell is stripped, so a marker there
+  would only hide an answer from the builder, not from the student);
+* **an answer outside its block.** Solution cells are recognised only by their tag: a code
+  cell not tagged ``solution`` is copied whole, whatever it computes, and the builder cannot
+  tell an answer from ordinary code by what it does. What it can tell is the text: a line
+  of any solution block found again in any other cell (an untagged code cell, a check cell,
+  Markdown, raw) or outside the blocks of its own cell is refused, as
+  :mod:`formation_lib.course.leaks` defines it (spacing and invisible characters ignored;
+  a long line also inside a longer one). An answer written differently in an untagged cell
+  is not recognised; keeping answers inside the blocks is the author's part.
+
+Each refusal is a one-line ``ValueError`` naming the notebook, the cell and the line; the
+command prints it on standard error and exits with status 2, having written nothing.
 
 **The output folder** must be apart from the notebooks: one that is the notebooks folder
 (by any spelling or link), lies inside it, holds it, or holds a link to (or a second name
 of) one of the full notebooks is refused in one line before anything is written
 (:mod:`formation_lib.course.apart`). Each file is written atomically
-(:func:`formation_lib.files.atomic_write`).
+(:func:`formation_lib.files.atomic_write`); all notebooks are read and converted first, so a
+refusal leaves the output folder as it was.
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 import re
 import sys
 from dataclasses import dataclass
@@ -46,7 +65,7 @@ from pathlib import Path
 import nbformat
 
 from ..files import atomic_write, read_bounded
-from . import apart
+from . import apart, leaks
 
 PROG = "python -m formation_lib.course.student"
 BEGIN = "### BEGIN SOLUTION"
@@ -56,8 +75,13 @@ PLACEHOLDER = ("# YOUR CODE HERE", "raise NotImplementedError()")
 SOLUTION, CHECK = "solution", "check"
 #: The heading of an exercise; group 1 is N, group 2 is k.
 HEADING = re.compile(r"### Exercise (\d+)\.(\d+) — \S")
-#: A line that mentions a marker; it must be exactly BEGIN or END once stripped.
-_MARKER_LIKE = re.compile(r"(BEGIN|END)\s+SOLUTION", re.IGNORECASE)
+#: The tags a student edition keeps (those of the exercises, and the app's); others are dropped.
+KEPT_TAGS = (SOLUTION, CHECK, "notebook-only")
+#: The notebook metadata a student edition keeps: what picks and highlights its kernel.
+KEPT_METADATA = {
+    "kernelspec": ("name", "display_name", "language"),
+    "language_info": ("name", "pygments_lexer", "file_extension", "mimetype"),
+}
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 MAX_BYTES = 50_000_000  # a notebook stored without outputs is far smaller
 
@@ -101,9 +125,9 @@ def strip_solution(source: str, where: str = "cell") -> str:
             if not inside:
                 raise ValueError(f"{where}, line {number}: {END!r} without {BEGIN!r}")
             inside = False
-        elif _MARKER_LIKE.search(line):
+        elif leaks.looks_like_marker(line):
             raise ValueError(
-                f"{where}, line {number}: a marker must read {BEGIN!r} or {END!r}, got {marker!r}"
+                f"{where}, line {number}: a marker must read {BEGIN!r} or {END!r}, got {leaks.shown(line)}"
             )
         elif not inside:
             out.append(line)
@@ -112,10 +136,6 @@ def strip_solution(source: str, where: str = "cell") -> str:
     if not blocks:
         raise ValueError(f"{where} is tagged {SOLUTION!r} but holds no {BEGIN!r} ... {END!r} block")
     return "\n".join(out) + ("\n" if source.endswith("\n") else "")
-
-
-def _has_marker(source: str) -> bool:
-    return any(_MARKER_LIKE.search(line) for line in source.splitlines())
 
 
 def _number(name: str):
@@ -140,15 +160,16 @@ def student_notebook(nb, name: str = "notebook"):
     Raises
     ------
     ValueError
-        In one line naming the notebook and the cell, if it breaks the exercise convention.
+        In one line naming the notebook and the cell, if it breaks the exercise convention or
+        its student edition would still show a solution line or a marker lookalike.
     """
     cells = nb.get("cells")
     if not isinstance(cells, list):
         raise ValueError(f"{name}: not a notebook (no list of cells)")
     want = _number(name)
-    out = copy.deepcopy(nb)
+    public = [_public_cell(cell) for cell in cells]
     headings = {}  # cell index -> "N.k"
-    solved = set()
+    solved, secrets = set(), {}
     for index, cell in enumerate(cells):
         where = f"{name}, cell {index}"
         kind, tags, source = cell.get("cell_type"), _tags(cell), _text(cell)
@@ -158,24 +179,85 @@ def student_notebook(nb, name: str = "notebook"):
                 if label in headings.values():
                     raise ValueError(f"{where}: a second Exercise {label}")
                 headings[index] = label
-            continue
-        if kind != "code":
-            continue
-        if SOLUTION in tags and CHECK in tags:
-            raise ValueError(f"{where}: a cell is either {SOLUTION!r} or {CHECK!r}, not both")
-        if SOLUTION in tags:
-            out.cells[index].source = strip_solution(source, where)
+        elif kind == "code" and SOLUTION in tags:
+            if CHECK in tags:
+                raise ValueError(f"{where}: a cell is either {SOLUTION!r} or {CHECK!r}, not both")
+            public[index]["source"] = strip_solution(source, where)
+            secrets.update((k, v) for k, v in _secrets(source, index).items() if k not in secrets)
             solved.add(_solved_heading(name, cells, index, headings, solved))
-        elif CHECK in tags:
+            continue
+        elif kind == "code" and CHECK in tags:
             _follows_solution(where, cells, index)
-        elif _has_marker(source):
-            raise ValueError(f"{where}: solution markers in a cell not tagged {SOLUTION!r}")
-        out.cells[index].outputs = []
-        out.cells[index].execution_count = None
+        elif kind != "code" and (SOLUTION in tags or CHECK in tags):
+            raise ValueError(f"{where}: only code cells may be tagged {SOLUTION!r} or {CHECK!r}")
+        _no_markers(where, kind, source)
     unsolved = sorted(set(headings) - solved)
     if unsolved:
         raise ValueError(f"{name}, cell {unsolved[0]}: Exercise {headings[unsolved[0]]} has no solution cell")
+    out = _public_notebook(nb, public)
+    texts = [(f"{name}, cell {i}", text) for i, cell in enumerate(out.cells) for text in leaks.strings(cell)]
+    texts += [(f"{name}, notebook metadata", text) for text in leaks.strings(out.metadata)]
+    leak = leaks.first_leak(texts, secrets)
+    if leak is not None:
+        raise ValueError(f"{leak}, and the student edition would show it")
     return out, len(headings)
+
+
+def _no_markers(where: str, kind, source: str) -> None:
+    for number, line in enumerate(source.splitlines(), 1):
+        if leaks.looks_like_marker(line):
+            raise ValueError(
+                f"{where}, line {number}: solution markers in a {kind} cell not tagged {SOLUTION!r}"
+                f" ({leaks.shown(line)})"
+            )
+
+
+def _secrets(source: str, index: int) -> dict:
+    """The solution lines of a solution cell that tell something, squashed, each mapped to
+    where it comes from."""
+    found, inside = {}, False
+    for number, line in enumerate(source.splitlines(), 1):
+        marker = line.strip()
+        if marker in (BEGIN, END):
+            inside = marker == BEGIN
+        elif inside and marker not in PLACEHOLDER:
+            for text in (line, leaks.code_of(line)):
+                if leaks.tells(text):
+                    found.setdefault(leaks.squash(text), f"line {number} of the solution in cell {index}")
+    return found
+
+
+def _public_cell(cell) -> dict:
+    """What a student gets of a cell: its kind, id, source and the tags the course uses;
+    no other metadata, no attachments, no outputs."""
+    kind = cell.get("cell_type")
+    kept = {"cell_type": kind, "metadata": {}, "source": _text(cell)}
+    if "id" in cell:
+        kept["id"] = cell["id"]
+    tags = [tag for tag in _tags(cell) if tag in KEPT_TAGS]
+    if tags:
+        kept["metadata"]["tags"] = tags
+    if kind == "code":
+        kept.update(outputs=[], execution_count=None)
+    return kept
+
+
+def _public_notebook(nb, cells: list):
+    """The notebook of the public ``cells`` with only the metadata that picks its kernel."""
+    given = nb.get("metadata", {})
+    metadata = {}
+    for key, fields in KEPT_METADATA.items():
+        value = given.get(key) if isinstance(given, dict) else None
+        if isinstance(value, dict):
+            metadata[key] = {k: v for k, v in value.items() if k in fields and isinstance(v, str)}
+    return nbformat.from_dict(
+        {
+            "nbformat": nb.get("nbformat", 4),
+            "nbformat_minor": nb.get("nbformat_minor", 5),
+            "metadata": metadata,
+            "cells": cells,
+        }
+    )
 
 
 def _text(cell) -> str:
