@@ -223,7 +223,8 @@ STEPS = [
 @pytest.mark.parametrize("step", [name for name, _ in STEPS])
 def test_an_interrupted_write_leaves_the_old_log(tmp_path, logged_run, monkeypatch, step):
     """An exception at any step of a write (the disk full, a Ctrl-C) leaves the earlier log as it
-    was, whole, and no temporary file."""
+    was, whole, and no temporary file; a system call's failure is a one-line ValueError naming
+    the log."""
     sc, frame = logged_run
     path = write_log(frame.iloc[:10], sc, tmp_path / "run.csv")
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
@@ -233,8 +234,15 @@ def test_an_interrupted_write_leaves_the_old_log(tmp_path, logged_run, monkeypat
         raise KeyboardInterrupt if step == "commit" else OSError(28, "No space left on device")
 
     monkeypatch.setattr(files_module.os, target.split(".")[1], fail)
-    with pytest.raises((OSError, KeyboardInterrupt)):
-        write_log(frame, sc, path)
+    if step == "commit":
+        with pytest.raises(KeyboardInterrupt):
+            write_log(frame, sc, path)
+    else:
+        where = ": cannot create a file in its folder (" if step == "open" else " ("
+        tail = ")" if step == "open" else "); it is as it was"
+        with pytest.raises(ValueError) as caught:
+            write_log(frame, sc, path)
+        assert str(caught.value) == f"cannot write {str(path)!r}{where}No space left on device{tail}"
     monkeypatch.undo()
     after = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
     assert after == before  # same files (no temporary one), same bytes
