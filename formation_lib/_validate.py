@@ -27,11 +27,17 @@ def is_real(value) -> bool:
     return isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in _REAL_KINDS
 
 
+def printable(text) -> str:
+    """``text`` on one line, safe to print to a terminal: every character that is not printable
+    (C0 and C1 controls such as ESC, BEL and newline, format characters such as a bidirectional
+    override, lone surrogates of an undecodable file name) escaped as ``repr`` would write it."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+
+
 def describe(value) -> str:
     """``value`` for an error message: one printable line of at most 60 characters, with its
     type unless it is a real number."""
-    text = " ".join(repr(value).split())  # one line, whatever the value's repr
-    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    text = printable(" ".join(repr(value).split()))  # one line, whatever the value's repr
     if len(text) > 60:
         text = text[:57] + "..."
     return f"{text} ({type(value).__name__})" if not is_real(value) else text
@@ -102,6 +108,20 @@ def flag(name: str, value) -> bool:
     if not isinstance(value, bool | np.bool_):
         raise ValueError(f"{name} must be True or False, got {describe(value)}")
     return bool(value)
+
+
+#: The JSON types a field read from a file may be required to have, and their names.
+_JSON_TYPES = {int: "integer", str: "string", list: "list", dict: "object"}
+
+
+def json_type(name: str, value, kind: type):
+    """Return ``value``, or raise unless it has the JSON type ``kind`` (int, str, list or dict).
+
+    What a file's reader gets from :func:`json.loads`: an integer is an ``int``, not a float
+    of the same value (``1.0``) nor a bool (``true``)."""
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        raise ValueError(f"{name} must be a JSON {_JSON_TYPES[kind]}, got {describe(value)}")
+    return value
 
 
 def instance(name: str, value, cls: type):

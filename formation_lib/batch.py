@@ -147,7 +147,13 @@ def _check_options(executor, warn, reduce, chunksize, progress) -> int | None:
 
 
 def check_scenarios(scenarios: Iterable) -> list[Scenario]:
-    """``scenarios`` as a list, or a one-line ValueError naming the first that is no Scenario."""
+    """``scenarios`` as a list, or a one-line ValueError: for a single Scenario or anything else
+    that is no iterable of them, and naming the first entry that is no Scenario."""
+    if isinstance(scenarios, Scenario):
+        raise ValueError("scenarios must be an iterable of Scenario, got one Scenario; pass [scenario]")
+    if isinstance(scenarios, str | bytes | dict) or not isinstance(scenarios, Iterable):
+        got = check.describe(scenarios)
+        raise ValueError(f"scenarios must be an iterable of Scenario (a list, tuple or generator), got {got}")
     runs = list(scenarios)
     for i, sc in enumerate(runs):
         if not isinstance(sc, Scenario):

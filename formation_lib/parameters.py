@@ -474,15 +474,15 @@ class Scenario:
         check.choice("mode", self.mode, MODES)
         duration = check.positive("duration", self.duration)
         dt = check.positive("dt", self.dt)
-        samples = duration / dt
+        samples = duration / dt  # inf if it overflows: refused before it is rounded
         if samples < 1.0 - 1e-9:
             raise ValueError(f"duration must be >= dt, got {self.duration!r} < {self.dt!r}")
+        if samples > MAX_STEPS:
+            raise ValueError(f"duration / dt must be at most {MAX_STEPS:,} samples, got {samples:,.0f}")
         if abs(samples - round(samples)) > 1e-6:
             raise ValueError(
                 f"duration must be a whole number of samples dt = {self.dt!r} s, got {self.duration!r} s"
             )
-        if samples > MAX_STEPS:
-            raise ValueError(f"duration / dt must be at most {MAX_STEPS:,} samples, got {samples:,.0f}")
         stable = 2.0 / dt  # [1/s] the sampled heading error shrinks by (1 - K_p dt) a sample
         if self.controller.k_p >= stable:
             raise ValueError(
@@ -561,7 +561,7 @@ def _from_dict(cls, data, where):
         if key in _NESTED:
             value = _from_dict(_NESTED[key], value, f"{where}.{key}")
         elif cls is Scenario and key == "world":
-            value = World.from_dict(value)
+            value = World.from_dict(value, f"{where}.world")
         elif isinstance(value, list):
             value = _tuples(value)
         kwargs[key] = value

@@ -382,12 +382,10 @@ def _shape_to_dict(shape) -> dict:
 
 def _shape_from_dict(data, where: str):
     if not isinstance(data, dict):
-        raise ValueError(f"{where} must be a mapping with a 'type', got {type(data).__name__}")
-    kind = data.get("type")
-    if kind not in _BY_KIND:
-        raise ValueError(
-            f"{where}: unknown shape type {kind!r}; a world holds {', '.join(map(repr, SHAPE_KINDS))}"
-        )
+        raise ValueError(f"{where} must be a mapping with a 'type', got {check.describe(data)}")
+    if "type" not in data:
+        raise ValueError(f"{where}: missing field(s) ['type']")
+    kind = check.choice(f"{where}.type", data["type"], SHAPE_KINDS)
     cls = _BY_KIND[kind]
     names = {f.name for f in fields(cls)}
     required = {f.name for f in fields(cls) if f.default is MISSING}
@@ -400,6 +398,34 @@ def _shape_from_dict(data, where: str):
         return cls(**{k: _tuples(v) for k, v in data.items() if k != "type"})
     except ValueError as exc:
         raise ValueError(f"{where} ({kind}): {exc}") from None
+
+
+#: A world file's fields, the JSON type of each, and those it must have.
+_FILE_FIELDS = {"format": str, "version": int, "name": str, "obstacles": list}
+_REQUIRED = ("format", "version", "obstacles")
+
+
+def _world_fields(data, where: str) -> dict:
+    """``data`` if it is a world file's object of this format and version, every field of its
+    JSON type; else a one-line ValueError naming the field and what it may be."""
+    if not isinstance(data, dict):
+        raise ValueError(f"{where} must be a mapping, got {check.describe(data)}")
+    if data.get("format") != FORMAT:
+        raise ValueError(f"{where}: not a {FORMAT} (its 'format' is {check.describe(data.get('format'))})")
+    missing = sorted(set(_REQUIRED) - set(data))
+    extra = sorted(set(data) - set(_FILE_FIELDS))
+    if missing or extra:
+        raise ValueError(f"{where}: {'missing' if missing else 'unknown'} field(s) {missing or extra}")
+    for key, kind in _FILE_FIELDS.items():
+        if key in data:
+            check.json_type(f"{where}.{key}", data[key], kind)
+    if data["version"] != FORMAT_VERSION:
+        raise ValueError(f"{where}: format version {data['version']}, expected {FORMAT_VERSION}")
+    if len(data["obstacles"]) > MAX_OBSTACLES:
+        raise ValueError(
+            f"{where}: {len(data['obstacles'])} obstacles, more than MAX_OBSTACLES = {MAX_OBSTACLES}"
+        )
+    return data
 
 
 @dataclass(frozen=True)
@@ -480,27 +506,17 @@ class World:
         }
 
     @classmethod
-    def from_dict(cls, data) -> World:
+    def from_dict(cls, data, where: str = "world") -> World:
         """Inverse of :meth:`to_dict`; one-line ValueError for a wrong format or version, a
-        missing or unknown field, an unknown shape type or an invalid value."""
-        if not isinstance(data, dict):
-            raise ValueError(f"a world must be a mapping, got {type(data).__name__}")
-        if data.get("format") != FORMAT:
-            raise ValueError(f"not a {FORMAT} (its 'format' is {check.describe(data.get('format'))})")
-        version = data.get("version")
-        if isinstance(version, bool) or version != FORMAT_VERSION:
-            raise ValueError(f"world format version {check.describe(version)}, expected {FORMAT_VERSION}")
-        missing = sorted({"obstacles"} - set(data))
-        extra = sorted(set(data) - {"format", "version", "name", "obstacles"})
-        if missing or extra:
-            raise ValueError(f"world: {'missing' if missing else 'unknown'} field(s) {missing or extra}")
+        missing or unknown field, a field of another JSON type, an unknown shape type or an
+        invalid value, naming the field from ``where`` (e.g. ``world.obstacles[2].radius``)."""
+        data = _world_fields(data, where)
         obs = data["obstacles"]
-        if not isinstance(obs, list | tuple):
-            raise ValueError(f"world: 'obstacles' must be a list, got {type(obs).__name__}")
-        if len(obs) > MAX_OBSTACLES:
-            raise ValueError(f"world: {len(obs)} obstacles, more than MAX_OBSTACLES = {MAX_OBSTACLES}")
-        shapes = tuple(_shape_from_dict(o, f"obstacles[{i}]") for i, o in enumerate(obs))
-        return cls(shapes, data.get("name", ""))
+        shapes = tuple(_shape_from_dict(o, f"{where}.obstacles[{i}]") for i, o in enumerate(obs))
+        try:
+            return cls(shapes, data.get("name", ""))
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
 
 
 def _dumps(world: World) -> bytes:

@@ -347,6 +347,34 @@ FUNCTIONS = [
     case(lambda: simulate("paper"), r"scenario must be a Scenario, got str", "simulate"),
     case(lambda: check_feasibility(None), r"scenario must be a Scenario, got NoneType", "feasibility"),
     case(lambda: simulate_many([Scenario(), "x"]), r"scenarios\[1\] must be a Scenario, got str", "many"),
+    case(
+        lambda: simulate_many(Scenario()),
+        r"^scenarios must be an iterable of Scenario, got one Scenario; pass \[scenario\]$",
+        "many-one",
+    ),
+    case(
+        lambda: simulate_many(5),
+        r"^scenarios must be an iterable of Scenario \(a list, tuple or generator\), got 5$",
+        "many-int",
+    ),
+    case(
+        lambda: simulate_many(None),
+        r"^scenarios must be an iterable of Scenario \(a list, tuple or generator\), got None \(NoneType\)$",
+        "many-none",
+    ),
+    case(
+        lambda: simulate_many({"a": Scenario()}),
+        r"^scenarios must be an iterable of Scenario \(a list, tuple or generator\), got \{'a': Scenario",
+        "many-dict",
+    ),
+    case(
+        lambda: Scenario(duration=1e308),
+        r"^duration / dt must be at most 1,000,000 samples, got inf$",
+        "huge",
+    ),
+    case(
+        lambda: Scenario(dt=1e-320), r"^duration / dt must be at most 1,000,000 samples, got inf$", "tiny-dt"
+    ),
     # the classes of bad input found by an adversarial pass (the class, not only the example)
     case(
         lambda: SensorParams(directions_deg=[[0.0, 10.0]]),
@@ -587,3 +615,63 @@ def test_cli_unreadable_log_in_a_fresh_process(tmp_path):
         assert p.returncode == 2 and "Traceback" not in p.stderr
         assert len(p.stderr.splitlines()) == 1
         assert "cannot read the log" in p.stderr or "not a regular file" in p.stderr
+
+
+def places(value, where=()):
+    """Every place in ``value`` (a scenario's plain data): the path of keys and indices to it."""
+    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+    for key, item in items:
+        yield (*where, key)
+        yield from places(item, (*where, key))
+
+
+#: A value of every JSON type a crafted file may hold, extremes included.
+JSON_VALUES = [
+    [],
+    {},
+    ["circle"],
+    {"type": "circle"},
+    None,
+    True,
+    False,
+    0,
+    -1,
+    1.0,
+    1e308,
+    10**400,
+    "x",
+    [[1]],
+]
+
+
+@pytest.mark.parametrize("value", JSON_VALUES, ids=lambda v: repr(v)[:12])
+def test_any_field_of_a_scenario_read_from_a_file_is_refused_in_one_line_naming_it(value):
+    """What a log's header holds as its scenario, each place in turn replaced by ``value``: it
+    reads, or a one-line ValueError names the field (no TypeError, OverflowError or other); a
+    float or a bool where an integer stands (a seed, a count, a version) is refused."""
+    import json
+
+    from formation_lib.world import Circle, Polygon, Rectangle, World
+
+    world = World((Circle(5, 5, 0.1), Rectangle(6, 6, 1, 1, 0.2), Polygon(((10, 10), (11, 10), (10, 11)))))
+    scenario = scenarios.paper("cooperative", duration=1.0).replace(world=world)
+    data = json.loads(json.dumps(scenario.to_dict()))
+    every = list(places(data))
+    assert len(every) > 100
+    integers = 0
+    for where in every:
+        crafted = json.loads(json.dumps(data))
+        inner = crafted
+        for key in where[:-1]:
+            inner = inner[key]
+        integer = type(inner[where[-1]]) is int
+        integers += integer
+        inner[where[-1]] = value
+        try:
+            Scenario.from_dict(crafted)
+        except ValueError as exc:
+            field = [k for k in where if isinstance(k, str)][-1]
+            assert "\n" not in str(exc) and field in str(exc), (where, str(exc))
+        else:
+            assert not (integer and isinstance(value, float | bool)), f"{where} = {value!r} accepted"
+    assert integers >= 3  # the seed, the detection's counts, the world's version

@@ -307,8 +307,11 @@ BAD_FILES = [
         json.dumps({k: v for k, v in good_file().items() if k != "obstacles"}),
         "missing field(s) ['obstacles']",
     ),
-    (edited(obstacles={"a": 1}), "'obstacles' must be a list"),
-    (shape_edited(1, type="triangle"), "unknown shape type 'triangle'"),
+    (edited(obstacles={"a": 1}), "world.obstacles must be a JSON list, got {'a': 1} (dict)"),
+    (
+        shape_edited(1, type="triangle"),
+        "world.obstacles[1].type must be one of 'circle', 'rectangle', 'polygon'; got 'triangle'",
+    ),
     (shape_edited(1, radius=None), "missing field(s) ['radius']"),
     (shape_edited(1, colour="red"), "unknown field(s) ['colour']"),
     (shape_edited(1, radius=-1), "radius must be > 0"),
@@ -329,6 +332,104 @@ def test_bad_world_files_are_refused_in_one_line(content, word, tmp_path):
     path = tmp_path / "bad.json"
     path.write_bytes(content if isinstance(content, bytes) else content.encode())
     one_line_error(lambda: W.load_world(path), str(path), word)
+
+
+KINDS = "must be one of 'circle', 'rectangle', 'polygon'"
+
+#: Crafted world files (valid JSON, a field of another type) and the exact message after the path.
+CRAFTED = [
+    (shape_edited(1, type=["circle"]), f"world.obstacles[1].type {KINDS}; got ['circle'] (list)"),
+    (shape_edited(1, type={}), f"world.obstacles[1].type {KINDS}; got {{}} (dict)"),
+    (shape_edited(1, type=3), f"world.obstacles[1].type {KINDS}; got 3 (int)"),
+    (json.dumps({**good_file(), "obstacles": [{"x": 0}]}), "world.obstacles[0]: missing field(s) ['type']"),
+    (edited(version=1.0), "world.version must be a JSON integer, got 1.0"),
+    (edited(version=True), "world.version must be a JSON integer, got True (bool)"),
+    (edited(version="1"), "world.version must be a JSON integer, got '1' (str)"),
+    (edited(version=None), "world.version must be a JSON integer, got None (NoneType)"),
+    (edited(name=["mixed"]), "world.name must be a JSON string, got ['mixed'] (list)"),
+    (edited(obstacles=[1]), "world.obstacles[0] must be a mapping with a 'type', got 1"),
+]
+
+
+@pytest.mark.parametrize(("content", "message"), CRAFTED, ids=[m.split(",")[0] for _, m in CRAFTED])
+def test_crafted_world_files_get_the_exact_one_line_message(content, message, tmp_path):
+    path = tmp_path / "bad.json"
+    path.write_text(content)
+    with pytest.raises(ValueError) as caught:
+        W.load_world(path)
+    assert str(caught.value) == f"{path}: {message}"
+
+
+def leaves(value, where=()):
+    """Every place in ``value`` (a world file's object): the path of keys and indices to it."""
+    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+    for key, item in items:
+        yield (*where, key)
+        yield from leaves(item, (*where, key))
+
+
+def replaced(data, where, value):
+    data = json.loads(json.dumps(data))
+    inner = data
+    for key in where[:-1]:
+        inner = inner[key]
+    inner[where[-1]] = value
+    return data
+
+
+#: Values of every JSON type, and what each is not: a place holding another type refuses it.
+JSON_VALUES = [[], {}, ["circle"], {"type": "circle"}, None, True, False, 1, 1.0, -1, 0, "x", 10**400, 1e308]
+
+
+def json_kind(value):
+    return {bool: "bool", int: "integer", float: "number", str: "str", list: "list", dict: "dict"}.get(
+        type(value), "null"
+    )
+
+
+def same_kind(value, place) -> bool:
+    """Whether ``value`` may stand where ``place`` stood: the same JSON type, or an integer
+    where a number is (JSON writes 1 for 1.0); not a number where an integer is."""
+    kind, wanted = json_kind(value), json_kind(place)
+    return kind == wanted or (wanted, kind) == ("number", "integer")
+
+
+@pytest.mark.parametrize("value", JSON_VALUES, ids=lambda v: repr(v)[:12])
+def test_any_field_of_a_world_file_of_another_type_is_refused_in_one_line_naming_it(value):
+    """Each place of a world file in turn holds ``value``: the world reads, or a one-line
+    ValueError names the field (its key, or the obstacle's index); a value of another JSON type
+    than the place holds is refused, never converted."""
+    data = good_file()
+    places = list(leaves(data))
+    assert len(places) > 50  # every shape's every field, the vertices one by one
+    for where in places:
+        before = data
+        for key in where:
+            before = before[key]
+        try:
+            W.World.from_dict(replaced(data, where, value))
+        except ValueError as exc:
+            message = str(exc)
+            assert "\n" not in message, (where, message)
+            named = [k for k in where if isinstance(k, str)]
+            field = named[-1] if named else "obstacles"
+            if isinstance(where[-1], int) and where[:-1] == ("obstacles",):
+                field = f"obstacles[{where[-1]}]"
+            assert field in message, (where, message)
+        else:
+            assert same_kind(value, before), (
+                f"{where}: {json_kind(before)} replaced by {value!r} was accepted"
+            )
+
+
+def test_save_world_to_a_folder_that_takes_no_files_is_one_line():
+    if not os.path.isdir("/proc/self"):
+        pytest.skip("no /proc here")
+    with pytest.raises(ValueError) as caught:
+        W.save_world(W.World(), "/proc/x.json")
+    assert str(caught.value) == (
+        "cannot write '/proc/x.json': cannot create a file in its folder (No such file or directory)"
+    )
 
 
 def test_paths_that_are_not_world_files_are_refused(tmp_path):
