@@ -25,7 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 from . import _validate as check
-from .files import atomic_write, read_bounded
+from .files import atomic_write, open_bounded
 from .parameters import Scenario
 from .version import __version__
 
@@ -36,6 +36,7 @@ FORMAT_VERSION = 4
 HEADER = b"#formation-lab-log "
 MAX_LOG_BYTES = 1 << 30  # [bytes] 1 GiB: a 3000 s run of 50 robots; larger runs: reduce them first
 MAX_HEADER_BYTES = 1 << 20  # [bytes] the parameters and summary of any run fit many times over
+_CHUNK = 1 << 20  # [bytes] the buffer a log's checksum is taken through
 #: The column types a log holds: what ``SimResult.to_dataframe`` produces and a CSV keeps exactly.
 COLUMN_TYPES = ("float64", "int64", "int32", "int16", "int8", "bool")
 
@@ -184,9 +185,10 @@ def _check_fields(path: Path, meta: dict) -> None:
     if missing:
         raise ValueError(f"{path}: the header lacks {missing}")
     for key, kind in _FIELDS.items():
-        value = meta[key]
-        if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
-            raise ValueError(f"{path}: {key!r} must be a JSON {kind.__name__}, got {_short(value)}")
+        try:
+            check.json_type(repr(key), meta[key], kind)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
 
 
 def _check_columns(path: Path, columns: list) -> None:
@@ -197,13 +199,45 @@ def _check_columns(path: Path, columns: list) -> None:
         raise ValueError(f"{path}: column types {kinds} are not among a log's ({', '.join(COLUMN_TYPES)})")
 
 
-def _short(value) -> str:
-    text = json.dumps(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+class _Hashing(io.RawIOBase):
+    """The rest of the open file ``fh`` as a stream that hashes what it gives and counts it,
+    refusing more than ``limit`` bytes (a file that grows while it is read)."""
+
+    def __init__(self, fh, limit: int, path: Path):
+        self.fh, self.limit, self.path = fh, limit, path
+        self.sha, self.size = hashlib.sha256(), 0
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        n = self.fh.readinto(buffer)
+        self.size += n
+        if self.size > self.limit:
+            raise ValueError(f"{self.path}: grew past the {MAX_LOG_BYTES:,} bytes a log may have while read")
+        self.sha.update(memoryview(buffer)[:n])
+        return n
+
+    def digest(self) -> str:
+        """The hex SHA-256 of everything read so far."""
+        return self.sha.hexdigest()
+
+
+def _drained(stream: _Hashing) -> str:
+    """The digest of ``stream`` read to its end, through one bounded buffer."""
+    buffer = bytearray(_CHUNK)
+    while stream.readinto(buffer):
+        pass
+    return stream.digest()
 
 
 def load_log(path) -> Log:
     """Read a log written by :func:`write_log`, checking it against its header.
+
+    The file is streamed, never held whole: its checksum is taken through a bounded buffer
+    before anything is parsed, then the CSV is parsed from the same open file, hashed again as
+    it is read (a file changed in between is refused). Memory: the frame plus ``_CHUNK``-sized
+    buffers, whatever the log's size.
 
     Parameters
     ----------
@@ -225,13 +259,25 @@ def load_log(path) -> Log:
         after it was written; or parameters that no longer validate.
     """
     p = _path(path)
-    raw = read_bounded(p, MAX_LOG_BYTES, "log")
-    end = raw.find(b"\n", 0, MAX_HEADER_BYTES + len(HEADER) + 1)
-    if end < 0:
+    with open_bounded(p, MAX_LOG_BYTES, "log") as fh:
+        try:
+            meta, scenario, start = _checked_header(p, fh)
+            fh.seek(start)
+            frame = _frame(p, _Hashing(fh, MAX_LOG_BYTES - start, p), meta)
+        except OSError as exc:
+            raise ValueError(f"{p}: cannot read the log ({exc.strerror or exc})") from None
+    return Log(frame=frame, scenario=scenario, meta=meta)
+
+
+def _checked_header(p: Path, fh) -> tuple[dict, Scenario, int]:
+    """The header of the open log ``fh``, the CSV's checksum checked against it (read through
+    a bounded buffer), its own checksum and its scenario; and where the CSV starts."""
+    line = fh.readline(MAX_HEADER_BYTES + len(HEADER) + 1)
+    if not line.endswith(b"\n"):
         raise ValueError(f"{p}: no header line within {MAX_HEADER_BYTES:,} bytes (not a log, or truncated)")
-    meta = _header(p, raw[:end])
-    data = raw[end + 1 :]
-    if hashlib.sha256(data).hexdigest() != meta["csv_sha256"]:
+    meta = _header(p, line[:-1])
+    start = len(line)
+    if _drained(_Hashing(fh, MAX_LOG_BYTES - start, p)) != meta["csv_sha256"]:
         raise ValueError(f"{p}: contents differ from the checksum in its header (truncated or edited)")
     if _meta_digest(meta) != meta["meta_sha256"]:
         raise ValueError(f"{p}: the header differs from its own checksum (edited)")
@@ -243,11 +289,20 @@ def load_log(path) -> Log:
         raise ValueError(f"{p}: invalid scenario: nested too deeply") from None
     if meta["seed"] != scenario.seed:
         raise ValueError(f"{p}: seed {meta['seed']} differs from the scenario's {scenario.seed}")
+    return meta, scenario, start
+
+
+def _frame(p: Path, stream: _Hashing, meta: dict) -> pd.DataFrame:
+    """The CSV of ``stream`` as the frame the header describes; the stream's checksum again."""
     columns = [tuple(c) for c in meta["columns"]]
     try:
-        frame = pd.read_csv(io.BytesIO(data), dtype=dict(columns))
+        frame = pd.read_csv(stream, dtype=dict(columns))
     except (ValueError, TypeError, OverflowError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        if _drained(stream) != meta["csv_sha256"]:
+            raise _changed(p) from None
         raise ValueError(f"{p}: cannot parse the log ({str(exc).splitlines()[0]})") from None
+    if _drained(stream) != meta["csv_sha256"]:
+        raise _changed(p)
     if list(frame.columns) != [c for c, _ in columns]:
         raise ValueError(f"{p}: columns {list(frame.columns)[:4]}... differ from the header's")
     if len(frame) != meta["rows"]:
@@ -255,7 +310,11 @@ def load_log(path) -> Log:
     for name, kind in columns:
         if str(frame[name].dtype) != kind:
             raise ValueError(f"{p}: column {name!r} reads as {frame[name].dtype}, the header records {kind}")
-    return Log(frame=frame, scenario=scenario, meta=meta)
+    return frame
+
+
+def _changed(p: Path) -> ValueError:
+    return ValueError(f"{p}: changed while it was read (written to in place?); read it again")
 
 
 def finite_summary(values: dict) -> dict:

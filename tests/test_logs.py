@@ -311,3 +311,90 @@ def test_show_prints_what_a_log_holds_safely(tmp_path, logged_run, capsys):
     out = capsys.readouterr().out
     assert "\x1b" not in out and "\\x1b[31m" in out and len(out.splitlines()) == 2
     assert np.isclose(load_log(path).frame["t"].max(), 1.0)
+
+
+KINDS = "must be one of 'circle', 'rectangle', 'polygon'"
+
+
+@pytest.mark.parametrize(
+    "kind, shown",
+    [(["circle"], "['circle'] (list)"), ({}, "{} (dict)"), (None, "None (NoneType)"), (1, "1 (int)")],
+    ids=["list", "dict", "null", "number"],
+)
+def test_a_crafted_obstacle_in_a_resealed_log_is_one_line_from_show(log_path, capsys, kind, shown):
+    """An obstacle's type of another JSON type in a log's world, both checksums recomputed (as
+    anyone can): ``load_log`` and ``show`` answer in one line naming the field."""
+    obstacle = {"type": kind, "x": 0.0, "y": 0.0, "radius": 1.0}
+    rewrite(log_path, lambda m: m["scenario"]["world"].update(obstacles=[obstacle]), reseal=True)
+    message = f"{log_path}: invalid scenario: scenario.world.obstacles[0].type {KINDS}; got {shown}"
+    with pytest.raises(ValueError) as caught:
+        load_log(log_path)
+    assert str(caught.value) == message
+    assert main(["show", str(log_path)]) == 2
+    assert capsys.readouterr().err == f"formation-lab: error: {message}\n"
+
+
+def test_a_crafted_world_version_in_a_resealed_log_is_refused(log_path):
+    rewrite(log_path, lambda m: m["scenario"]["world"].update(version=1.0), reseal=True)
+    with pytest.raises(ValueError) as caught:
+        load_log(log_path)
+    assert (
+        str(caught.value)
+        == f"{log_path}: invalid scenario: scenario.world.version must be a JSON integer, got 1.0"
+    )
+
+
+def test_writing_into_a_folder_that_takes_no_files_is_one_line(logged_run):
+    if not os.path.isdir("/proc/self"):
+        pytest.skip("no /proc here")
+    sc, frame = logged_run
+    with pytest.raises(ValueError) as caught:
+        write_log(frame.iloc[:3], sc, "/proc/x.csv")
+    assert str(caught.value) == (
+        "cannot write '/proc/x.csv': cannot create a file in its folder (No such file or directory)"
+    )
+
+
+BIG_LOG = """
+import os, resource, sys
+from formation_lib.logs import load_log
+big, small, slack = sys.argv[1], sys.argv[2], int(sys.argv[3])
+load_log(small)  # every module and parser loaded before the limit is set
+vm = next(int(line.split()[1]) * 1024 for line in open("/proc/self/status") if line.startswith("VmSize:"))
+limit = vm + os.path.getsize(big) + slack
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+print(len(load_log(big).frame))
+"""
+
+
+def synthetic_log(path, rows: int) -> int:
+    """A log of one float64 column and ``rows`` rows, written in blocks (never held whole)."""
+    write_log(pd.DataFrame({"x": [0.5]}), Scenario(duration=0.01), path)
+    meta, _ = split(path)
+    block = b"0.12345678901234567\n" * 100_000
+    sha = hashlib.sha256(b"x\n")
+    for _ in range(rows // 100_000):
+        sha.update(block)
+    meta.update(rows=rows // 100_000 * 100_000, csv_sha256=sha.hexdigest())
+    meta["meta_sha256"] = _meta_digest(meta)
+    with open(path, "wb") as out:
+        out.write(HEADER + json.dumps(meta).encode() + b"\nx\n")
+        for _ in range(rows // 100_000):
+            out.write(block)
+    return meta["rows"]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
+def test_a_large_log_loads_in_its_own_size_of_memory_plus_a_bounded_buffer(tmp_path):
+    """A 120 MB log loads with the address space limited to what the process held before, plus
+    the log's size, plus 64 MiB: the file is streamed through bounded buffers, never held whole
+    (reading it whole, then copying its CSV, needs twice its size; a buffer of MAX_LOG_BYTES,
+    1 GiB)."""
+    big, small = tmp_path / "big.csv", tmp_path / "small.csv"
+    rows = synthetic_log(big, 6_000_000)
+    synthetic_log(small, 100_000)
+    assert big.stat().st_size > 120_000_000
+    slack = 64 << 20  # [bytes] the bounded part: buffers of the checksum and of the CSV parser
+    p = subprocess.run([sys.executable, "-c", BIG_LOG, str(big), str(small), str(slack)], capture_output=True)
+    assert p.returncode == 0, p.stderr.decode()[-500:]
+    assert p.stdout.decode().split() == [str(rows)]
