@@ -2,6 +2,9 @@
 
 A user's mistake (a bad argument, an unknown mode, an unwritable path, an unreadable or
 damaged log) is answered with one line on standard error and exit status 2; no traceback.
+Every line printed, success or error, has its control characters escaped
+(:func:`formation_lib._validate.printable`): a path or a log's text holding an escape code or
+a newline cannot reach the terminal raw.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import scenarios
+from ._validate import printable as clean
 from .parameters import MODES, ControllerParams
 
 PROG = "formation-lab"
@@ -24,9 +28,9 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(_fail(message))
 
 
-def clean(text) -> str:
-    """``text`` on one line with every control character escaped (terminal-safe)."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+def _say(line) -> None:
+    """Print ``line`` to standard output, its control characters escaped (:func:`clean`)."""
+    print(clean(line), flush=True)
 
 
 def _fail(message: str) -> int:
@@ -60,14 +64,12 @@ def _show(args) -> int:
 
     log = load_log(args.log)
     sc, meta = log.scenario, log.meta
-    print(
-        clean(
-            f"{args.log}: {sc.mode} mode, {sc.duration:g} s at dt = {sc.dt:g} s, {sc.n_robots} robots, "
-            f"seed {sc.seed}, {meta['rows']} rows, library {meta['library_version']}"
-        )
+    _say(
+        f"{args.log}: {sc.mode} mode, {sc.duration:g} s at dt = {sc.dt:g} s, {sc.n_robots} robots, "
+        f"seed {sc.seed}, {meta['rows']} rows, library {meta['library_version']}"
     )
     for key, value in sorted(meta["summary"].items()):
-        print(clean(f"  {key}: {value}"))
+        _say(f"  {key}: {value}")
     return 0
 
 
@@ -101,7 +103,7 @@ def _simulate(args) -> int:
         )
     write_log(result.to_dataframe(), scenario, out, summary(result))
     ss = ", ".join(f"{e * 1000:.2f}" for e in result.steady_state_error())
-    print(f"wrote {out} ({len(result.t)} samples); steady-state error per robot [mm]: {ss}")
+    _say(f"wrote {out} ({len(result.t)} samples); steady-state error per robot [mm]: {ss}")
     return 0
 
 
@@ -110,10 +112,8 @@ def _figures(args) -> int:
     from .view.styles import style_folder
 
     out = args.out if args.out is not None else style_folder(args.style)
-    written = make_paper_figures(
-        out, args.data, progress=lambda line: print(line, flush=True), style=args.style
-    )
-    print(f"wrote {len(written)} files to {out}/ and {args.data}/")
+    written = make_paper_figures(out, args.data, progress=_say, style=args.style)
+    _say(f"wrote {len(written)} files to {out}/ and {args.data}/")
     return 0
 
 

@@ -78,3 +78,47 @@ def test_module_entry_point_exit_status(tmp_path):
         text=True,
     )
     assert p.returncode == 2 and "Traceback" not in p.stderr and len(p.stderr.splitlines()) == 1
+
+
+#: A file name a hostile or careless user may pass: an OSC title sequence, a CSI colour, a C1
+#: control, a newline; and how every line the CLIs print shows it.
+HOSTILE = "\x1b]0;x\x07\x1b[31m\x9b\nend"
+SHOWN = "\\x1b]0;x\\x07\\x1b[31m\\x9b\\nend"
+
+
+def test_the_simulate_success_line_escapes_the_path(tmp_path, capsys):
+    out = tmp_path / f"{HOSTILE}.csv"
+    assert main(["simulate", "--mode", "exact", "--out", str(out), "--duration", "1"]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith(
+        f"wrote {tmp_path}/{SHOWN}.csv (101 samples); steady-state error per robot [mm]: "
+    )
+    assert (
+        printed.count("\n") == 1 and "\x1b" not in printed and "\x9b" not in printed and "\x07" not in printed
+    )
+    assert len(load_log(out).frame) > 0
+
+
+def fake_figures(out, data, *args, progress=None, **kwargs):
+    progress(f"wrote {out}/fig.png")
+    return ["fig.png"]
+
+
+def failing_figures(out, *args, **kwargs):
+    raise ValueError(f"cannot write {out}")
+
+
+@pytest.mark.parametrize("cli", ["formation_lib.cli", "formation_lib.studies.__main__"])
+def test_every_line_of_the_figure_commands_escapes_the_path(cli, monkeypatch, capsys):
+    import importlib
+
+    module = importlib.import_module(cli)
+    target = "formation_lib.view.figures" if cli == "formation_lib.cli" else "formation_lib.studies.figures"
+    name = "make_paper_figures" if cli == "formation_lib.cli" else "make_study_figures"
+    monkeypatch.setattr(importlib.import_module(target), name, fake_figures)
+    assert module.main(["figures", "--out", HOSTILE, "--data", HOSTILE]) == 0
+    assert capsys.readouterr().out == f"wrote {SHOWN}/fig.png\nwrote 1 files to {SHOWN}/ and {SHOWN}/\n"
+    monkeypatch.setattr(importlib.import_module(target), name, failing_figures)
+    assert module.main(["figures", "--out", HOSTILE]) == 2
+    prog = "formation-lab" if cli == "formation_lib.cli" else "python -m formation_lib.studies"
+    assert capsys.readouterr().err == f"{prog}: error: cannot write {SHOWN}\n"

@@ -24,6 +24,7 @@ import re
 import sys
 from pathlib import Path
 
+from formation_lib._validate import printable
 from formation_lib.files import atomic_write
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -92,9 +93,10 @@ def main(argv=None) -> int:
     try:
         for name in args.files:
             changed = update(Path(name))
-            print(f"{PROG}: {name} {'rewritten from its tables' if changed else 'already holds its tables'}")
-    except IncludeError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+            done = "rewritten from its tables" if changed else "already holds its tables"
+            print(printable(f"{PROG}: {name} {done}"))
+    except (IncludeError, ValueError) as exc:
+        print(printable(f"{PROG}: error: {exc}"), file=sys.stderr)
         return 1
     return 0
 

@@ -9,16 +9,29 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .._validate import printable
+
+PROG = "python -m formation_lib.studies"
+
+
+def _say(line) -> None:
+    """Print ``line``, its control characters escaped (a path cannot reach the terminal raw)."""
+    print(printable(line), flush=True)
+
+
+def _fail(message, prog: str = PROG) -> int:
+    print(f"{printable(prog)}: error: {printable(message)}", file=sys.stderr)
+    return 2
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line instead of usage + message
-        print(f"{self.prog}: error: {message}", file=sys.stderr)
-        raise SystemExit(2)
+        raise SystemExit(_fail(message, self.prog))
 
 
 def main(argv=None) -> int:
     """Entry point; returns the exit status (2 and one line on standard error for a mistake)."""
-    parser = _Parser(prog="python -m formation_lib.studies", description="The studies beyond the paper.")
+    parser = _Parser(prog=PROG, description="The studies beyond the paper.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     f = sub.add_parser("figures", help="run every study and write its figures and tables")
     f.add_argument(
@@ -44,13 +57,11 @@ def main(argv=None) -> int:
     from .figures import StudySizes, make_study_figures
 
     if args.workers is not None and args.workers < 1:
-        print(f"{parser.prog}: error: --workers must be >= 1, got {args.workers}", file=sys.stderr)
-        return 2
+        return _fail(f"--workers must be >= 1, got {args.workers}")
     try:
         out = args.out if args.out is not None else style_folder(args.style)
     except ValueError as exc:
-        print(f"{parser.prog}: error: --{exc}", file=sys.stderr)
-        return 2
+        return _fail(f"--{exc}")
     sizes = StudySizes.short() if args.short else None
     try:
         executor = None if args.workers is None else ProcessPoolExecutor(args.workers)
@@ -60,7 +71,7 @@ def main(argv=None) -> int:
                 args.data,
                 sizes,
                 executor,
-                progress=lambda s: print(s, flush=True),
+                progress=_say,
                 bars=True,
                 style=args.style,
                 only=args.only,
@@ -69,9 +80,8 @@ def main(argv=None) -> int:
             if executor is not None:
                 executor.shutdown()
     except (ValueError, OSError) as exc:
-        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
-        return 2
-    print(f"wrote {len(written)} files to {out}/ and {args.data}/")
+        return _fail(exc)
+    _say(f"wrote {len(written)} files to {out}/ and {args.data}/")
     return 0
 
 
