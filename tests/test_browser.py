@@ -6,7 +6,9 @@ the system Chromium (Debian's ``chromium`` package; ``playwright install`` is no
 The JupyterLab test runs all cells, waits for the kernel to go idle, moves the sigma slider
 and the Phi_1 slider with the keyboard, and checks that the plot image changed and that no
 cell shows an error. The Voila test serves the notebook as ``make app`` does
-(:func:`formation_lib.view.app.voila_command`).
+(:func:`formation_lib.view.app.voila_command`), with the random token the app draws and
+prints, and opens the URL it prints; a test without the browser checks that a request without
+that token (or with another) is refused, with 403 or a redirect to the login page.
 
 Both look at the page as a 1024 x 768 window shows it: the sliders' labels and readouts lie
 inside the window and clear of every picture, no picture is shown wider than drawn or below
@@ -18,7 +20,9 @@ Without Chromium (at ``/usr/bin/chromium``, or where ``CHROMIUM`` names it) the 
 skipped, saying why; with ``CI=true`` they must run, and fail instead.
 """
 
+import http.client
 import os
+import re
 import shutil
 import signal
 import socket
@@ -141,25 +145,72 @@ def lab(served_notebook, browser):
         log.close()
 
 
+#: The line Voila prints with the address and the token it drew.
+SERVING = re.compile(r"Voilà is running at:\s+(http://127\.0\.0\.1:\d+/\?token=([0-9a-f]+))\s")
+TOKEN_HEX = 48  # hex digits of the token jupyter_server draws (24 random bytes)
+
+
 @pytest.fixture
-def voila(served_notebook, browser):
-    """The app on a free port, as ``make app`` serves it (voila_command); yields its URL."""
+def app_server(served_notebook):
+    """The app on a free port, as ``make app`` serves it (voila_command); yields (base URL, token, URL).
+
+    No token is given: the app draws its own, and the URL is the one it prints."""
     port = _free_port()
     argv, env = voila_command(
-        served_notebook / NOTEBOOK.name,
-        "--no-browser",
-        f"--port={port}",
-        "--Voila.ip=127.0.0.1",
-        f"--token={TOKEN}",
+        served_notebook / NOTEBOOK.name, "--no-browser", f"--port={port}", "--Voila.ip=127.0.0.1"
     )
     # A static file of the app's template answers once the server is up, without running the notebook.
     ready = f"http://127.0.0.1:{port}/voila/templates/formation/static/voila-style.js"
     proc, log = _serve(argv, ready, served_notebook, env)
     try:
-        yield f"http://127.0.0.1:{port}/?token={TOKEN}"
+        printed = SERVING.search((served_notebook / "server.log").read_text(encoding="utf-8"))
+        assert printed, "the app did not print its address with a token"
+        url, token = printed.groups()
+        assert url.startswith(f"http://127.0.0.1:{port}/") and len(token) >= TOKEN_HEX
+        yield f"http://127.0.0.1:{port}", token, url
     finally:
         _stop(proc)
         log.close()
+
+
+@pytest.fixture
+def voila(app_server, browser):
+    """The app's URL, token included, as it prints it."""
+    return app_server[2]
+
+
+def _status(url: str) -> tuple[int, str]:
+    """The status and the Location header of a GET of ``url``, redirects not followed."""
+    parts = urlsplit(url)
+    connection = http.client.HTTPConnection(parts.hostname, parts.port, timeout=30)
+    try:
+        connection.request("GET", parts.path + (f"?{parts.query}" if parts.query else ""))
+        response = connection.getresponse()
+        response.read()
+        return response.status, response.getheader("Location") or ""
+    finally:
+        connection.close()
+
+
+def test_the_app_refuses_a_request_without_its_token(app_server):
+    base, token, _ = app_server
+    kernel = "/api/kernels/00000000-0000-0000-0000-000000000000"  # no such kernel
+    # with the token: let in (the page is the browser test's; a kernel that is not there is 404)
+    assert _status(f"{base}{kernel}?token={token}")[0] == 404
+    other = "0" * len(token) if token != "0" * len(token) else "1" * len(token)
+    for path in (
+        "/",
+        f"/?token={other}",
+        "/?token=",
+        "/05_interactive.ipynb",
+        kernel,
+        f"{kernel}?token={other}",
+    ):
+        status, location = _status(f"{base}{path}")
+        refused = status == 403 or (status in (301, 302, 303, 307) and location.startswith("/login"))
+        assert refused, f"GET {path} without the token answered {status} {location}"
+    # the kernel's websocket too: a plain GET of it is refused before any upgrade
+    assert _status(f"{base}{kernel}/channels")[0] == 403
 
 
 def _press(page, widget_class: str, key: str, times: int) -> None:

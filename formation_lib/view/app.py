@@ -1,9 +1,18 @@
 """Notebook 05 alone as a web app: Voila with the project's template and settings.
 
 ``python -m formation_lib.view.app [NOTEBOOK] [Voila options]`` (``make app``) serves the
-explorer of ``notebooks/05_interactive.ipynb`` as ``voila NOTEBOOK`` does, with two
-differences, both in :func:`voila_command`:
+explorer of ``notebooks/05_interactive.ipynb`` as ``voila NOTEBOOK`` does, with three
+differences, all in :func:`voila_command`:
 
+- it serves with a random token (``--Voila.auto_token=True``; Voila 0.5 serves with none
+  unless asked): a request for the page, a kernel or its websocket without the token is
+  refused (a redirect to the login page, or 403); only the template's static files answer
+  without it. Another user of a shared machine can neither open the app nor run code in its
+  kernel. Voila prints the address with the token (``Voilà is running at:`` then
+  ``http://localhost:8866/?token=…``): open that one. The browser that :func:`main` opens is
+  sent there through a file only this user can read (mode 0600), as JupyterLab does, so the
+  token is on no command line. ``--token=SECRET`` chooses the token (then it is on the
+  command line, where every local user can read it);
 - the cells tagged ``notebook-only`` (:data:`NOTEBOOK_ONLY`: the title and learning goals,
   the exercise, the timing table, how to drive the explorer from code) are removed before
   the notebook runs, so the app shows the explorer and its short how-to, and runs no more
@@ -17,8 +26,12 @@ Any further option is passed to Voila, e.g. ``--port=8867`` or ``--no-browser``.
 
 from __future__ import annotations
 
+import html
 import os
 import sys
+import tempfile
+import threading
+import webbrowser
 from pathlib import Path
 
 #: The tag of the cells the app leaves out.
@@ -34,7 +47,8 @@ def voila_command(notebook: str | os.PathLike = NOTEBOOK, *options: str) -> tupl
     Returns
     -------
     argv : list of str
-        ``python -m voila NOTEBOOK --template=formation ...`` and ``options``.
+        ``python -m voila NOTEBOOK --template=formation --Voila.auto_token=True ...`` and
+        ``options``.
     env : dict
         The current environment with :data:`DATA_DIR` first on ``JUPYTER_PATH``, where
         Voila looks for templates.
@@ -48,6 +62,7 @@ def voila_command(notebook: str | os.PathLike = NOTEBOOK, *options: str) -> tupl
         "voila",
         str(path),
         "--template=formation",
+        "--Voila.auto_token=True",  # a random token unless options give one
         "--TagRemovePreprocessor.enabled=True",
         f"--TagRemovePreprocessor.remove_cell_tags={NOTEBOOK_ONLY}",
         *options,
@@ -56,15 +71,44 @@ def voila_command(notebook: str | os.PathLike = NOTEBOOK, *options: str) -> tupl
     return argv, {**os.environ, "JUPYTER_PATH": os.pathsep.join(paths)}
 
 
+def _app():
+    """Voila, opening the browser on the address with the token.
+
+    Voila 0.5 opens its bare address, which with a token shows only the login page."""
+    from voila.app import Voila
+
+    class App(Voila):
+        opened = None
+
+        def launch_browser(self):
+            try:
+                browser = webbrowser.get(self.browser or None)
+            except webbrowser.Error as exc:
+                self.log.warning(f"No web browser found: {exc}.")
+                return
+            token = self.identity_provider.token
+            url = self.connection_url + (f"?token={token}" if token else "")
+            fd, self.opened = tempfile.mkstemp(suffix=".html")  # mode 0600: only this user reads it
+            with open(fd, "w", encoding="utf-8") as page:
+                page.write(f'<meta http-equiv="refresh" content="0;url={html.escape(url)}">\n')
+            uri, new = Path(self.opened).as_uri(), self.webbrowser_open_new
+            threading.Thread(target=browser.open, args=(uri,), kwargs={"new": new}).start()
+
+        def stop(self):
+            super().stop()
+            if self.opened:
+                Path(self.opened).unlink(missing_ok=True)
+
+    return App
+
+
 def main(argv: list[str] | None = None) -> int:
     """Serve the app until interrupted; ``argv``: an optional notebook, then Voila options."""
     args = list(sys.argv[1:] if argv is None else argv)
     notebook = args.pop(0) if args and not args[0].startswith("-") else NOTEBOOK
     command, env = voila_command(notebook, *args)
     os.environ["JUPYTER_PATH"] = env["JUPYTER_PATH"]
-    from voila.app import main as voila_main
-
-    voila_main(argv=command[3:])
+    _app().launch_instance(argv=command[3:])
     return 0
 
 
