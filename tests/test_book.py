@@ -157,7 +157,8 @@ def test_a_failing_notebook_leaves_the_book_as_it_was(book, tmp_path):
     lines = run.stderr.strip().splitlines()
     assert lines == ["book: error: 01_broken.ipynb failed in cell 1: ZeroDivisionError: division by zero"]
     assert _tree(out) == before  # the previous book, untouched
-    assert sorted(p.name for p in out.parent.iterdir()) == [out.name]  # nothing left beside it
+    # nothing left beside it but the tree it links to
+    assert sorted(p.name for p in out.parent.iterdir()) == sorted([out.name, os.readlink(out)])
 
 
 def test_a_widget_is_shown_as_its_still_or_left_out():

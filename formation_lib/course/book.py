@@ -22,10 +22,13 @@ empty). A live widget needs a kernel: a widget output is shown as the still pict
 without one (a progress bar) is left out.
 
 The build is atomic: everything is made in a hidden folder beside ``OUT``
-(``.NAME.<pid>.<random>.tmp``), and only a finished book replaces ``OUT``, so a failed build
-leaves the previous book as it was. A folder that a killed build left behind is removed by
-the next build. ``OUT`` is replaced only if it is empty or a book built here (it holds the
-file ``.formation-lab-book``).
+(``.NAME.<pid>.<random>.tmp``), and only a finished book replaces the previous one, so a
+failed build leaves the previous book as it was. ``OUT`` is a symlink to the built tree beside
+it (``.NAME.<pid>.<random>.tree``), replaced by one ``os.replace`` of a new symlink, so a kill
+at any moment leaves a whole book at ``OUT``, old or new (:mod:`formation_lib.course.publish`;
+a real folder ``OUT`` from an older build is migrated once). What a killed build left beside
+``OUT`` is removed by the next build. ``OUT`` is replaced only if it is empty or a book built
+here (it holds the file ``.formation-lab-book``), or a link to one.
 
 A notebook that fails, or a Sphinx error, prints one line and exits with status 1; a bad
 argument exits with status 2.
@@ -36,13 +39,14 @@ from __future__ import annotations
 import argparse
 import io
 import os
-import secrets
 import shutil
 import sys
 import time
 from pathlib import Path
 
 import nbformat
+
+from . import publish
 
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
@@ -209,50 +213,6 @@ def _sphinx(src: Path, html: Path, doctrees: Path) -> list[str]:
     return [line for line in warnings.getvalue().splitlines() if line.strip()]
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def _remove_stale(parent: Path, name: str) -> None:
-    """Remove what killed builds of ``parent/name`` left; put back a book set aside by one."""
-    for p in sorted(parent.glob(f".{name}.*.*.tmp")):
-        try:
-            pid = int(p.name[len(name) + 2 :].split(".")[0])
-        except ValueError:
-            continue
-        if pid == os.getpid() or _alive(pid):
-            continue
-        if p.name.endswith(".old.tmp") and not (parent / name).exists():
-            os.rename(p, parent / name)  # killed between the two renames of _swap
-        else:
-            shutil.rmtree(p, ignore_errors=True)
-
-
-def _replaceable(out: Path) -> bool:
-    if not out.exists() and not out.is_symlink():
-        return True
-    if out.is_symlink() or not out.is_dir():
-        return False
-    return (out / MARKER).is_file() or not any(out.iterdir())
-
-
-def _swap(stage: Path, out: Path) -> None:
-    """Put ``stage`` where ``out`` is, the old book aside for an instant, then removed."""
-    old = None
-    if out.exists():
-        old = stage.with_name(stage.name[: -len(".tmp")] + ".old.tmp")
-        os.rename(out, old)
-    os.rename(stage, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-
-
 def _check_sources(folder: Path) -> list[Path]:
     """The notebooks of ``folder``, after checking its pages and the book's packages are there."""
     names = notebooks(folder)
@@ -319,17 +279,17 @@ def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path
     out = Path(out).absolute()
     folder = Path(folder).absolute()
     names = _check_sources(folder)
-    if not _replaceable(out):
+    if not publish.replaceable(out, MARKER):
         raise BookError(f"{out} exists and is not a book built by this command: choose another --out")
     if short:
         os.environ["FORMATION_LAB_SHORT"] = "1"  # the kernels inherit the environment
     out.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale(out.parent, out.name)
-    stage = out.parent / f".{out.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    publish.remove_stale(out.parent, out.name)
+    stage = publish.stage(out)
     stage.mkdir()
     try:
         ran = _build(stage, folder, names, short)
-        _swap(stage, out)
+        publish.publish(stage, out)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
