@@ -18,7 +18,14 @@ standard error and for its figures. (``tests/test_notebooks.py`` moves notebook 
 in a kernel of its own.)
 
 Fast tests check that the table of contents lists every notebook of ``notebooks/`` and that a
-failing notebook leaves the previous book in place.
+failing notebook leaves the previous book in place. Others build tiny books of stub pages in
+temporary folders, without the module fixture: a file that is not a notebook of nbformat 4
+(not JSON, empty, truncated, not UTF-8, nested too deep, another nbformat, not valid) stops
+the build in one line before any notebook runs, the previous book untouched; escape codes in
+a failing cell's error, in a notebook's name or in an argument are printed escaped; a book
+built over an older build's real folder makes it a link to the built tree, and the next build
+replaces that link, nothing left beside it. (``tests/test_publish.py`` kills the swap at each
+of its steps.)
 
 Without Chromium (at ``/usr/bin/chromium``, or where ``CHROMIUM`` names it) the browser tests
 are skipped, saying why; with ``CI=true`` they must run, and fail instead.
@@ -159,6 +166,155 @@ def test_a_failing_notebook_leaves_the_book_as_it_was(book, tmp_path):
     assert _tree(out) == before  # the previous book, untouched
     # nothing left beside it but the tree it links to
     assert sorted(p.name for p in out.parent.iterdir()) == sorted([out.name, os.readlink(out)])
+
+
+def _code_notebook(*sources: str):
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(source) for source in sources]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    return nb
+
+
+def _tiny_sources(folder: Path, notebooks: dict[str, object]) -> Path:
+    """A folder of book sources: stub pages, and ``notebooks`` (a notebook, or the bytes of a file)."""
+    folder.mkdir(parents=True)
+    entries = [Path(p).stem for p in book_module.PAGES[1:]] + [Path(n).stem for n in notebooks]
+    toc = "\n".join(["```{toctree}", *entries, "```"])
+    (folder / "index.md").write_text(f"# A tiny book\n\n{toc}\n", encoding="utf-8")
+    for page in book_module.PAGES[1:]:
+        (folder / page).write_text(f"# {Path(page).stem}\n\nText.\n", encoding="utf-8")
+    for name, content in notebooks.items():
+        if isinstance(content, bytes):
+            (folder / name).write_bytes(content)
+        else:
+            nbformat.write(content, folder / name)
+    return folder
+
+
+def _older_book(out: Path) -> dict[str, bytes]:
+    """A book as a build before the link left it, a real folder; its files."""
+    (out / "html").mkdir(parents=True)
+    (out / book_module.MARKER).write_text("built\n")
+    (out / "html" / "index.html").write_text("<p>the previous book</p>\n")
+    return _tree(out)
+
+
+BOOK = [sys.executable, "-m", "formation_lib.course.book"]
+#: What a printed line may hold: printable ASCII and other printable characters, no control ones.
+UNPRINTABLE = re.compile(r"[\x00-\x1f\x7f-\x9f\u200b-\u200f\u2028-\u202e\u2066-\u2069]")
+A_NOTEBOOK = nbformat.writes(_code_notebook("open('ran.txt', 'w').close()", "print(1)"))
+#: Files named .ipynb that are not notebooks of nbformat 4: each stops the build in one line.
+NOT_NOTEBOOKS = {
+    "not JSON": b"not a notebook \x1b[31m in red",
+    "empty": b"",
+    "truncated": A_NOTEBOOK[: len(A_NOTEBOOK) // 2].encode(),
+    "truncated at its last brace": A_NOTEBOOK.rstrip()[:-1].encode(),
+    "not UTF-8": b"\xff\xfe{\x00}\x00",
+    "nested too deep": b"[" * 100_000 + b"]" * 100_000,
+    "a JSON list": b"[1, 2]",
+    "no nbformat": b'{"cells": [], "metadata": {}}',
+    "nbformat 3": b'{"nbformat": 3, "nbformat_minor": 0, "worksheets": [], "metadata": {}}',
+    "nbformat 5": A_NOTEBOOK.replace('"nbformat": 4', '"nbformat": 5').encode(),
+    "nbformat as text": A_NOTEBOOK.replace('"nbformat": 4', '"nbformat": "4"').encode(),
+    "nbformat true": A_NOTEBOOK.replace('"nbformat": 4', '"nbformat": true').encode(),
+    "nbformat 4.0": A_NOTEBOOK.replace('"nbformat": 4', '"nbformat": 4.0').encode(),
+    "no cells": b'{"nbformat": 4, "nbformat_minor": 5, "metadata": {}}',
+    "a cell without its type": A_NOTEBOOK.replace('"cell_type": "code",', '"source": 5,').encode(),
+    "a cell of no known type": A_NOTEBOOK.replace('"cell_type": "code"', '"cell_type": "shell"').encode(),
+}
+
+
+@pytest.mark.parametrize("content", NOT_NOTEBOOKS.values(), ids=NOT_NOTEBOOKS)
+def test_a_file_that_is_not_a_notebook_stops_the_build_in_one_line(tmp_path, capsys, content):
+    assert '"nbformat": 4' in A_NOTEBOOK
+    folder = _tiny_sources(
+        tmp_path / "notebooks", {"01_fine.ipynb": nbformat.reads(A_NOTEBOOK, 4), "02_bad.ipynb": content}
+    )
+    out = tmp_path / "build" / "book"
+    before = _older_book(out)
+    assert book_module.main(["--notebooks", str(folder), "--out", str(out)]) == 1
+    printed = capsys.readouterr()
+    assert printed.out == ""  # not one notebook ran: each is read before the first runs
+    lines = printed.err.splitlines()
+    assert len(lines) == 1 and re.fullmatch(
+        r"book: error: 02_bad\.ipynb is not a notebook: \S.{5,}", lines[0]
+    )
+    assert not UNPRINTABLE.search(printed.err[:-1]) and len(lines[0]) < 400
+    assert not (folder / "ran.txt").exists()
+    assert _tree(out) == before and sorted(p.name for p in out.parent.iterdir()) == ["book"]
+
+
+def test_printable_escapes_every_control_character():
+    unprintable = [chr(c) for c in range(0x110000) if not chr(c).isprintable()]
+    assert len(unprintable) > 100_000 and "\x1b" in unprintable and "\u202e" in unprintable
+    escaped = book_module.printable("".join(unprintable))
+    assert escaped.isascii() and escaped.isprintable()
+    assert book_module.printable("\x1b]0;x\x07 \x9b\n") == "\\x1b]0;x\\x07 \\x9b\\n"
+    text = "book: [1/12] 01_setpoint_derivation ran in 3.0 s — Φ₁ = 90°"
+    assert book_module.printable(text) == text
+
+
+def test_a_name_with_escape_codes_is_printed_escaped(tmp_path, capsys):
+    folder = _tiny_sources(tmp_path / "notebooks", {"01_\x1b]0;pwned\x07\x1b[2J.ipynb": b"{"})
+    assert book_module.main(["--notebooks", str(folder), "--out", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("book: error: 01_\\x1b]0;pwned\\x07\\x1b[2J.ipynb is not a notebook: ")
+    assert not UNPRINTABLE.search(err[:-1])
+    with pytest.raises(SystemExit) as exit_:  # a bad argument, its escape codes too
+        book_module.main(["--notebooks", str(folder), "--\x1b]0;pwned\x07"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err == "book: error: unrecognized arguments: --\\x1b]0;pwned\\x07\n"
+
+
+def test_a_failing_cells_error_is_printed_with_its_escape_codes_escaped(tmp_path):
+    loud = 'raise ValueError("\\x1b[31mred\\x1b[0m \\x1b]0;title\\x07 \\x9b2J \\u202eevil end")'
+    folder = _tiny_sources(tmp_path / "notebooks", {"01_loud.ipynb": _code_notebook("x = 1", loud)})
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "formation_lib.course.book",
+            "--notebooks",
+            str(folder),
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        timeout=BUILD_TIMEOUT,
+    )
+    assert run.returncode == 1
+    assert run.stderr.decode() == (
+        "book: error: 01_loud.ipynb failed in cell 1: "
+        r"ValueError: \x1b[31mred\x1b[0m \x1b]0;title\x07 \x9b2J \u202eevil end" + "\n"
+    )
+    assert not UNPRINTABLE.search((run.stdout + run.stderr).decode().replace("\n", ""))
+
+
+def test_a_tiny_book_replaces_an_older_builds_folder_then_itself(tmp_path):
+    folder = _tiny_sources(tmp_path / "notebooks", {"01_tiny.ipynb": _code_notebook("print(6 * 7)")})
+    out = tmp_path / "build" / "book"
+    _older_book(out)
+    command = [
+        sys.executable,
+        "-m",
+        "formation_lib.course.book",
+        "--notebooks",
+        str(folder),
+        "--out",
+        str(out),
+    ]
+    trees = []
+    for _ in range(2):  # the migration of the real folder, then a swap of the link
+        run = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=BUILD_TIMEOUT)
+        assert run.returncode == 0, run.stderr[-2000:]
+        assert run.stdout.splitlines()[-1] == str(out / "html" / "index.html")
+        assert out.is_symlink() and (out / book_module.MARKER).is_file()
+        assert "42" in (out / "html" / "01_tiny.html").read_text(encoding="utf-8")
+        trees.append(os.readlink(out))
+        assert re.fullmatch(r"\.book\.\d+\.[0-9a-f]+\.tree", trees[-1])
+        assert sorted(p.name for p in out.parent.iterdir()) == sorted(["book", trees[-1]])
+    assert trees[0] != trees[1]
 
 
 def test_a_widget_is_shown_as_its_still_or_left_out():

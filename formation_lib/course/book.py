@@ -30,14 +30,19 @@ a real folder ``OUT`` from an older build is migrated once). What a killed build
 ``OUT`` is removed by the next build. ``OUT`` is replaced only if it is empty or a book built
 here (it holds the file ``.formation-lab-book``), or a link to one.
 
-A notebook that fails, or a Sphinx error, prints one line and exits with status 1; a bad
-argument exits with status 2.
+Every notebook is read before the first runs: one that is not a notebook of nbformat 4
+(not JSON, cut short, another nbformat, not valid) stops the build with
+``book: error: NAME is not a notebook: why``. A notebook that fails, or a Sphinx error, prints
+one line and exits with status 1; a bad argument exits with status 2. Every line printed has
+its control characters escaped (``\\x1b`` for an escape code, :func:`printable`): a notebook's
+error text cannot drive the terminal.
 """
 
 from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
 import shutil
 import sys
@@ -98,8 +103,20 @@ class BookError(Exception):
     """A build that failed; its message is the one line printed."""
 
 
+def printable(text) -> str:
+    """``text`` with every character that is not printable escaped (``\\x1b``, ``\\n``, ``\\u200b``).
+
+    Every line the builder prints goes through it, so no text from a notebook, a path or an
+    error can move the cursor, retitle the terminal or hide itself."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in str(text))
+
+
+def _print(line: str, file=None) -> None:
+    print(printable(line), file=file or sys.stdout, flush=True)
+
+
 def _say(message: str) -> None:
-    print(f"{PROG}: {message}", flush=True)
+    _print(f"{PROG}: {message}")
 
 
 def _one_line(text) -> str:
@@ -152,13 +169,41 @@ def stills(nb) -> int:
     return kept
 
 
+def _reasons(raw) -> str | None:
+    """Why the parsed JSON ``raw`` is not a notebook of nbformat 4, or None."""
+    if not isinstance(raw, dict):
+        return f"a JSON {type(raw).__name__}, not an object"
+    version = raw.get("nbformat")
+    if type(version) is not int or version != 4:
+        return f"nbformat {json.dumps(version)[:20]}, the book reads nbformat 4"
+    return None
+
+
+def read_notebook(path: Path):
+    """The notebook ``path``, nbformat 4 and valid; else ``NAME is not a notebook: why``."""
+    try:
+        text = Path(path).read_bytes().decode("utf-8")
+        why = _reasons(json.loads(text))
+        if why is None:
+            nb = nbformat.reads(text, as_version=4)
+            nbformat.validate(nb)
+            return nb
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+    except nbformat.ValidationError as exc:
+        why = f"invalid: {exc.message}"
+    except (ValueError, TypeError, KeyError, AttributeError, RecursionError) as exc:
+        why = f"{type(exc).__name__}: {exc}"
+    raise BookError(f"{Path(path).name} is not a notebook: {_one_line(why)}")
+
+
 def execute(path: Path, cwd: Path, log: Path):
     """``path`` run top to bottom in a fresh kernel with working folder ``cwd``; the notebook.
 
     The kernel's own messages go to the file ``log``."""
     from nbclient import NotebookClient
 
-    nb = nbformat.read(path, as_version=4)
+    nb = read_notebook(path)
     client = NotebookClient(
         nb,
         timeout=CELL_TIMEOUT,
@@ -218,6 +263,8 @@ def _check_sources(folder: Path) -> list[Path]:
     names = notebooks(folder)
     if not names:
         raise BookError(f"no notebooks in {folder}")
+    for path in names:  # all of them before the first runs
+        read_notebook(path)
     for page in PAGES:
         if not (folder / page).is_file():
             raise BookError(f"{folder / page} is missing: the book's pages lie beside the notebooks")
@@ -299,7 +346,7 @@ def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line instead of usage + message
-        print(f"{PROG}: error: {_one_line(message)}", file=sys.stderr)
+        _print(f"{PROG}: error: {_one_line(message)}", file=sys.stderr)
         raise SystemExit(2)
 
 
@@ -319,13 +366,13 @@ def main(argv=None) -> int:
     try:
         index = build_book(Path(args.out), Path(args.notebooks), short=args.short)
     except BookError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        _print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
     try:
         index = index.relative_to(Path.cwd())
     except ValueError:
         pass
-    print(index)
+    _print(str(index))
     return 0
 
 
