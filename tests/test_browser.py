@@ -8,7 +8,9 @@ and the Phi_1 slider with the keyboard, and checks that the plot image changed a
 cell shows an error. The Voila test serves the notebook as ``make app`` does
 (:func:`formation_lib.view.app.voila_command`), with the random token the app draws and
 prints, and opens the URL it prints; a test without the browser checks that a request without
-that token (or with another) is refused, with 403 or a redirect to the login page.
+that token (or with another) is refused, with 403 or a redirect to the login page. Another
+checks that the browser ``make app`` opens gets the address with the token through a file
+only this user can read, not on its command line.
 
 Both look at the page as a 1024 x 768 window shows it: the sliders' labels and readouts lie
 inside the window and clear of every picture, no picture is shown wider than drawn or below
@@ -28,7 +30,9 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
+import types
 import urllib.request
 from pathlib import Path
 from urllib.parse import urlsplit
@@ -211,6 +215,37 @@ def test_the_app_refuses_a_request_without_its_token(app_server):
         assert refused, f"GET {path} without the token answered {status} {location}"
     # the kernel's websocket too: a plain GET of it is refused before any upgrade
     assert _status(f"{base}{kernel}/channels")[0] == 403
+
+
+def test_the_browser_the_app_opens_is_sent_to_the_address_with_its_token(monkeypatch):
+    from formation_lib.view import app as app_module
+
+    opened, done = [], threading.Event()
+
+    class Browser:
+        def open(self, uri, new=0):
+            opened.append(uri)
+            done.set()
+
+    monkeypatch.setattr(app_module.webbrowser, "get", lambda name=None: Browser())
+    token = "0123456789abcdef" * 3
+    voila = types.SimpleNamespace(
+        browser="",
+        identity_provider=types.SimpleNamespace(token=token),
+        connection_url="http://localhost:8866/",
+        webbrowser_open_new=2,
+        log=None,
+        opened=None,
+    )
+    app_module._app().launch_browser(voila)
+    assert done.wait(10) and len(opened) == 1
+    page = Path(urlsplit(opened[0]).path)
+    try:
+        assert token not in opened[0]  # what the browser's command line holds: a file, not the token
+        assert page.stat().st_mode & 0o077 == 0, "another user can read the file with the token"
+        assert f'url=http://localhost:8866/?token={token}"' in page.read_text(encoding="utf-8")
+    finally:
+        page.unlink()
 
 
 def _press(page, widget_class: str, key: str, times: int) -> None:
