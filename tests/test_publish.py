@@ -13,6 +13,7 @@ which ``remove_stale`` puts back).
 """
 
 import contextlib
+import json
 import os
 import secrets
 import shutil
@@ -194,3 +195,24 @@ def test_only_a_book_made_here_is_replaced(tmp_path):
             make(out)
         ok[case] = publish.replaceable(out, MARKER)
     assert [c for c, yes in ok.items() if yes] == list(cases)[:5]
+
+
+def test_a_swap_that_the_system_refuses_is_one_line(tmp_path, monkeypatch, capsys):
+    from formation_lib.course import book
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(book, "_build", lambda stage, folder, names, short: 0.0)
+    monkeypatch.setattr(publish.os, "symlink", refuse)
+    folder = tmp_path / "notebooks"
+    folder.mkdir()
+    for page in book.PAGES:
+        (folder / page).write_text("# page\n")
+    empty = {"nbformat": 4, "nbformat_minor": 5, "metadata": {}, "cells": []}
+    (folder / "01.ipynb").write_text(json.dumps(empty))
+    out = tmp_path / NAME
+    _write_book(out, "v1")
+    assert book.main(["--notebooks", str(folder), "--out", str(out)]) == 1
+    assert capsys.readouterr().err == f"book: error: cannot put the book at {out}: Permission denied\n"
+    assert _tree(out)["html/index.html"] == "<p>v1</p>\n"

@@ -336,7 +336,10 @@ def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path
     stage.mkdir()
     try:
         ran = _build(stage, folder, names, short)
-        publish.publish(stage, out)
+        try:
+            publish.publish(stage, out)
+        except OSError as exc:  # the folder of OUT not writable, its file system full, ...
+            raise BookError(f"cannot put the book at {out}: {exc.strerror or exc}") from None
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
