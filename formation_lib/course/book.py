@@ -22,27 +22,36 @@ empty). A live widget needs a kernel: a widget output is shown as the still pict
 without one (a progress bar) is left out.
 
 The build is atomic: everything is made in a hidden folder beside ``OUT``
-(``.NAME.<pid>.<random>.tmp``), and only a finished book replaces ``OUT``, so a failed build
-leaves the previous book as it was. A folder that a killed build left behind is removed by
-the next build. ``OUT`` is replaced only if it is empty or a book built here (it holds the
-file ``.formation-lab-book``).
+(``.NAME.<pid>.<random>.tmp``), and only a finished book replaces the previous one, so a
+failed build leaves the previous book as it was. ``OUT`` is a symlink to the built tree beside
+it (``.NAME.<pid>.<random>.tree``), replaced by one ``os.replace`` of a new symlink, so a kill
+at any moment leaves a whole book at ``OUT``, old or new (:mod:`formation_lib.course.publish`;
+a real folder ``OUT`` from an older build is migrated once). What a killed build left beside
+``OUT`` is removed by the next build. ``OUT`` is replaced only if it is empty or a book built
+here (it holds the file ``.formation-lab-book``), or a link to one.
 
-A notebook that fails, or a Sphinx error, prints one line and exits with status 1; a bad
-argument exits with status 2.
+Every notebook is read before the first runs: one that is not a notebook of nbformat 4
+(not JSON, cut short, another nbformat, not valid) stops the build with
+``book: error: NAME is not a notebook: why``. A notebook that fails, or a Sphinx error, prints
+one line and exits with status 1; a bad argument exits with status 2. Every line printed has
+its control characters escaped (``\\x1b`` for an escape code, :func:`printable`): a notebook's
+error text cannot drive the terminal.
 """
 
 from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
-import secrets
 import shutil
 import sys
 import time
 from pathlib import Path
 
 import nbformat
+
+from . import publish
 
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
@@ -94,8 +103,20 @@ class BookError(Exception):
     """A build that failed; its message is the one line printed."""
 
 
+def printable(text) -> str:
+    """``text`` with every character that is not printable escaped (``\\x1b``, ``\\n``, ``\\u200b``).
+
+    Every line the builder prints goes through it, so no text from a notebook, a path or an
+    error can move the cursor, retitle the terminal or hide itself."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in str(text))
+
+
+def _print(line: str, file=None) -> None:
+    print(printable(line), file=file or sys.stdout, flush=True)
+
+
 def _say(message: str) -> None:
-    print(f"{PROG}: {message}", flush=True)
+    _print(f"{PROG}: {message}")
 
 
 def _one_line(text) -> str:
@@ -148,13 +169,41 @@ def stills(nb) -> int:
     return kept
 
 
+def _reasons(raw) -> str | None:
+    """Why the parsed JSON ``raw`` is not a notebook of nbformat 4, or None."""
+    if not isinstance(raw, dict):
+        return f"a JSON {type(raw).__name__}, not an object"
+    version = raw.get("nbformat")
+    if type(version) is not int or version != 4:
+        return f"nbformat {json.dumps(version)[:20]}, the book reads nbformat 4"
+    return None
+
+
+def read_notebook(path: Path):
+    """The notebook ``path``, nbformat 4 and valid; else ``NAME is not a notebook: why``."""
+    try:
+        text = Path(path).read_bytes().decode("utf-8")
+        why = _reasons(json.loads(text))
+        if why is None:
+            nb = nbformat.reads(text, as_version=4)
+            nbformat.validate(nb)
+            return nb
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+    except nbformat.ValidationError as exc:
+        why = f"invalid: {exc.message}"
+    except (ValueError, TypeError, KeyError, AttributeError, RecursionError) as exc:
+        why = f"{type(exc).__name__}: {exc}"
+    raise BookError(f"{Path(path).name} is not a notebook: {_one_line(why)}")
+
+
 def execute(path: Path, cwd: Path, log: Path):
     """``path`` run top to bottom in a fresh kernel with working folder ``cwd``; the notebook.
 
     The kernel's own messages go to the file ``log``."""
     from nbclient import NotebookClient
 
-    nb = nbformat.read(path, as_version=4)
+    nb = read_notebook(path)
     client = NotebookClient(
         nb,
         timeout=CELL_TIMEOUT,
@@ -209,55 +258,13 @@ def _sphinx(src: Path, html: Path, doctrees: Path) -> list[str]:
     return [line for line in warnings.getvalue().splitlines() if line.strip()]
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def _remove_stale(parent: Path, name: str) -> None:
-    """Remove what killed builds of ``parent/name`` left; put back a book set aside by one."""
-    for p in sorted(parent.glob(f".{name}.*.*.tmp")):
-        try:
-            pid = int(p.name[len(name) + 2 :].split(".")[0])
-        except ValueError:
-            continue
-        if pid == os.getpid() or _alive(pid):
-            continue
-        if p.name.endswith(".old.tmp") and not (parent / name).exists():
-            os.rename(p, parent / name)  # killed between the two renames of _swap
-        else:
-            shutil.rmtree(p, ignore_errors=True)
-
-
-def _replaceable(out: Path) -> bool:
-    if not out.exists() and not out.is_symlink():
-        return True
-    if out.is_symlink() or not out.is_dir():
-        return False
-    return (out / MARKER).is_file() or not any(out.iterdir())
-
-
-def _swap(stage: Path, out: Path) -> None:
-    """Put ``stage`` where ``out`` is, the old book aside for an instant, then removed."""
-    old = None
-    if out.exists():
-        old = stage.with_name(stage.name[: -len(".tmp")] + ".old.tmp")
-        os.rename(out, old)
-    os.rename(stage, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-
-
 def _check_sources(folder: Path) -> list[Path]:
     """The notebooks of ``folder``, after checking its pages and the book's packages are there."""
     names = notebooks(folder)
     if not names:
         raise BookError(f"no notebooks in {folder}")
+    for path in names:  # all of them before the first runs
+        read_notebook(path)
     for page in PAGES:
         if not (folder / page).is_file():
             raise BookError(f"{folder / page} is missing: the book's pages lie beside the notebooks")
@@ -319,17 +326,20 @@ def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path
     out = Path(out).absolute()
     folder = Path(folder).absolute()
     names = _check_sources(folder)
-    if not _replaceable(out):
+    if not publish.replaceable(out, MARKER):
         raise BookError(f"{out} exists and is not a book built by this command: choose another --out")
     if short:
         os.environ["FORMATION_LAB_SHORT"] = "1"  # the kernels inherit the environment
     out.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale(out.parent, out.name)
-    stage = out.parent / f".{out.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    publish.remove_stale(out.parent, out.name)
+    stage = publish.stage(out)
     stage.mkdir()
     try:
         ran = _build(stage, folder, names, short)
-        _swap(stage, out)
+        try:
+            publish.publish(stage, out)
+        except OSError as exc:  # the folder of OUT not writable, its file system full, ...
+            raise BookError(f"cannot put the book at {out}: {exc.strerror or exc}") from None
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
@@ -339,7 +349,7 @@ def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line instead of usage + message
-        print(f"{PROG}: error: {_one_line(message)}", file=sys.stderr)
+        _print(f"{PROG}: error: {_one_line(message)}", file=sys.stderr)
         raise SystemExit(2)
 
 
@@ -359,13 +369,13 @@ def main(argv=None) -> int:
     try:
         index = build_book(Path(args.out), Path(args.notebooks), short=args.short)
     except BookError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        _print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
     try:
         index = index.relative_to(Path.cwd())
     except ValueError:
         pass
-    print(index)
+    _print(str(index))
     return 0
 
 
