@@ -51,6 +51,7 @@ from pathlib import Path
 
 import nbformat
 
+from .._validate import printable
 from . import publish
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -103,15 +104,9 @@ class BookError(Exception):
     """A build that failed; its message is the one line printed."""
 
 
-def printable(text) -> str:
-    """``text`` with every character that is not printable escaped (``\\x1b``, ``\\n``, ``\\u200b``).
-
-    Every line the builder prints goes through it, so no text from a notebook, a path or an
-    error can move the cursor, retitle the terminal or hide itself."""
-    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in str(text))
-
-
 def _print(line: str, file=None) -> None:
+    """Every line the builder prints, escaped (:func:`formation_lib._validate.printable`): no text
+    from a notebook, a path or an error can move the cursor, retitle the terminal or hide itself."""
     print(printable(line), file=file or sys.stdout, flush=True)
 
 

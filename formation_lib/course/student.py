@@ -64,6 +64,7 @@ from pathlib import Path
 
 import nbformat
 
+from .._validate import printable
 from ..files import atomic_write, read_bounded
 from . import apart, leaks
 
@@ -96,7 +97,7 @@ class Written:
 
 
 def _one_line(text) -> str:
-    return " ".join(str(text).split())
+    return printable(" ".join(str(text).split()))
 
 
 def _tags(cell) -> list:
@@ -383,7 +384,7 @@ def main(argv=None) -> int:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     for w in written:
-        print(f"{w.name}: {w.exercises} exercise{'' if w.exercises == 1 else 's'} -> {w.path}")
+        print(printable(f"{w.name}: {w.exercises} exercise{'' if w.exercises == 1 else 's'} -> {w.path}"))
     return 0
 
 

@@ -69,9 +69,9 @@ from .sweep_store import (
     MANIFEST,
     BatchRecomputedWarning,
     Store,
-    _parquet,
     batch_name,
     manifest_bytes,
+    parquet_modules,
     read_manifest,
 )
 
@@ -414,7 +414,7 @@ def sweep(
     check.flag("progress", progress)
     if on_batch is not None and not callable(on_batch):
         raise ValueError(f"on_batch must be a callable or None, got {type(on_batch).__name__}")
-    _parquet()  # before any run: a missing pyarrow is said at once
+    parquet_modules()  # before any run: a missing pyarrow is said at once
     kept = _open_store(store, runs, reduce, size)
     size = kept.manifest["batch_size"]
     n_batches = math.ceil(len(runs) / size)

@@ -75,7 +75,7 @@ def batch_name(index: int) -> str:
     return f"batch-{index:06d}.parquet"
 
 
-def _parquet():
+def parquet_modules():
     """pyarrow and its Parquet module, or an ImportError that says how to install them."""
     try:
         import pyarrow as pa
@@ -233,7 +233,7 @@ def _columns(table) -> list:
 
 def _decode(data: bytes):
     """The Arrow table of a batch file's bytes, or the reason it is none, in one line."""
-    pa, pq = _parquet()
+    pa, pq = parquet_modules()
     try:
         return pq.read_table(pa.BufferReader(data)), None
     except Exception as exc:  # pyarrow's errors: bytes not written by a sweep
@@ -314,7 +314,7 @@ class Store:
 
     def write(self, k: int, frame: pd.DataFrame) -> pd.DataFrame:
         """Write batch ``k``: its record in the manifest, then its file; the table as stored."""
-        pa, pq = _parquet()
+        pa, pq = parquet_modules()
         sink = pa.BufferOutputStream()
         pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), sink)
         data = sink.getvalue().to_pybytes()
