@@ -79,6 +79,11 @@ BASELINE = "3dc3058"
 #: The loop before its phases (one 216-line function): P1 of today's loop is held to it on
 #: that version's model, where every wheel was clipped on its own (the drive "wheel-clipped").
 LOOP_BASELINE = "ecf93f3"
+#: The files of the loop baseline taken from a later commit, so that it computes the same model:
+#: the exact convex hull (adaptive orientation test) of 4f11504, which landed while the loop was
+#: rewritten and gives the same runs bit for bit at a cost of its own; hull.py did not change
+#: between LOOP_BASELINE and that commit's parent.
+LOOP_BASELINE_FILES = {"formation_lib/hull.py": "4f11504"}
 GOALS = {
     "P4_cluster": 0.9,
     "P2": 1.5,
@@ -154,9 +159,12 @@ def p1(reps):
     return out
 
 
-def baseline(reps, commit=BASELINE):
-    """P1 and P3 of ``commit``, measured now by benchmarks/baseline.py."""
-    folder = ROOT / ".bench" / f"baseline-{commit}"
+def baseline(reps, commit=BASELINE, files=None):
+    """P1 and P3 of ``commit``, measured now by benchmarks/baseline.py; ``files`` maps a path of
+    the package to the later commit whose version of it the baseline takes."""
+    files = files or {}
+    tag = "".join(f"+{c}" for c in sorted(set(files.values())))
+    folder = ROOT / ".bench" / f"baseline-{commit}{tag}"
     try:
         if not (folder / "formation_lib").is_dir():
             folder.mkdir(parents=True, exist_ok=True)
@@ -166,6 +174,11 @@ def baseline(reps, commit=BASELINE):
                 check=True,
             )
             subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+            for path, later in files.items():
+                text = subprocess.run(
+                    ["git", "-C", str(ROOT), "show", f"{later}:{path}"], capture_output=True, check=True
+                ).stdout
+                (folder / path).write_bytes(text)
     except (OSError, subprocess.CalledProcessError) as exc:
         return {"skipped": f"commit {commit} cannot be extracted from git ({exc})"}
     env = {**os.environ, "PYTHONPATH": str(folder), "NUMBA_CACHE_DIR": str(folder / "cache")}
@@ -613,7 +626,8 @@ def table(res) -> str:
             b, now = loop["P1"][mode], f["loop_baseline_model"]
             rows.append(
                 f"| P1 | one paper run, {mode}, compiled, {LOOP_BASELINE}'s model (wheels clipped each) | "
-                f"{ms(now)}; the loop before its phases, {LOOP_BASELINE}, {ms(b)}: "
+                f"{ms(now)}; the loop before its phases, {LOOP_BASELINE} with the exact hull of "
+                f"{LOOP_BASELINE_FILES['formation_lib/hull.py']}, {ms(b)}: "
                 f"{ratio(b, now):.2f}× as long | ≤ {LOOP_BASELINE} | {met(now['median'] <= b['median'])} |"
             )
     for mode in ("exact", "separate", "cooperative"):
@@ -746,7 +760,7 @@ def main(argv=None):
     steps = [
         ("P1", lambda: p1(reps)),
         ("baseline", lambda: baseline(reps)),
-        ("loop baseline", lambda: baseline(reps, LOOP_BASELINE)),
+        ("loop baseline", lambda: baseline(reps, LOOP_BASELINE, LOOP_BASELINE_FILES)),
         ("O", lambda: o_cluttered(reps)),
         ("P2", lambda: p2(reps)),
         ("P3", lambda: p3(reps)),
