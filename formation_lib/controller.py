@@ -1,5 +1,11 @@
 """Attraction-to-dynamical-target controller: set-point, eqs. (14)-(15), and law, eqs. (16)-(19).
 
+Each equation has one name, its kernel: :func:`speed` (eq. 16), :func:`setpoint` (eqs. 14-15),
+:func:`turn_rate` (eqs. 17-19) and :func:`facing_speed`. They take numbers, as the loop calls
+them; over arrays, ``np.vectorize(setpoint)`` and so on (notebook 01 checks eq. (14) so
+against its SymPy derivation). Their inputs are checked where they enter the model, in the
+scenario's parameters.
+
 Everything here is written in the robot's local reference frame (theta_i = 0, Fig. 4): the
 robot needs only the target's position relative to itself and the target's speed and heading
 relative to its own heading. This is the paper's central point, and it is what makes the
@@ -12,7 +18,6 @@ import math
 
 import numpy as np
 
-from . import _validate as check
 from .jit import kernel
 from .kinematics import wrap
 
@@ -89,74 +94,3 @@ def facing_speed(v, theta_tilde):
     speed of eq. (16), ``v``; only the speed driven is scaled.
     """
     return v * max(0.0, math.cos(theta_tilde))
-
-
-_speed = np.vectorize(speed, otypes=[float])
-_setpoint = np.vectorize(setpoint, otypes=[float, bool])
-_turn_rate = np.vectorize(turn_rate, otypes=[float])
-
-
-def linear_velocity(d_s, v_s, v_max, sigma):
-    """Linear velocity of the control law, eq. (16) (:func:`speed` on arrays).
-
-    Parameters
-    ----------
-    d_s : float or ndarray
-        Distance to the target [m], >= 0.
-    v_s : float or ndarray
-        Target speed [m/s], >= 0.
-    v_max, sigma : float
-        Maximum speed [m/s] and blend width [m], both > 0 (section III-B).
-    """
-    d_s = check.real_array("d_s", d_s, low=0.0)
-    v_s = check.real_array("v_s", v_s, low=0.0)
-    return _speed(d_s, v_s, check.positive("v_max", v_max), check.positive("sigma", sigma))
-
-
-def setpoint_angle(target_xy, v_s, theta_s, v):
-    """Set-point angle in the robot's local frame, eqs. (14)-(15) at theta_i = 0 (:func:`setpoint`).
-
-    Parameters
-    ----------
-    target_xy : array_like, shape (..., 2)
-        Target position in the robot's local frame [m]; its polar angle is ``gamma_i``.
-    v_s : float or ndarray
-        Target speed [m/s].
-    theta_s : float or ndarray
-        Target heading in the robot's local frame [rad].
-    v : float or ndarray
-        Robot speed from eq. (16) [m/s].
-
-    Returns
-    -------
-    theta_sp : ndarray
-        Set-point angle relative to the robot's heading, wrapped to [-pi, pi) [rad].
-    saturated : ndarray of bool
-        Where the arcsin argument left [-1, 1] and was clipped (only possible when
-        ``v_S > v``); see :func:`setpoint`.
-    """
-    xy = check.real_array("target_xy", target_xy, trailing=(2,), what="(..., 2)")
-    v_s = check.real_array("v_s", v_s, low=0.0)
-    theta_s = check.real_array("theta_s", theta_s)
-    v = check.real_array("v", v, low=0.0)
-    return _setpoint(xy[..., 0], xy[..., 1], v_s, theta_s, v)
-
-
-def angular_velocity(theta_sp, theta_sp_prev, omega_prev, dt, k_p):
-    """Angular velocity of the control law, eqs. (17)-(19) (:func:`turn_rate` on arrays).
-
-    Parameters
-    ----------
-    theta_sp, theta_sp_prev : ndarray
-        Local set-point now and one sample ago [rad]; ``theta_sp_prev`` NaN on the first
-        sample, where the feed-forward is taken as zero.
-    omega_prev : ndarray
-        The robot's angular velocity over the last sample [rad/s].
-    dt, k_p : float
-        Sample time [s] and proportional gain [1/s], both > 0.
-    """
-    theta_sp = check.real_array("theta_sp", theta_sp)
-    theta_sp_prev = check.real_array("theta_sp_prev", theta_sp_prev, allow_nan=True)
-    omega_prev = check.real_array("omega_prev", omega_prev)
-    dt, k_p = check.positive("dt", dt), check.positive("k_p", k_p)
-    return _turn_rate(theta_sp, theta_sp_prev, omega_prev, dt, k_p)

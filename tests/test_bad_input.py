@@ -34,7 +34,6 @@ from formation_lib import (
     simulate_many,
 )
 from formation_lib.cli import main
-from formation_lib.controller import angular_velocity, linear_velocity, setpoint_angle
 from formation_lib.detection import PointStore
 from formation_lib.ellipse import ellipse_from_pair, farthest_pair
 from formation_lib.enclosing import get_method
@@ -270,20 +269,6 @@ FUNCTIONS = [
     case(
         lambda: secondary_target_velocity("fast", 0.0, 0.3, 0.0), r"v_mt must be an array of numbers", "stv"
     ),
-    # the controller, eqs. (14)-(19)
-    case(lambda: linear_velocity(-0.1, 0.1, 0.4, 0.05), r"d_s must be >= 0, got -0\.1", "v-d_s"),
-    case(lambda: linear_velocity(0.1, -0.1, 0.4, 0.05), r"v_s must be >= 0", "v-v_s"),
-    case(lambda: linear_velocity(0.1, 0.1, 0.0, 0.05), r"v_max must be > 0", "v-v_max"),
-    case(lambda: linear_velocity(0.1, 0.1, 0.4, 0.0), r"sigma must be > 0", "v-sigma"),
-    case(
-        lambda: setpoint_angle(np.zeros(3), 0.1, 0.0, 0.4), r"target_xy must have shape \(\.\.\., 2\)", "sp"
-    ),
-    case(lambda: setpoint_angle(np.ones(2), 0.1, NAN, 0.4), r"theta_s must be finite", "sp-theta"),
-    case(lambda: setpoint_angle(np.ones(2), 0.1, 0.0, -0.4), r"v must be >= 0", "sp-v"),
-    case(lambda: angular_velocity(0.1, NAN, 0.0, 0.0, 5.0), r"dt must be > 0", "w-dt"),
-    case(lambda: angular_velocity(0.1, NAN, 0.0, 0.01, 0.0), r"k_p must be > 0", "w-k_p"),
-    case(lambda: angular_velocity(NAN, 0.1, 0.0, 0.01, 5.0), r"theta_sp must be finite", "w-theta"),
-    case(lambda: angular_velocity(0.1, INF, 0.0, 0.01, 5.0), r"theta_sp_prev must be finite", "w-prev"),
     # the leader, section V
     case(lambda: leader_trajectory(PROFILE, (0, 0, 0), 0.0, 10), r"dt must be > 0", "leader-dt"),
     case(

@@ -12,12 +12,12 @@ from formation_lib import (
     scenarios,
     simulate,
 )
-from formation_lib.controller import D_S_MIN, angular_velocity, facing_speed, linear_velocity, setpoint_angle
+from formation_lib.controller import D_S_MIN, facing_speed, setpoint, speed, turn_rate
 
 
-def test_linear_velocity_eq16_limits():
-    assert np.isclose(linear_velocity(0.0, 0.1, 0.4, 0.05), 0.1)  # at the node: the node's speed
-    assert np.isclose(linear_velocity(1.0, 0.1, 0.4, 0.05), 0.4)  # far away: v_max
+def test_speed_eq16_limits():
+    assert np.isclose(speed(0.0, 0.1, 0.4, 0.05), 0.1)  # at the node: the node's speed
+    assert np.isclose(speed(1.0, 0.1, 0.4, 0.05), 0.4)  # far away: v_max
 
 
 def test_setpoint_keeps_bearing_constant():
@@ -27,7 +27,7 @@ def test_setpoint_keeps_bearing_constant():
         tgt = rng.uniform(-1, 1, 2)
         v_s, th_s = rng.uniform(0, 0.3), rng.uniform(-np.pi, np.pi)
         v = rng.uniform(0.3, 0.4)
-        sp, sat = setpoint_angle(tgt, v_s, th_s, v)
+        sp, sat = setpoint(tgt[0], tgt[1], v_s, th_s, v)
         assert not sat
         gamma = np.arctan2(tgt[1], tgt[0])
         rel_vel = v_s * np.array([np.cos(th_s), np.sin(th_s)]) - v * np.array([np.cos(sp), np.sin(sp)])
@@ -38,28 +38,28 @@ def test_setpoint_keeps_bearing_constant():
 
 
 def test_setpoint_at_the_target_is_the_target_heading():
-    sp, sat = setpoint_angle(np.array([0.0, D_S_MIN / 10]), 0.1, 0.7, 0.1)
+    sp, sat = setpoint(0.0, D_S_MIN / 10, 0.1, 0.7, 0.1)
     assert np.isclose(sp, 0.7) and not sat
 
 
 def test_setpoint_saturates_when_target_is_faster():
-    sp, sat = setpoint_angle(np.array([1.0, 0.0]), 0.5, np.pi / 2, 0.4)
+    sp, sat = setpoint(1.0, 0.0, 0.5, np.pi / 2, 0.4)
     assert sat
     assert np.isclose(sp, np.pi / 2)  # at right angles to the line of sight, the best it can do
 
 
 def test_setpoint_is_wrapped():
-    sp, _ = setpoint_angle(np.array([-1.0, -1e-9]), 0.0, 0.0, 0.4)
+    sp, _ = setpoint(-1.0, -1e-9, 0.0, 0.0, 0.4)
     assert -np.pi <= sp < np.pi
 
 
-def test_angular_velocity_feed_forward_uses_own_rotation():
+def test_turn_rate_feed_forward_uses_own_rotation():
     # The set-point is fixed in the world; the robot turned by omega_prev dt, so locally the
     # set-point moved by -omega_prev dt: the world-frame rate (eq. 19) is zero.
-    w = angular_velocity(np.array([0.5 - 0.02]), np.array([0.5]), np.array([2.0]), 0.01, 5.0)
-    assert np.isclose(w[0], 5.0 * 0.48)
-    first = angular_velocity(np.array([0.3]), np.array([np.nan]), np.array([0.0]), 0.01, 5.0)
-    assert np.isclose(first[0], 1.5)
+    w = turn_rate(0.5 - 0.02, 0.5, 2.0, 0.01, 5.0)
+    assert np.isclose(w, 5.0 * 0.48)
+    first = turn_rate(0.3, np.nan, 0.0, 0.01, 5.0)
+    assert np.isclose(first, 1.5)
 
 
 def test_infeasible_formation_is_reported_and_warned():

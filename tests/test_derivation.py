@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 
 from formation_lib import derivation as dv
-from formation_lib.controller import setpoint_angle
+from formation_lib.controller import setpoint
 from formation_lib.kinematics import wrap_angle
 from formation_lib.virtual_structure import secondary_target_velocity
 
@@ -59,7 +59,7 @@ def _setpoint_cases(rng):
 
 def test_library_setpoint_is_the_derived_one(rng):
     xy, v_s, theta_s, v = _setpoint_cases(rng)
-    lib, saturated = setpoint_angle(xy, v_s, theta_s, v)
+    lib, saturated = np.vectorize(setpoint)(xy[:, 0], xy[:, 1], v_s, theta_s, v)
     sym = dv.setpoint_function()(xy[:, 0], xy[:, 1], v_s, theta_s, v)
     assert not saturated.any()
     assert np.abs(wrap_angle(lib - sym)).max() < ATOL
@@ -68,7 +68,7 @@ def test_library_setpoint_is_the_derived_one(rng):
 def test_library_setpoint_holds_the_bearing_and_closes_in(rng):
     """At the library's set-point the derived eq. (12) vanishes and eq. (10) is negative."""
     xy, v_s, theta_s, v = _setpoint_cases(rng)
-    sp_lib, _ = setpoint_angle(xy, v_s, theta_s, v)
+    sp_lib, _ = np.vectorize(setpoint)(xy[:, 0], xy[:, 1], v_s, theta_s, v)
     args = (xy[:, 0], xy[:, 1], v_s, theta_s, v, sp_lib)
     d = np.hypot(xy[:, 0], xy[:, 1])
     assert np.abs(dv.bearing_rate_function()(*args) * d).max() < ATOL  # [m/s]
