@@ -270,15 +270,7 @@ def test_a_failing_cells_error_is_printed_with_its_escape_codes_escaped(tmp_path
     loud = 'raise ValueError("\\x1b[31mred\\x1b[0m \\x1b]0;title\\x07 \\x9b2J \\u202eevil end")'
     folder = _tiny_sources(tmp_path / "notebooks", {"01_loud.ipynb": _code_notebook("x = 1", loud)})
     run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "formation_lib.course.book",
-            "--notebooks",
-            str(folder),
-            "--out",
-            str(tmp_path / "o"),
-        ],
+        [*BOOK, "--notebooks", str(folder), "--out", str(tmp_path / "o")],
         cwd=ROOT,
         capture_output=True,
         timeout=BUILD_TIMEOUT,
@@ -295,15 +287,7 @@ def test_a_tiny_book_replaces_an_older_builds_folder_then_itself(tmp_path):
     folder = _tiny_sources(tmp_path / "notebooks", {"01_tiny.ipynb": _code_notebook("print(6 * 7)")})
     out = tmp_path / "build" / "book"
     _older_book(out)
-    command = [
-        sys.executable,
-        "-m",
-        "formation_lib.course.book",
-        "--notebooks",
-        str(folder),
-        "--out",
-        str(out),
-    ]
+    command = [*BOOK, "--notebooks", str(folder), "--out", str(out)]
     trees = []
     for _ in range(2):  # the migration of the real folder, then a swap of the link
         run = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=BUILD_TIMEOUT)

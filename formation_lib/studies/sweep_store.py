@@ -101,7 +101,7 @@ def _shown(value) -> str:
 
 def _line(text: str, limit: int = 80) -> str:
     """Text of a manifest (a key, say) in a message: one printable line, cut to ``limit``."""
-    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in " ".join(text.split()))
+    text = check.printable(" ".join(text.split()))
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
