@@ -4,6 +4,12 @@
 path (run.py puts an earlier commit's package there) and prints one JSON line: P1, one paper
 run per mode, and P3, the public ``heuristic_ellipse`` and, where that version has one, the
 compiled ``engine.heuristic_ellipse`` on the sets of :func:`point_sets`.
+
+``python benchmarks/baseline.py serve`` is a timing server for interleaved measurements: each
+line read, ``MODE DRIVE`` (a mode of the paper's scenario and a drive, or ``default``), is
+answered by one line, the wall time [s] of one ``simulate`` of that scenario (the first call of
+a scenario runs it once untimed, to compile). run.py starts one server on today's package and
+one on an earlier commit's and asks them in turn, so that both see the same machine load.
 """
 
 from __future__ import annotations
@@ -62,5 +68,25 @@ def main(reps: int) -> dict:
     return out
 
 
+def serve() -> None:
+    import formation_lib as fl
+    from formation_lib import scenarios
+
+    warnings.simplefilter("ignore")
+    made = {}
+    for line in sys.stdin:
+        mode, drive = line.split()
+        if (mode, drive) not in made:
+            robot = {} if drive == "default" else {"robot": fl.RobotParams(drive=drive)}
+            made[mode, drive] = scenarios.paper(mode, **robot)
+            fl.simulate(made[mode, drive])
+        t0 = time.perf_counter()
+        fl.simulate(made[mode, drive])
+        print(time.perf_counter() - t0, flush=True)
+
+
 if __name__ == "__main__":
-    print(json.dumps(main(int(sys.argv[1]))))
+    if sys.argv[1] == "serve":
+        serve()
+    else:
+        print(json.dumps(main(int(sys.argv[1]))))

@@ -132,19 +132,13 @@ def baseline_model(mode: str):
     return sc.replace(initial_guess=(sc.leader.start_pose[:2],) * sc.n_robots)
 
 
-def loop_baseline_model(mode: str):
-    """The paper's scenario as LOOP_BASELINE simulated it: two wheels, each clipped on its own."""
-    return scenarios.paper(mode, robot=fl.RobotParams(drive="wheel-clipped"))
-
-
 def p1(reps):
     out = {}
     for mode in ("exact", "separate", "cooperative"):
-        sc, same, loop = scenarios.paper(mode), baseline_model(mode), loop_baseline_model(mode)
+        sc, same = scenarios.paper(mode), baseline_model(mode)
         out[mode] = {
             "compiled": timed(lambda sc=sc: fl.simulate(sc), max(reps, 9)),
             "baseline_model": timed(lambda sc=same: fl.simulate(sc), max(reps, 9)),
-            "loop_baseline_model": timed(lambda sc=loop: fl.simulate(sc), max(reps, 9)),
         }
     done = subprocess.run(
         [sys.executable, "-c", INTERPRETED.replace("REPS", str(reps))],
@@ -159,9 +153,9 @@ def p1(reps):
     return out
 
 
-def baseline(reps, commit=BASELINE, files=None):
-    """P1 and P3 of ``commit``, measured now by benchmarks/baseline.py; ``files`` maps a path of
-    the package to the later commit whose version of it the baseline takes."""
+def extracted(commit, files=None):
+    """The package of ``commit`` in ``.bench/``, with ``files`` (a path of the package -> the later
+    commit whose version of it to take) replaced; or a dict saying why it cannot be had."""
     files = files or {}
     tag = "".join(f"+{c}" for c in sorted(set(files.values())))
     folder = ROOT / ".bench" / f"baseline-{commit}{tag}"
@@ -181,14 +175,80 @@ def baseline(reps, commit=BASELINE, files=None):
                 (folder / path).write_bytes(text)
     except (OSError, subprocess.CalledProcessError) as exc:
         return {"skipped": f"commit {commit} cannot be extracted from git ({exc})"}
-    env = {**os.environ, "PYTHONPATH": str(folder), "NUMBA_CACHE_DIR": str(folder / "cache")}
+    return folder
+
+
+def _env(folder=None):
+    """A compiled run's environment: the package of ``folder`` (with a numba cache of its own)
+    first on the path, or without ``folder`` the installed one."""
+    env = dict(os.environ)
+    if folder is not None:
+        env.update(PYTHONPATH=str(folder), NUMBA_CACHE_DIR=str(folder / "cache"))
     env.pop("FORMATION_LAB_JIT", None)
+    return env
+
+
+def baseline(reps, commit=BASELINE, files=None):
+    """P1 and P3 of ``commit``, measured now by benchmarks/baseline.py; ``files`` as in
+    :func:`extracted`."""
+    folder = extracted(commit, files)
+    if isinstance(folder, dict):
+        return folder
     done = subprocess.run(
-        [sys.executable, str(HERE / "baseline.py"), str(reps)], env=env, capture_output=True, text=True
+        [sys.executable, str(HERE / "baseline.py"), str(reps)],
+        env=_env(folder),
+        capture_output=True,
+        text=True,
     )
     if done.returncode != 0:
         return {"skipped": "the baseline failed: " + done.stderr.strip().splitlines()[-1]}
     return {"commit": commit, **json.loads(done.stdout.strip().splitlines()[-1])}
+
+
+def loop_baseline(reps, commit=LOOP_BASELINE, files=LOOP_BASELINE_FILES):
+    """P1 of today's loop against the loop before its phases, on the same model, interleaved.
+
+    Two timing servers (``baseline.py serve``), one importing today's package and one the
+    package of ``commit``, each run one paper run in turn, the order swapped every round, so
+    that a change of the machine's load falls on both alike. Today's runs use the drive
+    "wheel-clipped", the baseline's default then. Returns ``{"P1": {mode: baseline}, "today":
+    {mode: today}}``, each the statistics of ``4 * reps`` (at least 21) runs.
+    """
+    folder = extracted(commit, files)
+    if isinstance(folder, dict):
+        return folder
+    servers = {}
+    try:
+        for name, path in (("today", None), ("P1", folder)):
+            servers[name] = subprocess.Popen(
+                [sys.executable, str(HERE / "baseline.py"), "serve"],
+                env=_env(path),
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
+            )
+        ask = {"today": "wheel-clipped", "P1": "default"}
+        out = {"commit": commit, "P1": {}, "today": {}}
+        for mode in ("exact", "separate", "cooperative"):
+            times = {"today": [], "P1": []}
+            for i in range(-1, max(4 * reps, 21)):
+                order = ("today", "P1") if i % 2 else ("P1", "today")
+                for name in order:
+                    srv = servers[name]
+                    srv.stdin.write(f"{mode} {ask[name]}\n")
+                    srv.stdin.flush()
+                    line = srv.stdout.readline()
+                    if not line:
+                        return {"skipped": f"the {name} timing server stopped"}
+                    if i >= 0:  # round -1 compiles and warms both
+                        times[name].append(float(line))
+            for name, ts in times.items():
+                out[name][mode] = stats(ts)
+        return out
+    finally:
+        for srv in servers.values():
+            srv.stdin.close()
+            srv.wait()
 
 
 # --------------------------------------------------------------------------- O
@@ -623,7 +683,7 @@ def table(res) -> str:
         if "skipped" in loop:
             rows.append(f"| P1 | the loop before its phases | {loop['skipped']} | | |")
         else:
-            b, now = loop["P1"][mode], f["loop_baseline_model"]
+            b, now = loop["P1"][mode], loop["today"][mode]
             rows.append(
                 f"| P1 | one paper run, {mode}, compiled, {LOOP_BASELINE}'s model (wheels clipped each) | "
                 f"{ms(now)}; the loop before its phases, {LOOP_BASELINE} with the exact hull of "
@@ -760,7 +820,7 @@ def main(argv=None):
     steps = [
         ("P1", lambda: p1(reps)),
         ("baseline", lambda: baseline(reps)),
-        ("loop baseline", lambda: baseline(reps, LOOP_BASELINE, LOOP_BASELINE_FILES)),
+        ("loop baseline", lambda: loop_baseline(reps)),
         ("O", lambda: o_cluttered(reps)),
         ("P2", lambda: p2(reps)),
         ("P3", lambda: p3(reps)),
