@@ -266,9 +266,11 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
     say(f"a real infrared sensor: {sizes.real_sensor_runs} starts per formation")
     real = real_sensor.real_sensor_study(sizes.real_sensor_runs, base=base, executor=executor, progress=bars)
     forms = len(set(real_sensor.real_sensor_table(real)["D_RR"]))
-    figure(
-        real_sensor.plot_real_sensor(real, axes=_column(style, forms, 2.2, sharey=True)), "study_real_sensor"
-    )
+    axes = _column(style, forms, 2.2, sharey=True)
+    fig = real_sensor.plot_real_sensor(real, axes=axes)
+    if axes is not None:
+        _real_sensor_in_column(fig, axes)
+    figure(fig, "study_real_sensor")
     response = real_sensor.sensor_response()
     figure(real_sensor.plot_response(response, axes=_column(style, 3, 2.2)), "study_real_sensor_response")
     table(real.runs, "study_real_sensor.csv")
@@ -292,14 +294,17 @@ def _validity_outputs(sizes, executor, say, bars, style, figure, table, data) ->
     val = validity.validity_study(
         starts=sizes.validity_starts, base=base, executor=executor, progress=bars, store=cache
     )
-    axes = _validity_axes(style, len(val.slices))
+    axes = _validity_axes(style, len(val.slices), VALIDITY_ROW)
     fig = validity.plot_validity(val, axes=axes)
     if axes is not None:
-        _validity_in_column(fig, axes)
+        _validity_wide(fig, axes, heatmap=True)
     figure(fig, "study_validity")
     along = sum("D" in (s.x, s.y) for s in val.slices)
-    axes = _validity_axes(style, along)
-    figure(validity.plot_validity_intervals(val, axes=axes), "study_validity_intervals")
+    axes = _validity_axes(style, along, VALIDITY_ROW)
+    fig = validity.plot_validity_intervals(val, axes=axes)
+    if axes is not None:
+        _validity_wide(fig, axes, heatmap=False)
+    figure(fig, "study_validity_intervals")
     table(val.cells, "study_validity.csv")
     table(validity.validity_table(val), "study_validity.md")
     say(f"validity map: the out-of-reach runs, {len(validity.FAR_SEEDS)} seeds")
@@ -403,29 +408,68 @@ def _obstacle_studies(sizes, executor, say, bars, style, figure, table, data) ->
     return written
 
 
-def _validity_axes(style: FigureStyle, slices: int):
-    """In one column, each slice's claims two a row: axes of shape (slices, claims)."""
+def _real_sensor_in_column(fig, axes) -> None:
+    """The real-sensor panels stacked: the error's label once beside the column (one panel's
+    would run past it into the title), room above the highest bar for its percentage, and the
+    legend under the panels, clear of the percentages."""
+    label = axes[0].get_ylabel()
+    axes[0].set_ylabel("")
+    fig.supylabel(label, fontsize=axes[0].yaxis.label.get_fontsize())
+    lo, hi = axes[0].get_ylim()  # shared by every panel, logarithmic
+    axes[0].set_ylim(lo, hi * (hi / lo) ** 0.15)
+    legend = axes[-1].get_legend()
+    handles, labels = axes[-1].get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    fig.legend(unique.values(), unique.keys(), loc="outside lower center", ncol=len(unique), fontsize=7.0)
+    legend.remove()
+
+
+#: [in] height of a row of the validity figures in the paper style's two-column variant
+VALIDITY_ROW = 1.5
+
+
+def _validity_axes(style: FigureStyle, slices: int, row_height: float):
+    """In the style's two-column variant, one row per slice and a column per claim: axes of
+    shape (slices, claims), or None where the plot makes its own. One column would stack
+    them into a figure too tall to read, its cells too small for their numbers."""
     if not style.compact:
         return None
     import matplotlib.pyplot as plt
-    import numpy as np
 
-    n, per_slice = len(validity.CLAIMS), -(-len(validity.CLAIMS) // 2)
-    rows = per_slice * slices
-    fig, grid = plt.subplots(rows, 2, figsize=(style.width, 1.4 * rows), layout="constrained", squeeze=False)
-    blocks = np.asarray(grid, dtype=object).reshape(slices, 2 * per_slice)
-    for ax in blocks[:, n:].flat:  # an odd number of claims leaves a cell empty
-        fig.delaxes(ax)
-    return blocks[:, :n]
+    width = style.wide or style.width
+    shape = (slices, len(validity.CLAIMS))
+    fig, grid = plt.subplots(*shape, figsize=(width, row_height * slices + 0.9), layout="constrained")
+    return grid.reshape(shape)
 
 
-def _validity_in_column(fig, axes) -> None:
-    """The validity map's colour bar under its panels, and its cells' numbers at 6 pt: in one
-    column a cell is about a quarter of an inch wide."""
-    image = next(im for ax in axes.flat for im in ax.images if im.colorbar is not None)
-    label = image.colorbar.ax.get_ylabel()
-    image.colorbar.remove()
-    fig.colorbar(image, ax=list(axes.flat), location="bottom", shrink=0.9, aspect=35, label=label)
+def _validity_wide(fig, axes, heatmap: bool) -> None:
+    """The validity figures in two columns: each claim's title over its column alone, in one line, the
+    values of a row's axis once at its left (a row shares them) and, on the map, the colour
+    bar under the panels and the cells' numbers at 6 pt in one line; on the intervals, the rows' legends
+    in one line under the panels, clear of the data and the titles."""
     for ax in axes.flat:
-        for text in ax.texts:
-            text.set_fontsize(6.0)
+        ax.tick_params(labelsize=7.0)
+        ax.title.set_fontsize(7.0)  # a claim's title in one line over its panel
+    for ax in axes[1:].flat:
+        ax.set_title("")
+    for ax in axes[:, 1:].flat:
+        ax.set_ylabel("")
+        ax.tick_params(axis="y", labelleft=False)
+    if heatmap:
+        image = next(im for ax in axes.flat for im in ax.images if im.colorbar is not None)
+        label = image.colorbar.ax.get_ylabel()
+        image.colorbar.remove()
+        fig.colorbar(image, ax=list(axes.flat), location="bottom", shrink=0.6, aspect=40, label=label)
+        for ax in axes.flat:
+            for text in ax.texts:  # one line: two would reach out of a row of six cells
+                text.set_fontsize(6.0)
+                text.set_text(text.get_text().replace("\n", " "))
+        return
+    handles, labels = [], []
+    for row in axes:  # a row's series are one axis' values, named in their labels
+        legend = row[0].get_legend()
+        if legend is not None:
+            h, lab = row[0].get_legend_handles_labels()
+            handles, labels = handles + h, labels + lab
+            legend.remove()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=6.5, handlelength=1.2)

@@ -155,6 +155,14 @@ AXIS_LABELS = {
     "layout": "beam layout",
     "max_range": "range [m]",
 }
+#: The same labels on a figure, their symbols in mathtext.
+FIGURE_LABELS = {
+    "D": "$D$ [$R_R$]",
+    "phi": r"$\Phi$ [deg]",
+    "turn_rate": "turn rate [rad/s]",
+    "layout": "beam layout",
+    "max_range": "range [m]",
+}
 
 
 @dataclass(frozen=True)
@@ -519,14 +527,14 @@ def plot_validity(study: ValidityStudy, axes=None):
                     ax.text(j, i, text, ha="center", va="center", fontsize=7.5)
             ax.set_xticks(range(len(s.x_values)), [_fmt(v) for v in s.x_values], fontsize=8)
             ax.set_yticks(range(len(s.y_values)), [_fmt(v) for v in s.y_values], fontsize=8)
-            ax.set_xlabel(AXIS_LABELS[s.x], fontsize=8)
-            ax.set_ylabel(AXIS_LABELS[s.y], fontsize=8)
+            ax.set_xlabel(FIGURE_LABELS[s.x], fontsize=8)
+            ax.set_ylabel(FIGURE_LABELS[s.y], fontsize=8)
             ax.set_title(f"{short}: {label}", fontsize=9)
     fig.colorbar(image, ax=axes, shrink=0.6, label="fraction of starts for which the claim holds")
     fig.suptitle(
         f"Where the paper's claims hold: fraction of {study.starts} random starts per cell, '?' where its "
         f"95 % interval holds {MOST:g}; the paper's cell outlined, infeasible cells (a node faster than "
-        "v_max) hatched",
+        "$v_{max}$) hatched",
         fontsize=10,
     )
     return fig
@@ -568,12 +576,12 @@ def plot_validity_intervals(study: ValidityStudy, axes=None):
                 bars = np.vstack([c[claim] - c[f"{claim}_lo"], c[f"{claim}_hi"] - c[claim]])
                 ax.errorbar(
                     c["D"] + shift, c[claim], yerr=bars, fmt="o-", ms=3, lw=1, capsize=2,
-                    label=f"{AXIS_LABELS[other].split(' [')[0]} = {_fmt(value)}",
+                    label=f"{FIGURE_LABELS[other].split(' [')[0]} = {_fmt(value)}",
                 )  # fmt: skip
             ax.axhline(MOST, color="0.4", ls="--", lw=0.8)
             ax.set_ylim(-0.03, 1.03)
             ax.set_xticks(sorted(set(cells["D"])))
-            ax.set_xlabel(AXIS_LABELS["D"], fontsize=8)
+            ax.set_xlabel(FIGURE_LABELS["D"], fontsize=8)
             ax.set_title(f"{short}: {label}", fontsize=9)
         row[0].set_ylabel("fraction of starts", fontsize=8)
         row[0].legend(fontsize=7, loc="lower left")

@@ -10,7 +10,9 @@
     matplotlib, so every machine draws the same glyphs) at 8 pt and below, thin lines;
     legends below the axes and side-by-side panels stacked into one column. PDF only, its
     fonts embedded as TrueType (``pdf.fonttype`` 42: no Type 3 fonts, which publishers' PDF
-    checks refuse). ``make figures STYLE=paper`` writes them to ``figures/paper/``.
+    checks refuse). ``make figures STYLE=paper`` writes them to ``figures/paper/``. A
+    figure that one column would make too tall to read (the validity map) is drawn in the
+    two-column variant instead, 7.16 in wide.
 
 A style is applied with a context manager, never by changing matplotlib's global state;
 :func:`~formation_lib.view.figures.paper_figure` and the studies' figures take a ``style``
@@ -82,6 +84,9 @@ class FigureStyle:
         rcParams in force while the figures are drawn and saved.
     width : float or None
         Figure width [in]; None keeps the width each plotting function chooses.
+    wide : float or None
+        Width [in] of the style's two-column variant (a ``figure*`` float), which a figure
+        too tall for one column is drawn at; :meth:`fit` keeps a figure drawn at it that wide.
     max_font : float or None
         Largest font size of any text [pt]; None leaves the sizes as drawn.
     line_scale : float
@@ -99,6 +104,7 @@ class FigureStyle:
     name: str
     rc: dict = field(default_factory=dict)
     width: float | None = None  # [in]
+    wide: float | None = None  # [in]
     max_font: float | None = None  # [pt]
     line_scale: float = 1.0
     compact: bool = False
@@ -121,7 +127,8 @@ class FigureStyle:
         fig._formation_lab_style = self.name
         if self.width is not None:
             w, h = fig.get_size_inches()
-            fig.set_size_inches(self.width, h * self.width / w if height is None else height)
+            width = self.wide if self.wide is not None and abs(w - self.wide) < 0.01 else self.width
+            fig.set_size_inches(width, h * width / w if height is None else height)
         if self.max_font is not None:
             from matplotlib.text import Text
 
@@ -244,6 +251,7 @@ STYLES: dict[str, FigureStyle] = {
         "paper",
         rc=_PAPER_RC,
         width=3.5,  # one IEEE column [in]
+        wide=7.16,  # both IEEE columns [in]
         max_font=8.0,
         line_scale=0.6,
         compact=True,
