@@ -42,3 +42,37 @@ def test_a_caption_names_a_function_that_exists():
     for function in (obstacles.obstacle_table, obstacles.headline, markdown_table):
         module, _, name = qualified(function).rpartition(".")
         assert getattr(importlib.import_module(module), name) is function
+
+
+class _Terminal:
+    """Standard error as a terminal shows it."""
+
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, text):
+        self.text += text
+
+    def flush(self):
+        pass
+
+
+def test_progress_bars_only_on_a_terminal(tmp_path, monkeypatch, capsys):
+    import formation_lib.studies.figures as figures
+
+    asked = []
+    monkeypatch.setattr(figures, "make_study_figures", lambda *a, bars, **kw: asked.append(bars) or [])
+    assert main(["figures", "--out", str(tmp_path)]) == 0  # stderr captured: a pipe, not a terminal
+    monkeypatch.setattr("sys.stderr", _Terminal())
+    assert main(["figures", "--out", str(tmp_path)]) == 0
+    assert asked == [False, True]
+
+
+def test_a_log_of_the_studies_holds_no_progress_bar(tmp_path, capsys):
+    args = ["figures", "--short", "--only", "validity", "--out", str(tmp_path), "--data", str(tmp_path)]
+    assert main(args) == 0
+    out, err = capsys.readouterr()
+    assert "validity map" in out and "\r" not in out + err and "run/s" not in err and "%|" not in err

@@ -1,7 +1,8 @@
 """``python -m formation_lib.studies figures --out figures --data data``: every study's output.
 
 ``--style paper`` draws the figures one IEEE column wide into ``figures/paper`` (see
-:mod:`formation_lib.view.styles`).
+:mod:`formation_lib.view.styles`). The sweeps' progress bars are drawn when standard error is
+a terminal, and left out of a log written to a file or a pipe.
 """
 
 from __future__ import annotations
@@ -22,6 +23,13 @@ def _say(line) -> None:
 def _fail(message, prog: str = PROG) -> int:
     print(f"{printable(prog)}: error: {printable(message)}", file=sys.stderr)
     return 2
+
+
+def _terminal(stream) -> bool:
+    """Whether ``stream`` is a terminal: progress bars go there alone, so that a log written
+    to a file or a pipe (``make figures > log``, a CI job) holds the stage lines and no bars."""
+    isatty = getattr(stream, "isatty", None)
+    return bool(isatty and isatty())
 
 
 class _Parser(argparse.ArgumentParser):
@@ -72,7 +80,7 @@ def main(argv=None) -> int:
                 sizes,
                 executor,
                 progress=_say,
-                bars=True,
+                bars=_terminal(sys.stderr),
                 style=args.style,
                 only=args.only,
             )
