@@ -526,3 +526,71 @@ def test_app_in_voila_at_1024_by_768(voila, browser, tmp_path):
         assert page.evaluate(NO_ERROR_SHOWN) == []
     finally:
         page.close()
+
+
+FOLD = VIEWPORT["height"]  # [CSS px] the lower edge of the window, the page scrolled to its top
+#: A step of a slider changes at least this fraction of the trajectory's pixels.
+VISIBLE = 0.003
+#: One step of every slider, in the order a student tries them: (widget class, key).
+SLIDER_STEPS = (
+    ("formation-sigma", "ArrowRight"),
+    ("formation-k_p", "ArrowRight"),
+    ("formation-D1", "ArrowRight"),
+    ("formation-phi1", "ArrowLeft"),
+    ("formation-obstacles", "ArrowRight"),
+    ("formation-obstacle_size", "ArrowLeft"),  # with an obstacle: in the empty world it is off
+)
+PLOT_SOURCES = "() => [...document.querySelectorAll('img.formation-plots')].map(i => i.src).join(' ')"
+
+
+def _plot_box(page, name: str) -> dict:
+    page.evaluate("() => window.scrollTo(0, 0)")
+    return page.locator(f"img.formation-{name}").bounding_box()
+
+
+def _trajectory_in_window(page, path: Path) -> np.ndarray:
+    """The trajectory's pixels as the window shows them, the page at its top."""
+    box = _plot_box(page, "trajectory")
+    pixels = _screenshot(page, path)
+    x0, y0 = round(box["x"]), round(box["y"])
+    return pixels[y0 : y0 + round(box["height"]), x0 : x0 + round(box["width"])]
+
+
+def test_voila_plots_above_the_fold_change_with_every_slider(voila, browser, tmp_path):
+    """At 1024 x 768 the trajectory is in the window whole, beside the sliders, and the errors
+    start in it; one step of any slider changes the trajectory's picture visibly."""
+    page = browser.new_page(viewport=VIEWPORT)
+    try:
+        page.goto(voila, timeout=RUN_TIMEOUT)
+        page.locator("img.formation-trajectory").wait_for(state="visible", timeout=RUN_TIMEOUT)
+        page.wait_for_function(
+            "() => [...document.querySelectorAll('img.formation-plots')]"
+            ".every(i => i.complete && i.naturalWidth > 0)",
+            timeout=UPDATE_TIMEOUT,
+        )
+        trajectory, errors = _plot_box(page, "trajectory"), _plot_box(page, "errors")
+        page.screenshot(path=str(tmp_path / "voila-top.png"))
+        assert trajectory["y"] >= 0 and trajectory["y"] + trajectory["height"] <= FOLD, trajectory
+        assert errors["y"] < FOLD, f"the errors start at y = {errors['y']:.0f} px, below the fold"
+        controls = page.locator(".formation-controls").bounding_box()
+        assert controls["x"] + controls["width"] <= trajectory["x"]  # beside the sliders
+        size = page.locator(".formation-obstacle_size .formation-readout input")
+        assert size.is_disabled()  # no obstacle: its size would change nothing the plots show
+        for k, (widget_class, key) in enumerate(SLIDER_STEPS):
+            before = _trajectory_in_window(page, tmp_path / f"before-{k}.png")
+            sources = page.evaluate(PLOT_SOURCES)
+            _press(page, widget_class, key, 1)
+            page.wait_for_function(
+                f"old => ({PLOT_SOURCES})() !== old"
+                " && [...document.querySelectorAll('img.formation-plots')].every(i => i.complete)",
+                arg=sources,
+                timeout=UPDATE_TIMEOUT,
+                polling=100,
+            )
+            after = _trajectory_in_window(page, tmp_path / f"after-{k}.png")
+            assert before.shape == after.shape and before.shape[0] > 300
+            changed = (np.abs(after - before).sum(axis=-1) > 30).mean()
+            assert changed > VISIBLE, f"{widget_class}: {changed:.2%} of the trajectory's pixels changed"
+        assert not size.is_disabled()
+    finally:
+        page.close()

@@ -24,7 +24,6 @@ from formation_lib.view.interactive import (
     ANIMATION_SIZE,
     PLOT_DPI,
     PLOT_HEIGHT,
-    PLOT_MIN_WIDTH,
     PLOT_WIDTH,
     RANGES,
     WORLD_SEED,
@@ -342,10 +341,10 @@ def test_pictures_are_drawn_at_their_shown_size_with_legible_text(explorer):
     sizes["animation"] = (ANIMATION_SIZE, ANIMATION_SIZE)
     for name, (width, height) in sizes.items():
         assert Image.open(io.BytesIO(ex.png(name))).size == (width, height), name
-    # never wider than drawn; the plots may shrink to stand side by side, no further
+    # never wider than drawn, shrunk only to fit a narrower page
     for image in (ex.image, ex.errors_image):
         assert image.layout.max_width == f"min({PLOT_WIDTH}px, 100%)" and image.layout.height == "auto"
-        assert image.layout.flex == f"1 1 {PLOT_MIN_WIDTH}px"
+        assert image.layout.width == f"{PLOT_WIDTH}px"
     assert ex.animation_image.layout.width == f"{ANIMATION_SIZE}px"
     # every text is 8 pt or more: >= 11 CSS px as drawn, >= 9 px at the narrowest shown size
     figures = (ex.trajectory.figure, ex.errors.figure, ex.animation.figure)
@@ -353,7 +352,6 @@ def test_pictures_are_drawn_at_their_shown_size_with_legible_text(explorer):
     assert len(texts) > 40  # tick labels, axis labels, titles, legends
     smallest = min(t.get_fontsize() for t in texts) * PLOT_DPI / 72.0  # [CSS px]
     assert smallest >= 11.0
-    assert smallest * PLOT_MIN_WIDTH / PLOT_WIDTH >= 9.0
     # nothing cut at a figure's edge: each axes with its tick labels, labels, title and legend
     for f in figures:
         renderer = f.canvas.get_renderer()

@@ -14,9 +14,10 @@ The figures are plain Agg :class:`~matplotlib.figure.Figure` objects, not pyplot
 they are shown only through the widgets (or :meth:`FormationExplorer.png`), work the same in
 JupyterLab and in Voila, and need no interactive matplotlib backend. They are drawn at the
 size they are shown, :data:`PLOT_DPI` pixels an inch (times ``pixel_ratio``), each at most
-:data:`PLOT_WIDTH` CSS pixels wide, so that two of them stand side by side in a 1024 pixel
-window and one fits beside JupyterLab's file browser; the browser may shrink an image to a
-narrower window but never enlarges it. Their text is 8 pt or more, 11 CSS pixels at
+:data:`PLOT_WIDTH` CSS pixels wide: the trajectory over the errors, the two beside the
+controls in a 1024 pixel window, both starting above the lower edge of a 1024 x 768 one, and
+one fits beside JupyterLab's file browser; the browser may shrink an image to a narrower
+window but never enlarges it. Their text is 8 pt or more, 11 CSS pixels at
 :data:`PLOT_DPI`. They are redrawn by :class:`~formation_lib.view.rendering.BlitRenderer`,
 which draws only the data while the axes' limits stand, and
 :func:`~formation_lib.view.rendering.hold_limits` keeps them standing through small changes.
@@ -91,13 +92,10 @@ PLAY_STEP = 0.2  # [s] of simulated time per frame: twice real time
 #: [px/inch] pixels of a figure per inch at pixel ratio 1: one pixel is one CSS pixel, so 8 pt
 #: text is 11.1 CSS pixels high as drawn.
 PLOT_DPI = 100
-#: [CSS px] width of the trajectory and of the error figure: two side by side with a margin
-#: fill a 1024 pixel window (Voila leaves about 990 px), one fits the 590 px that JupyterLab
-#: leaves beside its file browser.
+#: [CSS px] width of the trajectory and of the error figure: one beside the controls' 330 px
+#: fits a 1024 pixel window (Voila leaves about 990 px), one alone fits the 590 px that
+#: JupyterLab leaves beside its file browser.
 PLOT_WIDTH = 470
-#: [CSS px] the trajectory and the error figure shrink down to this width to stand side by
-#: side (in JupyterLab without its file browser); 385 / 470 keeps 8 pt text above 9 CSS px.
-PLOT_MIN_WIDTH = 385
 PLOT_HEIGHT = 440  # [CSS px]
 ANIMATION_SIZE = 320  # [CSS px] the square view from the leader
 FONT_PT = {"title": 10.0, "label": 9.0, "ticks": 8.5, "legend": 8.0}  # [pt] none below 8 pt
@@ -225,6 +223,14 @@ class FormationExplorer:
             "ncol": 3,
         }
         self.trajectory = TrajectoryPlot(self.result, ax_traj, snapshots=5, ellipses=6, legend=below)
+        # The run's outcome in the picture, in the corner the paths leave free (they start on
+        # the left and turn up): every slider changes it, the small steps of sigma and K_p too,
+        # whose paths differ by less than a line's width.
+        box = {"boxstyle": "square,pad=0.2", "facecolor": "white", "edgecolor": "0.6", "linewidth": 0.5}
+        self.outcome = ax_traj.text(
+            0.985, 0.025, "", transform=ax_traj.transAxes, ha="right", va="bottom",
+            fontsize=FONT_PT["legend"], bbox=box, zorder=10,
+        )  # fmt: skip
         self.world_artists = {"obstacles": [], "ellipses": [], "avoidance": []}
         self._world_shown = None
         self._show_world(self.result)
@@ -244,6 +250,7 @@ class FormationExplorer:
             ax.xaxis.label.set_fontsize(FONT_PT["label"])
             ax.yaxis.label.set_fontsize(FONT_PT["label"])
         self._titles()
+        self._show_outcome()
         self._renderers = {
             "trajectory": BlitRenderer(traj_fig),
             "errors": BlitRenderer(err_fig),
@@ -258,6 +265,17 @@ class FormationExplorer:
         figure = Figure(figsize=(width / PLOT_DPI, height / PLOT_DPI), dpi=dpi)
         FigureCanvasAgg(figure)
         return figure
+
+    def _show_outcome(self) -> None:
+        """The run's steady-state errors and, in a cluttered world, what the obstacles are (a
+        step of their largest size moves their outlines by a few pixels only)."""
+        errors = ", ".join(f"{1000.0 * e:.2g}" for e in self.result.steady_state_error())
+        text = f"steady-state error [mm]: {errors}"
+        count = self._values["obstacles"]
+        if count:
+            low, high = (100.0 * x for x in (RANGES["obstacle_size"][0], self._values["obstacle_size"]))
+            text = f"{count} obstacle{'s' * (count > 1)}, half-size {low:g}-{high:.3g} cm\n{text}"
+        self.outcome.set_text(text)
 
     def _titles(self) -> None:
         # A title placed by hand spares every draw the search for its position; the mode goes
@@ -428,6 +446,7 @@ class FormationExplorer:
         for ax, limits in zip(axes, shown):
             hold_limits(ax, limits)
         self._titles()
+        self._show_outcome()
         self.animation.set_result(result)
         self._pngs = {name: r.render() for name, r in self._renderers.items()}
         t2 = time.perf_counter()
@@ -504,13 +523,13 @@ class FormationExplorer:
             self._ui = self._build_ui()
         return self._ui
 
-    def _image(self, name: str, width: int, css_class: str, least: int | None = None):
+    def _image(self, name: str, width: int, css_class: str):
         import ipywidgets as w
 
-        # At most its drawn size in CSS pixels, never enlarged; with ``least``, it shrinks down
-        # to that width to stand beside another, else only to fit a narrower page.
-        size = {"width": f"{width}px"} if least is None else {"flex": f"1 1 {least}px", "min_width": "0"}
-        layout = w.Layout(max_width=f"min({width}px, 100%)", height="auto", margin="0 12px 8px 0", **size)
+        # At most its drawn size in CSS pixels, never enlarged; it shrinks only to fit a narrower page.
+        layout = w.Layout(
+            width=f"{width}px", max_width=f"min({width}px, 100%)", height="auto", margin="0 12px 8px 0"
+        )
         image = w.Image(value=self._pngs[name], format="png", layout=layout)
         for c in css_class.split():
             image.add_class(c)
@@ -577,12 +596,8 @@ class FormationExplorer:
         self.status.add_class("formation-status")
         self.log = w.Output()
 
-        self.image = self._image(
-            "trajectory", PLOT_WIDTH, "formation-plots formation-trajectory", PLOT_MIN_WIDTH
-        )
-        self.errors_image = self._image(
-            "errors", PLOT_WIDTH, "formation-plots formation-errors", PLOT_MIN_WIDTH
-        )
+        self.image = self._image("trajectory", PLOT_WIDTH, "formation-plots formation-trajectory")
+        self.errors_image = self._image("errors", PLOT_WIDTH, "formation-plots formation-errors")
         steps = max(1, int(round(PLAY_STEP / self.result.scenario.dt)))
         last = self.animation.frames - 1
         self.play = w.Play(value=0, min=0, max=last, step=steps, interval=PLAY_INTERVAL, description="play")
@@ -590,6 +605,7 @@ class FormationExplorer:
         w.jslink((self.play, "value"), (self.frame, "value"))
         self.frame.observe(self._on_frame, names="value")
         self.animation_image = self._image("animation", ANIMATION_SIZE, "formation-animation")
+        self._size_enabled()
         self._refresh_status()
 
         card = {"flex": "0 0 auto", "margin": "0 20px 10px 0"}
@@ -613,9 +629,12 @@ class FormationExplorer:
         player = w.HBox([self.play, self.frame], layout=w.Layout(width="330px"))
         animation = w.VBox([self.animation_image, player], layout=w.Layout(width="330px", **card))
         wrap = {"display": "flex", "flex_flow": "row wrap", "align_items": "flex-start", "width": "100%"}
-        top = w.Box([controls, animation, self.status], layout=w.Layout(**wrap))
-        plots = w.Box([self.image, self.errors_image], layout=w.Layout(**wrap))
-        ui = w.VBox([top, plots, self.log], layout=w.Layout(width="100%"))
+        # The plots beside the controls, one over the other: in a 1024 x 768 window both start
+        # above its lower edge, and every slider's effect is seen without scrolling.
+        plots = w.VBox([self.image, self.errors_image], layout=w.Layout(flex="0 1 auto", max_width="100%"))
+        top = w.Box([controls, plots], layout=w.Layout(**wrap))
+        below = w.Box([animation, self.status], layout=w.Layout(**wrap))
+        ui = w.VBox([top, below, self.log], layout=w.Layout(width="100%"))
         ui.add_class("formation-explorer")
         return ui
 
@@ -704,8 +723,15 @@ class FormationExplorer:
                     self.readouts[key].value = _fmt(self._values[key])
                 if widget.value != shown:
                     widget.value = shown
+            self._size_enabled()
         finally:
             self._syncing = False
+
+    def _size_enabled(self):
+        """The obstacles' size can be set when there are obstacles: in the empty world it would
+        change nothing the plots show."""
+        empty = self._values["obstacles"] == 0
+        self.controls["obstacle_size"].disabled = self.readouts["obstacle_size"].disabled = empty
 
     def _refresh_ui(self):
         self._sync_controls()
