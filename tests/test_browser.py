@@ -594,3 +594,50 @@ def test_voila_plots_above_the_fold_change_with_every_slider(voila, browser, tmp
         assert not size.is_disabled()
     finally:
         page.close()
+
+
+BOOK_COLUMN = 688  # [CSS px] the book's text column at a 1280 px window
+
+
+def _png_data_url(width: int, height: int) -> str:
+    import base64
+    import io
+
+    buffer = io.BytesIO()
+    Image.new("RGB", (width, height), (40, 120, 200)).save(buffer, format="png")
+    return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode()
+
+
+def test_a_book_figure_shown_shrunk_opens_at_full_size_on_a_click(browser):
+    from formation_lib.course.book import SPHINX_CONFIG
+    from formation_lib.view.zoom import SHRUNK_CLASS, VIEW_CLASS, ZOOM_SCRIPT
+
+    assert (None, {"body": ZOOM_SCRIPT}) in SPHINX_CONFIG["html_js_files"]  # on every page of the book
+    wide, small = _png_data_url(1308, 400), _png_data_url(300, 200)
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    try:
+        page.set_content(
+            f"<html><body><div style='width:{BOOK_COLUMN}px'>"
+            f"<div class='cell_output'><img id='wide' src='{wide}' style='max-width:100%'></div>"
+            f"<div class='cell_output'><img id='small' src='{small}' style='max-width:100%'></div>"
+            f"</div><script>{ZOOM_SCRIPT}</script></body></html>",
+            wait_until="load",
+        )
+        page.wait_for_function(f"() => document.querySelector('#wide').classList.contains('{SHRUNK_CLASS}')")
+        assert page.locator("#wide").bounding_box()["width"] <= BOOK_COLUMN
+        assert not page.evaluate(
+            f"() => document.querySelector('#small').classList.contains('{SHRUNK_CLASS}')"
+        )
+        page.locator("#small").click()
+        assert page.locator(f".{VIEW_CLASS}").count() == 0  # shown at its size already: nothing to open
+        page.locator("#wide").click()
+        view = page.locator(f".{VIEW_CLASS} img")
+        view.wait_for(state="visible")
+        assert view.bounding_box()["width"] == pytest.approx(1308, abs=1)  # one image pixel a CSS pixel
+        page.keyboard.press("Escape")
+        assert page.locator(f".{VIEW_CLASS}").count() == 0
+        page.locator("#wide").click()
+        page.locator(f".{VIEW_CLASS}").click()  # a click on the view closes it too
+        assert page.locator(f".{VIEW_CLASS}").count() == 0
+    finally:
+        page.close()

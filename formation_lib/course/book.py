@@ -52,6 +52,7 @@ from pathlib import Path
 import nbformat
 
 from .._validate import printable
+from ..view.zoom import ZOOM_SCRIPT
 from . import publish
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -85,6 +86,7 @@ SPHINX_CONFIG = {
     "html_show_sphinx": False,
     "html_last_updated_fmt": None,
     "mathjax_path": "mathjax/tex-chtml.js",  # served from the book (sphinx-mathjax-offline)
+    "html_js_files": [(None, {"body": ZOOM_SCRIPT})],  # a figure shown shrunk opens full size on a click
 }
 
 WIDGET_NOTE = """```{note}
