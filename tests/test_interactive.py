@@ -484,9 +484,9 @@ def test_the_display_carries_the_widgets_and_a_still(explorer):
     still = base64.b64decode(bundle["image/png"])  # what a page without a kernel shows
     assert still == ex.png("plots")
     picture = pixels(still)
-    assert picture.shape == (PLOT_HEIGHT, 2 * PLOT_WIDTH, 3)
-    assert np.array_equal(picture[:, :PLOT_WIDTH], pixels(ex.png("trajectory")))
-    assert np.array_equal(picture[:, PLOT_WIDTH:], pixels(ex.png("errors")))
+    assert picture.shape == (2 * PLOT_HEIGHT, PLOT_WIDTH, 3)  # the trajectory over the errors, as shown live
+    assert np.array_equal(picture[:PLOT_HEIGHT], pixels(ex.png("trajectory")))
+    assert np.array_equal(picture[PLOT_HEIGHT:], pixels(ex.png("errors")))
     assert bundle["text/plain"].startswith("FormationExplorer(D1=")
     # the still follows the sliders
     ex.update(phi1=-60.0)
@@ -531,3 +531,21 @@ def test_small_changes_redraw_only_the_data_and_show_all_of_it():
         if len(xy) and line.get_transform() == ax.transData:
             assert (xy[:, 0] >= x0).all() and (xy[:, 0] <= x1).all() and (xy[:, 1] >= y0).all(), line
             assert (xy[:, 1] <= y1).all(), line
+
+
+def test_stacked_figures_are_one_over_the_other_aligned_left():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from formation_lib.view.rendering import side_by_side_png
+
+    wide, narrow = Figure(figsize=(3.0, 1.0), dpi=100), Figure(figsize=(2.0, 1.5), dpi=100)
+    for f, colour in ((wide, "red"), (narrow, "blue")):
+        FigureCanvasAgg(f)
+        f.patch.set_facecolor(colour)
+        f.canvas.draw()
+    wide.patch.set_facecolor("white")  # the padding takes the first figure's face colour
+    picture = pixels(side_by_side_png([wide, narrow], stacked=True))
+    assert picture.shape == (250, 300, 3)
+    assert (picture[:100] == (255, 0, 0)).all() and (picture[100:, :200] == (0, 0, 255)).all()
+    assert (picture[100:, 200:] == 255).all()

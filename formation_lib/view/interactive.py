@@ -461,12 +461,13 @@ class FormationExplorer:
         Parameters
         ----------
         which : {"plots", "trajectory", "errors", "animation"}
-            ``plots``: the trajectory and the errors side by side, the still of the explorer;
-            otherwise that figure alone.
+            ``plots``: the trajectory over the errors, as the explorer shows them, its still
+            (one figure wide: a book's text column shows it at its drawn size); otherwise
+            that figure alone.
         """
         check.choice("which", which, ("plots", *self._pngs))
         if which == "plots":
-            return side_by_side_png([self.trajectory.figure, self.errors.figure])
+            return side_by_side_png([self.trajectory.figure, self.errors.figure], stacked=True)
         return self._pngs[which]
 
     def measure(self, repeats: int = 5, parameter: str = "sigma") -> pd.DataFrame:

@@ -32,17 +32,20 @@ def render_png(figure: Figure) -> bytes:
     return _encode_png(figure.canvas)
 
 
-def side_by_side_png(figures) -> bytes:
-    """The figures as last drawn on their Agg canvases, side by side in one PNG.
+def side_by_side_png(figures, stacked: bool = False) -> bytes:
+    """The figures as last drawn on their Agg canvases, side by side (or, ``stacked``, one over
+    the other) in one PNG.
 
     Nothing is drawn again: each canvas holds its last render (:class:`BlitRenderer`, or
-    ``canvas.draw``). Figures of different heights are aligned at the top on the figures'
-    face colour (the first one's).
+    ``canvas.draw``). Figures of different sizes are aligned at the top (stacked: at the
+    left) on the figures' face colour (the first one's).
     """
     figures = list(figures)
     if not figures or not all(isinstance(f, Figure) for f in figures):
         raise ValueError("figures must be a non-empty sequence of matplotlib Figures")
     parts = [np.asarray(f.canvas.buffer_rgba())[..., :3] for f in figures]
+    if stacked:
+        parts = [p.transpose(1, 0, 2) for p in parts]
     height = max(p.shape[0] for p in parts)
     face = np.round(255 * np.asarray(figures[0].get_facecolor()[:3])).astype(np.uint8)
     out = np.empty((height, sum(p.shape[1] for p in parts), 3), dtype=np.uint8)
@@ -51,6 +54,8 @@ def side_by_side_png(figures) -> bytes:
     for p in parts:
         out[: p.shape[0], x : x + p.shape[1]] = p
         x += p.shape[1]
+    if stacked:
+        out = np.ascontiguousarray(out.transpose(1, 0, 2))
     buffer = io.BytesIO()
     PILImage.fromarray(out).save(buffer, format="png", compress_level=1)
     return buffer.getvalue()
