@@ -27,6 +27,7 @@ GAP = 1.0  # [px at the figure's dpi] two texts overlapping by less than this to
 EDGE = 1.0  # [px] how far a text may reach past the canvas (anti-aliasing of its outer glyphs)
 TITLE_LINES = 2  # most lines of an axes' title
 TALLEST = 9.0  # [in] a page's text height less its caption: no figure is taller
+TALLEST_COLUMN = 7.0  # [in] a taller figure goes two columns wide, its panels two a row
 #: Words that are symbols of the paper, and must not appear spelled out on a figure.
 SPELLED = re.compile(r"\b(Phi|phi|sigma|omega|v_max|R_R|K_p|d_S)\b|\w_\w")
 
@@ -183,10 +184,11 @@ def test_symbols_are_set_and_titles_short(reports, stem):
 
 
 @pytest.mark.parametrize("stem", COMMITTED)
-def test_a_column_or_both_columns_wide_and_never_taller_than_a_page(reports, stem):
+def test_one_column_wide_or_both_and_never_taller_than_a_page(reports, stem):
     width, height = report_size = reports[stem]["size"]
-    assert min(abs(width - PAPER.width), abs(width - PAPER.wide)) < 0.01, report_size
-    assert height <= TALLEST, report_size
+    column = abs(width - PAPER.width) < 0.01
+    assert column or abs(width - PAPER.wide) < 0.01, report_size
+    assert height <= (TALLEST_COLUMN if column else TALLEST), report_size
 
 
 def test_the_validity_map_takes_both_columns(reports):

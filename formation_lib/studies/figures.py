@@ -166,19 +166,30 @@ def make_study_figures(
         return _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, style, only)
 
 
+#: [in] the tallest figure the paper style stacks in one column; a taller one is laid out in
+#: its two-column variant (two panels a row), which a page holds with its caption.
+TALLEST_COLUMN = 7.0
+
+
 def _column(style: FigureStyle, rows: int, row_height: float, single: bool = False, **kw):
     """Axes stacked in one column of the style's width, or None where the plot makes its own.
 
-    ``row_height`` [in] is each row's share of the figure; ``single`` returns one Axes.
+    ``row_height`` [in] is each row's share of the figure; ``single`` returns one Axes. Panels
+    that one column would stack taller than :data:`TALLEST_COLUMN` go two a row in the style's
+    two-column width (an odd one leaves the last cell empty).
     """
     if not style.compact:
         return None
     import matplotlib.pyplot as plt
 
-    _, axes = plt.subplots(
-        rows, 1, figsize=(style.width, rows * row_height), layout="constrained", squeeze=False, **kw
+    wide = rows > 1 and rows * row_height > TALLEST_COLUMN and style.wide is not None
+    shape, width = ((-(-rows // 2), 2), style.wide) if wide else ((rows, 1), style.width)
+    fig, axes = plt.subplots(
+        *shape, figsize=(width, shape[0] * row_height), layout="constrained", squeeze=False, **kw
     )
-    return axes[0, 0] if single else list(axes[:, 0])
+    for ax in axes.flat[rows:]:
+        fig.delaxes(ax)
+    return axes[0, 0] if single else list(axes.flat[:rows])
 
 
 def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, style, only) -> list[Path]:
