@@ -28,7 +28,7 @@ $(STAMP): requirements.txt pyproject.toml
 	$(PY) -c "import formation_lib.simulation as s; s.warm_up()"  # compile the model once (cached)
 	@touch $(STAMP)
 
-# STYLE=paper: the same figures one IEEE column wide, PDF only, into figures/paper/
+# STYLE=paper: the same figures one IEEE column wide (a tall one both), PDF only, into figures/paper/
 STYLE ?= screen
 FIGURES_OUT = $(if $(filter screen,$(STYLE)),figures,figures/$(STYLE))
 

@@ -43,7 +43,9 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     f = sub.add_parser("figures", help="simulate the paper's scenarios and draw Figs. 7-12")
     f.add_argument(
-        "--style", default="screen", help="figure style: screen or paper, one IEEE column (default: screen)"
+        "--style",
+        default="screen",
+        help="figure style: screen or paper, one IEEE column or both (default: screen)",
     )
     f.add_argument("--out", help="folder for the figures (default: figures; figures/paper for --style paper)")
     f.add_argument("--data", default="data", help="folder for the logs (default: data)")

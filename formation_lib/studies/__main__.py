@@ -1,8 +1,8 @@
 """``python -m formation_lib.studies figures --out figures --data data``: every study's output.
 
-``--style paper`` draws the figures one IEEE column wide into ``figures/paper`` (see
-:mod:`formation_lib.view.styles`). The sweeps' progress bars are drawn when standard error is
-a terminal, and left out of a log written to a file or a pipe.
+``--style paper`` draws the figures one IEEE column wide (a tall one both) into
+``figures/paper`` (see :mod:`formation_lib.view.styles`). The sweeps' progress bars are drawn
+when standard error is a terminal, and left out of a log written to a file or a pipe.
 """
 
 from __future__ import annotations
@@ -43,7 +43,9 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     f = sub.add_parser("figures", help="run every study and write its figures and tables")
     f.add_argument(
-        "--style", default="screen", help="figure style: screen or paper, one IEEE column (default: screen)"
+        "--style",
+        default="screen",
+        help="figure style: screen or paper, one IEEE column or both (default: screen)",
     )
     f.add_argument(
         "--out",

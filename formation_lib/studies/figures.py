@@ -8,8 +8,10 @@ rerun leaves the tracked ones unchanged. The one measurement the studies make, t
 time per call, goes to ``timings/`` beside the tables (:data:`TIMINGS`), which git ignores.
 A caption that names a function takes the name from the function itself (:func:`qualified`).
 
-In the ``paper`` style (:mod:`formation_lib.view.styles`) every figure is one IEEE column
-wide, its side-by-side panels stacked into one column.
+In the ``paper`` style (:mod:`formation_lib.view.styles`) a figure is one IEEE column wide,
+its side-by-side panels stacked into one column, unless the stack would be taller than
+:data:`TALLEST_COLUMN`: then it takes both columns (7.16 in), two panels a row; the validity
+map and its intervals take both, a row per slice and a column per claim.
 """
 
 from __future__ import annotations

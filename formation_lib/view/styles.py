@@ -11,8 +11,8 @@
     legends below the axes and side-by-side panels stacked into one column. PDF only, its
     fonts embedded as TrueType (``pdf.fonttype`` 42: no Type 3 fonts, which publishers' PDF
     checks refuse). ``make figures STYLE=paper`` writes them to ``figures/paper/``. A
-    figure that one column would make too tall to read (the validity map) is drawn in the
-    two-column variant instead, 7.16 in wide.
+    figure that one column would make too tall to read (the validity map, the obstacle
+    study) is drawn in the two-column variant instead, 7.16 in wide (a ``figure*``).
 
 A style is applied with a context manager, never by changing matplotlib's global state;
 :func:`~formation_lib.view.figures.paper_figure` and the studies' figures take a ``style``
