@@ -157,7 +157,10 @@ def irsim_world(scenario: Scenario, leader=None) -> dict:
             "vel_max": [v, w],
             "vel_min": [-v, -w],
             "unobstructed": True,
-            "sensors": [
+            # the beams only where the loop reads them: in exact mode in an empty world, nobody does
+            "sensors": []
+            if not (sc.detects or len(sc.world))
+            else [
                 {
                     "name": "lidar2d",
                     "range_min": 0.0,

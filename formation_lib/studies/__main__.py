@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     f.add_argument("--data", default="data", help="folder for the tables (default: data)")
     f.add_argument("--short", action="store_true", help="tiny sizes (as FORMATION_LAB_SHORT=1)")
     f.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
-    f.add_argument("--only", default=None, help="one study alone: validity (default: every study)")
+    f.add_argument("--only", default=None, help="one study alone: validity or irsim (default: every study)")
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:

@@ -31,6 +31,7 @@ from ..view.figures import save_figure
 from ..view.styles import DEFAULT_STYLE, FigureStyle, figure_style, get_style
 from . import (
     drives,
+    irsim_agreement,
     methods,
     montecarlo,
     obstacles,
@@ -47,7 +48,7 @@ TIMINGS = "timings"
 #: same scenarios and code, a study reads its runs back instead of simulating them again.
 CACHE = "cache"
 #: The studies that ``make_study_figures(only=...)`` runs alone.
-ONLY = ("validity",)
+ONLY = ("validity", "irsim")
 
 #: environment variable that selects the short sizes (set by the test harness)
 SHORT_ENV = "FORMATION_LAB_SHORT"
@@ -73,6 +74,7 @@ class StudySizes:
     obstacle_worlds: int = obstacles.N_WORLDS  # random cluttered worlds of the obstacle study
     hard_worlds: int = obstacles.HARD_WORLDS  # hard worlds of the obstacle study (>= 1000)
     many_orientations: int = len(obstacles.ORIENTATIONS)  # object turns of "one ellipse or many"
+    irsim_starts: int = irsim_agreement.STARTS  # random starts per mode in both simulators (>= 50)
     duration: float = 30.0  # [s] every run: the paper scenario's
 
     @classmethod
@@ -90,6 +92,7 @@ class StudySizes:
             obstacle_worlds=3,
             hard_worlds=2,
             many_orientations=1,
+            irsim_starts=2,
             duration=6.0,
         )
 
@@ -206,6 +209,10 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
     if only == "validity":
         written += _validity_outputs(sizes, executor, say, bars, style, figure, table, data)
         return written
+    if only == "irsim":
+        return written + irsim_agreement.agreement_outputs(
+            sizes.irsim_starts, base, executor, say, figure, data
+        )
 
     say(f"Monte Carlo: {sizes.mc_runs} runs per mode")
     mc = montecarlo.monte_carlo(sizes.mc_runs, base=base, executor=executor, progress=bars)
@@ -276,6 +283,7 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
 
     written += _drive_study(sizes, executor, say, bars, data)
     written += _obstacle_studies(sizes, executor, say, bars, style, figure, table, data)
+    written += irsim_agreement.agreement_outputs(sizes.irsim_starts, base, executor, say, figure, data)
     return written
 
 
