@@ -75,19 +75,21 @@ def irsim_available() -> bool:
 
 
 def _irsim():
-    """IR-SIM, imported without its side effects: on import it picks a matplotlib backend for
-    its windows (printing each one it cannot load); the caller's backend is put back."""
+    """IR-SIM, imported without its side effect: on import it picks a matplotlib backend for
+    its windows (printing each one it cannot load), which would replace the caller's (a
+    notebook's inline figures among them). Its choice is declined: ``matplotlib.use`` does
+    nothing while it imports, and what it prints is dropped."""
     import matplotlib
 
-    backend = matplotlib.get_backend()
+    use = matplotlib.use
+    matplotlib.use = lambda *args, **kwargs: None
     try:
         with contextlib.redirect_stdout(io.StringIO()):
             import irsim
     except ImportError as exc:
         raise ImportError(f"IR-SIM is not installed: {INSTALL}") from exc
     finally:
-        if matplotlib.get_backend() != backend:
-            matplotlib.use(backend)
+        matplotlib.use = use
     return irsim
 
 
