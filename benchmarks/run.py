@@ -39,8 +39,12 @@ O   The paper's cooperative run in the obstacle study's cluttered worlds (10 obs
 F   ``make figures`` (the paper's figures and every study, into a temporary folder), and
     every notebook run top to bottom headless (nbclient, full length). Goals: <= 90 s and
     <= 30 s a notebook.
-Peer IR-SIM 2.12 (optional: ``make peer``, passed with ``--peer-python``): the same world and
-    run, headless; its time per run and per step, and its ratio to our P1 cooperative run.
+Peers: IR-SIM 2.12 closed loop, in this interpreter (formation_lib.irsim_adapter: IR-SIM moves,
+    senses and collides, our phases decide), the paper's cooperative run, 2 robots, 6 beams,
+    3001 steps, headless, interleaved round by round with our compiled run: the CPU time of
+    each and their ratio per round. IR-SIM replaying our commands (``--peer-python``: an
+    environment of its own, default this one): its own cost alone. irsim-x (C++ lidar and
+    collisions, ``--peer-x-python``): skipped unless given, and why.
 """
 
 from __future__ import annotations
@@ -606,7 +610,73 @@ def f_notebooks():
 # --------------------------------------------------------------------------- peer
 
 
-def peer(reps, python, ours):
+def peer(reps, python, ours, x_python=None):
+    """The peers: IR-SIM closed loop in this interpreter, IR-SIM replaying our commands (in
+    ``python``, an environment of its own if given), and irsim-x (in ``x_python``)."""
+    return {
+        "closed_loop": peer_closed_loop(reps),
+        "replay": peer_replay(reps, python, ours),
+        "irsim-x": peer_irsimx(x_python),
+    }
+
+
+def peer_closed_loop(reps):
+    """The paper's cooperative run in IR-SIM through formation_lib.irsim_adapter (IR-SIM moves,
+    senses and collides, our phases decide), interleaved with our compiled run of the same
+    scenario, round by round: CPU time of each, and their ratio per round."""
+    from formation_lib.claims import C3_BOUND
+    from formation_lib.irsim_adapter import INSTALL, irsim_available, irsim_version, simulate_irsim
+
+    if not irsim_available():
+        return {"skipped": f"IR-SIM is not installed here: {INSTALL}"}
+    sc = scenarios.paper("cooperative")
+    fl.simulate(sc)
+    simulate_irsim(sc.replace(duration=1.0))  # compiled phases loaded, IR-SIM imported
+    times = {"ours": ([], []), "irsim": ([], [])}
+    for _ in range(reps):
+        for name, run in (("ours", fl.simulate), ("irsim", simulate_irsim)):
+            c0, w0 = time.process_time(), time.perf_counter()
+            result = run(sc)
+            times[name][0].append(time.process_time() - c0)
+            times[name][1].append(time.perf_counter() - w0)
+        converged = bool(result.steady_state_error().max() < C3_BOUND)
+    (cpu_o, _), (cpu_i, wall_i) = times["ours"], times["irsim"]
+    return {
+        "version": irsim_version(),
+        "steps": sc.steps + 1,
+        "robots": sc.n_robots,
+        "beams": len(sc.sensors.directions_deg),
+        "irsim_cpu": stats(cpu_i),
+        "irsim_wall": stats(wall_i),
+        "ours_cpu": stats(cpu_o),
+        "cpu_ratio": stats([a / b for a, b in zip(cpu_i, cpu_o)]),
+        "ms_per_step": 1e3 * statistics.median(cpu_i) / (sc.steps + 1),
+        "c3_holds": converged,
+    }
+
+
+def _ours(res, out):
+    """Our P1 cooperative run as measured now, or as results.json holds it (``--only peer``)."""
+    if "P1" in res:
+        return res["P1"]["cooperative"]
+    try:
+        return json.loads(Path(out).read_text())["P1"]["cooperative"]
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def peer_irsimx(python):
+    """irsim-x (IR-SIM with C++ lidar and collisions): only in an environment of its own."""
+    if python is None:
+        return {
+            "skipped": "irsim-x 1.1.4 (an sdist with C++) did not install in a fresh environment within "
+            "5 minutes (pip was still fetching and building); pass --peer-x-python with a Python that has it"
+        }
+    return {"skipped": f"irsim-x: no driver for {python} yet (its lidar does not hit robots)"}
+
+
+def peer_replay(reps, python, ours):
+    """IR-SIM replaying our cooperative run's commands (peer_irsim.py): its own cost alone."""
     if python is None:
         try:
             import irsim  # noqa: F401
@@ -645,12 +715,40 @@ def peer(reps, python, ours):
         "version": data["version"],
         "run": run,
         "ms_per_step": 1e3 * run["median"] / data["steps"],
-        "ratio_to_compiled": run["median"] / ours["compiled"]["median"],
-        "ratio_to_interpreted": run["median"] / ours["interpreted"]["median"],
+        "ratio_to_compiled": run["median"] / ours["compiled"]["median"] if ours else float("nan"),
+        "ratio_to_interpreted": run["median"] / ours["interpreted"]["median"] if ours else float("nan"),
     }
 
 
 # --------------------------------------------------------------------------- report
+
+
+def peer_rows(pe) -> list[str]:
+    """The peers' rows of the README table."""
+    rows = []
+    cl = pe.get("closed_loop", {"skipped": "not measured"})
+    if "skipped" in cl:
+        rows.append(f"| peer | IR-SIM closed loop | {cl['skipped']} | | |")
+    else:
+        rows.append(
+            f"| peer | IR-SIM {cl['version']} closed loop (formation_lib.irsim_adapter), "
+            f"{cl['robots']} robots, {cl['beams']} beams, {cl['steps']} steps, headless | "
+            f"{cl['irsim_cpu']['median']:.2f} s CPU a run, {cl['ms_per_step']:.2f} ms a step: "
+            f"{cl['cpu_ratio']['median']:.0f}× our compiled run's CPU time (the same rounds, "
+            f"{cl['cpu_ratio']['min']:.0f}-{cl['cpu_ratio']['max']:.0f}×) | | |"
+        )
+    rp = pe.get("replay", {"skipped": "not measured"})
+    if "skipped" in rp:
+        rows.append(f"| peer | IR-SIM replaying our commands | {rp['skipped']} | | |")
+    else:
+        rows.append(
+            f"| peer | IR-SIM {rp['version']} replaying our commands (moves and beams only) | "
+            f"{rp['run']['median']:.2f} s a run, {rp['ms_per_step']:.2f} ms a step: our compiled loop "
+            f"{rp['ratio_to_compiled']:.0f}× faster; our interpreted loop takes "
+            f"{1 / rp['ratio_to_interpreted']:.1f}× its time | | |"
+        )
+    rows.append(f"| peer | irsim-x | {pe.get('irsim-x', {}).get('skipped', 'measured')} | | |")
+    return rows
 
 
 def table(res) -> str:
@@ -782,16 +880,7 @@ def table(res) -> str:
         rows.append(
             f"| F | notebook {name}, headless, full length | {t:.1f} s | ≤ 30 s | {met(t <= GOALS['F_nb'])} |"
         )
-    pe = res["peer"]
-    if "skipped" in pe:
-        rows.append(f"| peer | IR-SIM | {pe['skipped']} | | |")
-    else:
-        rows.append(
-            f"| peer | IR-SIM {pe['version']}, same world and run, headless | "
-            f"{pe['run']['median']:.2f} s a run, {pe['ms_per_step']:.2f} ms a step: our compiled loop "
-            f"{pe['ratio_to_compiled']:.0f}× faster; our interpreted loop takes "
-            f"{1 / pe['ratio_to_interpreted']:.1f}× its time | | |"
-        )
+    rows += peer_rows(res["peer"])
     return "\n".join(rows)
 
 
@@ -799,6 +888,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer runs (to try the script out)")
     p.add_argument("--peer-python", help="a Python with ir-sim installed (default: this one, if it has it)")
+    p.add_argument("--peer-x-python", help="a Python with irsim-x installed (default: irsim-x skipped)")
     p.add_argument("--out", default=str(HERE / "results.json"), help="where to write the results")
     p.add_argument(
         "--only",
@@ -829,7 +919,7 @@ def main(argv=None):
         ("P5", lambda: p5(reps)),
         ("P6", lambda: p6(reps, 1 if args.quick else reps)),
         ("F", lambda: {"figures": f_figures(), "notebooks": f_notebooks()}),
-        ("peer", lambda: peer(reps, args.peer_python, res["P1"]["cooperative"])),
+        ("peer", lambda: peer(reps, args.peer_python, _ours(res, args.out), args.peer_x_python)),
     ]
     if args.only:
         wanted = {w.strip() for w in args.only.split(",")}

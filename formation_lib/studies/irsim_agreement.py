@@ -250,6 +250,29 @@ def markdown(study: AgreementStudy, table) -> str:
     )
 
 
+def summary_line(study: AgreementStudy) -> str:
+    """The study in one line (the README's): per mode, the median and 95 % interval of the
+    difference of the worse robot's steady-state error, and the claims in each simulator."""
+    d = differences(study)
+    parts = [f"{m} {_interval(d.loc[d['mode'] == m, 'error'].to_numpy(), 1e3)} mm" for m in MODES]
+    rates = claims_rates(study)
+    held = ", ".join(
+        f"{c} holds in {100 * r['IR-SIM']:.0f} % of the starts in IR-SIM ({100 * r['ours']:.0f} % in ours)"
+        for c, r in ((c, rates[c]) for c in ("C1", "C3"))
+    )
+    return (
+        f"In IR-SIM, over {study.starts} random starts a mode, the worse robot's steady-state error "
+        f"differs from ours (IR-SIM minus ours, median [95 % interval]) by {'; '.join(parts)}; "
+        f"{held} ([the table](data/study_irsim.md)).\n"
+    )
+
+
+def study_from_table(path) -> AgreementStudy:
+    """The study back from its runs as written (``study_irsim.csv``)."""
+    runs = pd.read_csv(path)
+    return AgreementStudy(runs=runs, starts=int(runs["start"].max()) + 1, seed=SEED)
+
+
 @dataclass(frozen=True)
 class Trajectories:
     """The paper's start in every mode in both simulators: ``{(mode, simulator): SimResult}``."""
@@ -316,8 +339,9 @@ def agreement_outputs(starts, base, executor, say, figure, data) -> list[Path]:
         from ..files import atomic_write
 
         atomic_write(data / "study_irsim.md", markdown(study, markdown_table).encode())
+        atomic_write(data / "study_irsim_summary.md", summary_line(study).encode())
         atomic_write(data / "study_irsim.csv", study.runs.to_csv(index=False, float_format="%.6g").encode())
-        written += [data / "study_irsim.md", data / "study_irsim.csv"]
+        written += [data / "study_irsim.md", data / "study_irsim_summary.md", data / "study_irsim.csv"]
     say(f"IR-SIM agreement: {time.perf_counter() - t0:.0f} s")
     return written
 
@@ -333,4 +357,6 @@ __all__ = [
     "paper_trajectories",
     "plot_trajectories",
     "reduce_pair",
+    "study_from_table",
+    "summary_line",
 ]
