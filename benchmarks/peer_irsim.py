@@ -8,7 +8,8 @@ run, for the same 3001 samples of 0.01 s. IR-SIM moves them and casts their beam
 it does not detect the leader nor run the controller, which our engine also does.
 
 Usage: ``python peer_irsim.py COMMANDS.npz REPEATS`` with the leader's and followers'
-commands and start poses in the .npz; prints one JSON line: seconds per run, per repeat.
+commands and start poses in the .npz; prints one JSON line: seconds and CPU seconds per run,
+per repeat.
 This file needs numpy, PyYAML and irsim only, so it can run in an environment of its own.
 """
 
@@ -74,21 +75,24 @@ def main(path, repeats):
     fd, yaml_path = tempfile.mkstemp(suffix=".yaml")
     with os.fdopen(fd, "w") as fh:
         fh.write(world)
-    times, hits = [], 0
+    times, cpu, hits = [], [], 0
     try:
         for _ in range(repeats):
             env = irsim.make(yaml_path, display=False, headless=True, log_level="ERROR")
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for k in range(len(leader)):
                 actions = [leader[k].reshape(2, 1)] + [cmds[k, i].reshape(2, 1) for i in range(cmds.shape[1])]
                 env.step(actions)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             hits = int(sum(np.count_nonzero(r.lidar.valid) for r in env.robot_list if r.lidar is not None))
             env.end(0)
     finally:
         os.unlink(yaml_path)
     print(
-        json.dumps({"seconds": times, "steps": int(len(leader)), "version": irsim.__version__, "hits": hits})
+        json.dumps(
+            {"seconds": times, "cpu": cpu, "steps": len(leader), "version": irsim.__version__, "hits": hits}
+        )
     )
 
 

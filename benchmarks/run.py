@@ -710,10 +710,11 @@ def peer_replay(reps, python, ours):
     if done.returncode != 0:
         return {"skipped": "IR-SIM failed: " + done.stderr.strip().splitlines()[-1]}
     data = json.loads(done.stdout.strip().splitlines()[-1])
-    run = stats(data["seconds"])
+    run = stats(data["cpu"])  # CPU time: the machine's load does not count
     return {
         "version": data["version"],
         "run": run,
+        "wall": stats(data["seconds"]),
         "ms_per_step": 1e3 * run["median"] / data["steps"],
         "ratio_to_compiled": run["median"] / ours["compiled"]["median"] if ours else float("nan"),
         "ratio_to_interpreted": run["median"] / ours["interpreted"]["median"] if ours else float("nan"),
@@ -743,7 +744,7 @@ def peer_rows(pe) -> list[str]:
     else:
         rows.append(
             f"| peer | IR-SIM {rp['version']} replaying our commands (moves and beams only) | "
-            f"{rp['run']['median']:.2f} s a run, {rp['ms_per_step']:.2f} ms a step: our compiled loop "
+            f"{rp['run']['median']:.2f} s CPU a run, {rp['ms_per_step']:.2f} ms a step: our compiled loop "
             f"{rp['ratio_to_compiled']:.0f}× faster; our interpreted loop takes "
             f"{1 / rp['ratio_to_interpreted']:.1f}× its time | | |"
         )

@@ -29,7 +29,9 @@ How the world is built, and why:
   angle range; a beam of this library starts on the rim in the same direction, so the two
   are the same ray, and the lidar's range is R_R plus the scenario's. The followers are
   transparent to each other's lidar (``unobstructed``): the paper's beams see the leader
-  and the obstacles only.
+  and the obstacles only. The price: IR-SIM's collision test skips transparent bodies, so
+  the overlaps it records are a follower's with the leader and the obstacles, never with
+  another follower.
 
 What the adapter cannot express is refused in one line (:func:`check_expressible`): a
 sensor model other than the ideal beam (IR-SIM has no Khepera III intensity model), range

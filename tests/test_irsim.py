@@ -22,10 +22,9 @@ from formation_lib.world import Circle, Polygon, Rectangle, World
 yaml = pytest.importorskip("yaml", reason="PyYAML reads and writes IR-SIM's worlds")
 
 #: [m] the detection error of the IR-SIM run (worse robot, last 10 %) may differ from ours by
-#: this much. Measured on the paper's cooperative run: 0.03 mm; over the agreement study's
-#: random starts the 97.5 % quantile of the difference is a fraction of a millimetre. The
-#: bound is 1 mm: a tenth of C3's, and well above what the two simulators' integrators and
-#: beam models leave between them.
+#: this much. Measured: 0.03 mm on the paper's cooperative run; over the agreement study's 50
+#: random starts (data/study_irsim.md) the cooperative difference lies in [-0.74, +0.41] mm
+#: (95 %), at most 1.5 mm. The bound is 1 mm: a tenth of C3's, thirty times the paper's run.
 DETECTION_AGREEMENT = 1e-3
 
 WORLD = World(
