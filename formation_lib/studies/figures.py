@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import time
 from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass
@@ -283,7 +284,36 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
 
     written += _drive_study(sizes, executor, say, bars, data)
     written += _obstacle_studies(sizes, executor, say, bars, style, figure, table, data)
-    written += irsim_agreement.agreement_outputs(sizes.irsim_starts, base, executor, say, figure, data)
+    written += _irsim_study(sizes, executor, say, figure, data)
+    return written
+
+
+def _irsim_study(sizes, executor, say, figure, data) -> list[Path]:
+    """The agreement with IR-SIM (:mod:`formation_lib.studies.irsim_agreement`): the figure of
+    the paper's start, ``study_irsim.md``, its one line ``study_irsim_summary.md`` and the runs
+    as CSV; its runs cached under the tables' ``cache/``. The time it took is said, not
+    written. Skipped, with a line saying why, where IR-SIM is not installed."""
+    from ..irsim_adapter import INSTALL, irsim_available
+
+    if not irsim_available():
+        say(f"IR-SIM agreement: skipped, IR-SIM is not installed ({INSTALL})")
+        return []
+    say(f"IR-SIM agreement: {sizes.irsim_starts} starts per mode in both simulators")
+    t0 = time.perf_counter()
+    base = Scenario(duration=sizes.duration)
+    cache = None if data is None or importlib.util.find_spec("pyarrow") is None else data / CACHE
+    study = irsim_agreement.agreement_study(sizes.irsim_starts, base=base, executor=executor, cache=cache)
+    figure(irsim_agreement.plot_trajectories(irsim_agreement.paper_trajectories(base)), "study_irsim")
+    written: list[Path] = []
+    if data is not None:
+        for name, body in (
+            ("study_irsim.md", irsim_agreement.markdown(study, markdown_table)),
+            ("study_irsim_summary.md", irsim_agreement.summary_line(study)),
+            ("study_irsim.csv", study.runs.to_csv(index=False, float_format="%.6g")),
+        ):
+            _atomic_write(data / name, body.encode())
+            written.append(data / name)
+    say(f"IR-SIM agreement: {time.perf_counter() - t0:.0f} s")
     return written
 
 

@@ -38,12 +38,9 @@ Where the two differ, and why:
 
 from __future__ import annotations
 
-import importlib.util
 import os
-import time
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -317,33 +314,6 @@ def plot_trajectories(traj: Trajectories, axes=None):
     axes[0].set_ylabel("y [m]")
     axes[0].legend(fontsize=7, loc="upper left")
     return fig
-
-
-def agreement_outputs(starts, base, executor, say, figure, data) -> list[Path]:
-    """The study's outputs for :mod:`formation_lib.studies.figures`: the figure of the paper's
-    start, ``study_irsim.md`` (and the runs as CSV) under ``data``; the time it took is said,
-    not written. Skipped, with a line saying why, where IR-SIM is not installed."""
-    from ..irsim_adapter import INSTALL, irsim_available
-    from .figures import CACHE, markdown_table
-
-    if not irsim_available():
-        say(f"IR-SIM agreement: skipped, IR-SIM is not installed ({INSTALL})")
-        return []
-    say(f"IR-SIM agreement: {starts} starts per mode in both simulators")
-    t0 = time.perf_counter()
-    cache = None if data is None or importlib.util.find_spec("pyarrow") is None else data / CACHE
-    study = agreement_study(starts, base=base, executor=executor, cache=cache)
-    figure(plot_trajectories(paper_trajectories(base)), "study_irsim")
-    written: list[Path] = []
-    if data is not None:
-        from ..files import atomic_write
-
-        atomic_write(data / "study_irsim.md", markdown(study, markdown_table).encode())
-        atomic_write(data / "study_irsim_summary.md", summary_line(study).encode())
-        atomic_write(data / "study_irsim.csv", study.runs.to_csv(index=False, float_format="%.6g").encode())
-        written += [data / "study_irsim.md", data / "study_irsim_summary.md", data / "study_irsim.csv"]
-    say(f"IR-SIM agreement: {time.perf_counter() - t0:.0f} s")
-    return written
 
 
 __all__ = [
