@@ -211,9 +211,7 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
         written += _validity_outputs(sizes, executor, say, bars, style, figure, table, data)
         return written
     if only == "irsim":
-        return written + irsim_agreement.agreement_outputs(
-            sizes.irsim_starts, base, executor, say, figure, data
-        )
+        return written + _irsim_study(sizes, executor, say, figure, data)
 
     say(f"Monte Carlo: {sizes.mc_runs} runs per mode")
     mc = montecarlo.monte_carlo(sizes.mc_runs, base=base, executor=executor, progress=bars)
