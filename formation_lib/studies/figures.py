@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import time
 from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass
@@ -33,6 +34,7 @@ from ..view.figures import save_figure
 from ..view.styles import DEFAULT_STYLE, FigureStyle, figure_style, get_style
 from . import (
     drives,
+    irsim_agreement,
     methods,
     montecarlo,
     obstacles,
@@ -49,7 +51,7 @@ TIMINGS = "timings"
 #: same scenarios and code, a study reads its runs back instead of simulating them again.
 CACHE = "cache"
 #: The studies that ``make_study_figures(only=...)`` runs alone.
-ONLY = ("validity",)
+ONLY = ("validity", "irsim")
 
 #: environment variable that selects the short sizes (set by the test harness)
 SHORT_ENV = "FORMATION_LAB_SHORT"
@@ -75,6 +77,7 @@ class StudySizes:
     obstacle_worlds: int = obstacles.N_WORLDS  # random cluttered worlds of the obstacle study
     hard_worlds: int = obstacles.HARD_WORLDS  # hard worlds of the obstacle study (>= 1000)
     many_orientations: int = len(obstacles.ORIENTATIONS)  # object turns of "one ellipse or many"
+    irsim_starts: int = irsim_agreement.STARTS  # random starts per mode in both simulators (>= 50)
     duration: float = 30.0  # [s] every run: the paper scenario's
 
     @classmethod
@@ -92,6 +95,7 @@ class StudySizes:
             obstacle_worlds=3,
             hard_worlds=2,
             many_orientations=1,
+            irsim_starts=2,
             duration=6.0,
         )
 
@@ -219,6 +223,8 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
     if only == "validity":
         written += _validity_outputs(sizes, executor, say, bars, style, figure, table, data)
         return written
+    if only == "irsim":
+        return written + _irsim_study(sizes, executor, say, figure, data)
 
     say(f"Monte Carlo: {sizes.mc_runs} runs per mode")
     mc = montecarlo.monte_carlo(sizes.mc_runs, base=base, executor=executor, progress=bars)
@@ -291,6 +297,36 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
 
     written += _drive_study(sizes, executor, say, bars, data)
     written += _obstacle_studies(sizes, executor, say, bars, style, figure, table, data)
+    written += _irsim_study(sizes, executor, say, figure, data)
+    return written
+
+
+def _irsim_study(sizes, executor, say, figure, data) -> list[Path]:
+    """The agreement with IR-SIM (:mod:`formation_lib.studies.irsim_agreement`): the figure of
+    the paper's start, ``study_irsim.md``, its one line ``study_irsim_summary.md`` and the runs
+    as CSV; its runs cached under the tables' ``cache/``. The time it took is said, not
+    written. Skipped, with a line saying why, where IR-SIM is not installed."""
+    from ..irsim_adapter import INSTALL, irsim_available
+
+    if not irsim_available():
+        say(f"IR-SIM agreement: skipped, IR-SIM is not installed ({INSTALL})")
+        return []
+    say(f"IR-SIM agreement: {sizes.irsim_starts} starts per mode in both simulators")
+    t0 = time.perf_counter()
+    base = Scenario(duration=sizes.duration)
+    cache = None if data is None or importlib.util.find_spec("pyarrow") is None else data / CACHE
+    study = irsim_agreement.agreement_study(sizes.irsim_starts, base=base, executor=executor, cache=cache)
+    figure(irsim_agreement.plot_trajectories(irsim_agreement.paper_trajectories(base)), "study_irsim")
+    written: list[Path] = []
+    if data is not None:
+        for name, body in (
+            ("study_irsim.md", irsim_agreement.markdown(study, markdown_table)),
+            ("study_irsim_summary.md", irsim_agreement.summary_line(study)),
+            ("study_irsim.csv", study.runs.to_csv(index=False, float_format="%.6g")),
+        ):
+            _atomic_write(data / name, body.encode())
+            written.append(data / name)
+    say(f"IR-SIM agreement: {time.perf_counter() - t0:.0f} s")
     return written
 
 
