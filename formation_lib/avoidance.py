@@ -44,8 +44,24 @@ lies farther from its centre).
 body behind a seen face is assumed at most ``thickness / 2`` deep until its sides are seen,
 and the ellipse and the cycle grow as they are. A robot that finds itself inside a cycle
 (the ellipse grew over it, or it entered late) is pushed out by the flow, across whatever
-the ellipse covers; the hard worlds of the obstacle study measure how often that still ends
-in an overlap (``data/study_hard_worlds.md``).
+the ellipse covers: when two objects join, their ellipse's centre may lie beyond the robot
+from one of them, and the flow outwards from that centre runs into it.
+
+**The brake and the free heading** (:func:`braked_speed`, :func:`steer`), the last phases
+before a robot moves: whatever the controller, a robot drives no farther than it can before
+its disc grown by the margin (radius R_R + margin, the cycles' clearance) would touch a point
+it knows ahead, a reading of the sample (the leader's too) or a stored point of its obstacle
+objects; it slows over ``BRAKE_TIME`` before. When the heading its controller asks has less
+than ``FREE_TRAVEL`` of such free travel, it takes the nearest heading that has (steps of
+``HEADING_STEP`` either way), so that a blocked robot slides along what it knows instead of
+stopping. Neither needs a model of the body, only the points the beams gave, so they hold
+where the ellipse is wrong: inside a cycle that grew over the robot, where the flow alone led
+robots into centimetre overlaps in the hard worlds. What they cannot stop is a body no beam
+has met yet (a corner between two beams 30 degrees apart), and a robot boxed in by what it
+knows turns in place. The hard worlds of the obstacle study measure both: how often a run
+still ends in an overlap, and how many robots never settle at their node
+(``data/study_hard_worlds.md``).
+
 The heading set-point is the flow's direction, ``theta_d = atan2(y', x')`` back in the
 world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p theta_tilde``
 (:func:`formation_lib.controller.turn_rate`), at the speed of eq. (16).
@@ -319,6 +335,94 @@ def avoided_cycle(robot, target, ell, parts, first, last, avoider, avoiding):
     return bs, bp
 
 
+#: choice: the brake (:func:`braked_speed`) stops a robot's grown disc this far [m] short of
+#: its readings, and slows it over this time [s] before (0.4 m/s at 4 cm of free travel): ten
+#: samples of 0.01 s. On the first 200 hard worlds (elliptic cycle) a brake of 0.05 s, or a free
+#: travel of 0.04 or 0.1 m below, left 2.5 % of the worlds with an overlap; these values 0.5 %.
+BRAKE_STANDOFF = 0.01
+BRAKE_TIME = 0.1
+#: choice: a heading is free when the robot knows this much free travel [m] along it, about R_R
+#: (:func:`free_heading`); the headings tried turn from the asked one in steps of this [rad]
+#: (10 degrees) up to half a turn either way.
+FREE_TRAVEL = 0.06
+HEADING_STEP = math.pi / 18
+
+
+@kernel
+def free_travel(pose, px, py, radius):
+    """How far [m] a disc of ``radius`` at ``pose`` (x, y, theta) can drive straight ahead
+    before it touches the point ``(px, py)``: inf if it never does; for a point it touches
+    already, 0 if driving on brings it nearer, else inf (it may drive away)."""
+    x, y, th = pose
+    ux, uy = math.cos(th), math.sin(th)
+    dx, dy = px - x, py - y
+    along, across = dx * ux + dy * uy, dx * uy - dy * ux
+    if along <= 0.0 or abs(across) >= radius:
+        return math.inf
+    return max(along - math.sqrt(radius * radius - across * across), 0.0)
+
+
+@kernel
+def known_travel(pose, hits, objects, g, reach):
+    """How far [m] a robot at ``pose`` can drive along its heading before it comes within what
+    it knows: a disc of radius ``reach[0]`` about it ``BRAKE_STANDOFF`` short of its readings of
+    the sample ``hits = (ranges, points)`` (every body a beam met, the leader included), one of
+    ``reach[1]`` short of the points of its store group ``g``'s obstacle objects. The loop's
+    free headings take the cycles' clearance R_R + margin for both, its brake R_R for the
+    readings: a heading is free with the margin the cycles keep, and the brake stops the body
+    itself short of a reading (the leader's too, beside which a robot's node may lie)."""
+    ranges, points = hits
+    body, clearance = reach
+    travel = math.inf
+    for j in range(ranges.shape[0]):
+        if not math.isnan(ranges[j]):
+            travel = min(travel, free_travel(pose, points[j, 0], points[j, 1], body) - BRAKE_STANDOFF)
+    stores = objects.stores
+    for st in range(g * objects.slots, (g + 1) * objects.slots):
+        for a in range(stores.n[st]):
+            travel = min(travel, free_travel(pose, stores.x[st, a], stores.y[st, a], clearance))
+    return max(travel, 0.0)
+
+
+@kernel
+def braked_speed(v, pose, hits, objects, g, reach):
+    """The "brake": the speed [m/s] at most ``v`` that stops a robot at ``pose`` short of what
+    it knows ahead (:func:`known_travel`, same arguments), slowing over ``BRAKE_TIME`` before."""
+    return min(v, known_travel(pose, hits, objects, g, reach) / BRAKE_TIME)
+
+
+@kernel
+def free_heading(pose, asked, hits, objects, g, reach):
+    """The heading [rad] nearest ``asked`` along which a robot at ``pose`` knows at least
+    ``FREE_TRAVEL`` of free travel (:func:`known_travel`), trying ``HEADING_STEP`` either way in
+    turn, counter-clockwise first; ``asked`` itself if it is free or no heading is."""
+    x, y, _ = pose
+    if known_travel((x, y, asked), hits, objects, g, reach) >= FREE_TRAVEL:
+        return asked
+    steps = int(math.pi / HEADING_STEP)
+    for q in range(1, steps + 1):
+        for side in (1.0, -1.0):
+            heading = wrap(asked + side * q * HEADING_STEP)
+            if known_travel((x, y, heading), hits, objects, g, reach) >= FREE_TRAVEL:
+                return heading
+    return asked
+
+
+@kernel
+def steer(i, pose, theta_tilde, hits, objects, g, reach, sel):
+    """The "steer" phase for robot ``i`` at ``pose``: its heading error [rad] turned to the
+    nearest free heading when the asked one, ``theta + theta_tilde``, is not free
+    (:func:`free_heading`; ``hits, objects, g, reach`` as there), and whether the set-point's
+    feed-forward restarts: on every sample steered and the first after (a heading that jumps
+    has no rate). ``sel.steered`` remembers it."""
+    asked = wrap(pose[2] + theta_tilde)
+    heading = free_heading(pose, asked, hits, objects, g, reach)
+    steered = heading != asked
+    restart = steered or sel.steered[i] == 1
+    sel.steered[i] = 1 if steered else 0
+    return (wrap(heading - pose[2]) if steered else theta_tilde), restart
+
+
 class Selection(NamedTuple):
     """What the action selection remembers of each robot from one sample to the next."""
 
@@ -326,6 +430,7 @@ class Selection(NamedTuple):
     spin: np.ndarray  # (N,) m of the cycle it follows: +1 clockwise, -1 counter-clockwise
     followed: np.ndarray  # (N, 2) int64, the (slot, part) of that cycle, -1 under attraction
     cycle: np.ndarray  # (N, 5) the cycle row (h, k, A, B, angle) it follows, NaN under attraction
+    steered: np.ndarray  # (N,) int8, 1 if it took a free heading instead of the asked one
 
 
 def new_selection(robots: int) -> Selection:
@@ -335,6 +440,7 @@ def new_selection(robots: int) -> Selection:
         np.zeros(robots),
         np.full((robots, 2), -1, dtype=np.int64),
         np.full((robots, 5), np.nan),
+        np.zeros(robots, dtype=np.int8),
     )
 
 

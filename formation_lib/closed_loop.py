@@ -15,7 +15,9 @@ At every sample each follower
    obstacle (:func:`formation_lib.avoidance.select_controller`);
 6. **controls**: places its secondary target with eq. (1) in its local frame and applies
    eqs. (14)-(19) for ``(v, omega)`` (:mod:`formation_lib.controller`);
-7. **limits** the commands to what its drive delivers (:func:`formation_lib.drives.limit`);
+7. **limits** the commands to what its drive delivers (:func:`formation_lib.drives.limit`),
+   and in a world with obstacles **brakes** short of every point it knows ahead
+   (:func:`formation_lib.avoidance.braked_speed`);
 8. **records** the sample into the :class:`Log`;
 
 and then everything **advances**: the followers along the exact arc of eq. (2) held over the
@@ -37,7 +39,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .avoidance import ATTRACTION, AVOIDANCE, Selection, select_controller
+from .avoidance import ATTRACTION, AVOIDANCE, Selection, braked_speed, select_controller, steer
 from .bodies import overlaps
 from .controller import setpoint, speed, turn_rate
 from .detection import Pool, carry_estimate, count_readings, share, store_add, store_carry, store_ellipse
@@ -216,7 +218,9 @@ def closed_loop(plan, state, stores, objects, rng, log):
                     if due:
                         store_ellipse(stores, st, det.method, det.eps, ell[st])
                         est[st, 0], est[st, 1] = ell[st, H], ell[st, K]
-        control(k, rules, robots, counts, sel, objects, log)  # select, control, limit, record, advance
+        control(
+            k, rules, robots, (counts, hits), sel, objects, log
+        )  # select, control, limit, brake, record, advance
         if plan.detects and k < T - 1:  # the data ride on the leader's known motion
             dx, dy, dth = arc(leader[2], track.leader_v[k], track.leader_omega[k], dt)
             for st in range(est.shape[0]):
@@ -226,22 +230,25 @@ def closed_loop(plan, state, stores, objects, rng, log):
 
 
 @phase
-def control(k, rules, robots, counts, sel, objects, log):
+def control(k, rules, robots, seen_now, sel, objects, log):
     """Phases 5 to 8 and the robots' advance, for every robot at sample ``k``.
 
     **select** the controller (attraction, or the limit cycle of a detected obstacle), apply
-    it (**control**: eqs. (1), (14)-(19)), **limit** the command to the drive, **record** the
-    sample into row ``log[k, i]``, then **advance** the robot along its arc, eq. (2).
+    it (**control**: eqs. (1), (14)-(19)), **limit** the command to the drive, **brake** short of
+    what the robot knows ahead (in a world with obstacles), **record** the sample into row
+    ``log[k, i]``, then **advance** the robot along its arc, eq. (2).
     ``rules`` = (track, follower, avoider, wheels, detects, pooled) of the run plan;
-    ``counts`` = (readings, mislabelled points, n_data of each store) of the sample.
+    ``seen_now`` = (counts, hits): the sample's (readings, mislabelled points, n_data of each
+    store), and its readings (ranges, points, labels).
     """
     track, f, avoider, wheels, detects, pooled = rules
     # every array taken out of its record once: an attribute read in the loop counts a reference
     pose, est, ell, sp_prev, w_prev, touching, gap = robots
     node_v, node_beta, D, phi = track.node_v, track.node_beta, f.D, f.phi
-    seen, wrong, gathered = counts
+    (seen, wrong, gathered), (ranges, points, _) = seen_now
     controller, spin, cycle = sel.controller, sel.spin, sel.cycle
     lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
+    reach = (avoider.clearance, avoider.clearance)  # of the free headings: the cycles' margin
     last = k == track.leader_pose.shape[0] - 1
     for i in range(pose.shape[0]):
         st = 0 if pooled else i
@@ -260,8 +267,15 @@ def control(k, rules, robots, counts, sel, objects, log):
             if applied != controller[i]:
                 sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
             controller[i] = applied
+            spi, restart = steer(i, (x, y, th), spi, (ranges[i], points[i]), objects, st, reach, sel)
+            if restart:
+                sp_prev[i] = np.nan
         w = turn_rate(spi, sp_prev[i], w_prev[i], f.dt, f.k_p)
         v, w, limited = limit(wheels, v, w, spi, applied == AVOIDANCE)
+        if objects.slots:  # brake: short of every point the robot knows ahead
+            v = braked_speed(
+                v, (x, y, th), (ranges[i], points[i]), objects, st, (f.radius, avoider.clearance)
+            )
         row = log[k, i]
         row["theta_tilde"], row["v"], row["omega"], row["saturated"], row["limited"] = spi, v, w, sat, limited
         row["controller"], row["spin"] = applied, int(spin[i]) if applied == AVOIDANCE else 0

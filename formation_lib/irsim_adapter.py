@@ -324,7 +324,8 @@ def simulate_irsim(scenario: Scenario) -> SimResult:
             if plan.senses:
                 stores, objects = _detect(plan, state, stores, objects, track.leader_pose[k])
             counts = (pool.seen, pool.wrong, stores.gathered)
-            control(k, rules, robots, counts, state.selection, objects, log)
+            hits = (state.readings.ranges, state.readings.points, state.readings.labels)
+            control(k, rules, robots, (counts, hits), state.selection, objects, log)
             if k == T - 1:
                 break
             actions = [np.array([[track.leader_v[k]], [track.leader_omega[k]]])]

@@ -17,16 +17,23 @@ from scipy.integrate import solve_ivp
 
 from formation_lib import scenarios, simulate
 from formation_lib.avoidance import (
+    BRAKE_STANDOFF,
+    BRAKE_TIME,
+    FREE_TRAVEL,
+    HEADING_STEP,
+    braked_speed,
     continued_direction,
     cycle_axes,
     cycle_field,
     cycle_heading,
     direction,
+    free_heading,
+    free_travel,
     segment_nearest,
     turning_speed,
 )
 from formation_lib.parameters import MIN_THICKNESS, AvoidanceParams
-from formation_lib.segmentation import MAX_PARTS, gap_clusters, mark_leader, split_ellipses
+from formation_lib.segmentation import MAX_PARTS, gap_clusters, mark_leader, new_objects, split_ellipses
 from formation_lib.sensing import cast_rays
 from formation_lib.simulation import CollisionWarning, leader_motion
 from formation_lib.world import Circle, KeepClear, Polygon, Rectangle, World, obstacle_order, random_world
@@ -305,6 +312,88 @@ def test_a_robot_on_the_cycle_keeps_the_margin_from_thin_and_flat_ellipses(seed)
     # the old rule, c added to both semi-axes, cuts inside for a flat ellipse
     a, b, c = 0.2, 0.01, 0.095
     assert _distance_to_ellipse((a + c) * np.cos(t), (b + c) * np.sin(t), a, b).min() < c - 0.02
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_free_travel_is_where_the_disc_first_touches_a_point(seed):
+    # against marching the disc along its heading in steps of 0.1 mm: the first step at which
+    # the point lies within the radius (ahead, beside, behind, already touching)
+    rng = np.random.default_rng(seed)
+    step = 1e-4
+    for _ in range(60):
+        x, y, th = rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-np.pi, np.pi)
+        px, py = rng.uniform(-0.5, 0.5, 2)
+        radius = rng.uniform(0.02, 0.2)
+        t = free_travel((x, y, th), px, py, radius)
+        s = np.arange(0.0, 1.5, step)
+        inside = np.hypot(px - x - s * np.cos(th), py - y - s * np.sin(th)) < radius
+        if not inside.any():
+            assert t == math.inf
+        elif inside[0]:  # touching already: blocked if driving on brings it nearer, else free
+            ahead = (px - x) * np.cos(th) + (py - y) * np.sin(th) > 0.0
+            assert t == (0.0 if ahead else math.inf) or t < step  # (or on the rim)
+        else:
+            assert abs(t - s[np.argmax(inside)]) <= step, (t, s[np.argmax(inside)])
+
+
+REACH = (0.065, 0.095)  # R_R of the paper's robots, and R_R + the default margin
+
+
+def _known(points, readings=()):
+    """An object store holding ``points`` and a sample's ``readings`` of one robot."""
+    objects = new_objects(1, 1)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    objects.stores.x[0, : len(pts)], objects.stores.y[0, : len(pts)] = pts[:, 0], pts[:, 1]
+    objects.stores.n[0] = len(pts)
+    ranges, hits = np.full(6, np.nan), np.zeros((6, 2))
+    for j, (x, y) in enumerate(readings):
+        ranges[j], hits[j] = 0.1, (x, y)
+    return (ranges, hits), objects
+
+
+def test_the_brake_stops_short_of_every_point_the_robot_knows():
+    # a wall of stored points across the way 0.2 m ahead: the robot's grown disc may come to
+    # 0.2 - 0.095 m; its reading of a body 1.5 cm ahead stops its body 1 cm short of it
+    wall = [(0.2, y) for y in np.linspace(-0.3, 0.3, 61)]
+    hits, objects = _known(wall)
+    for x in (-0.2, 0.0, 0.05, 0.1, 0.105, 0.15):
+        travel = max(0.2 - REACH[1] - x, 0.0)
+        v = braked_speed(0.4, (x, 0.0, 0.0), hits, objects, 0, REACH)
+        assert v == pytest.approx(min(0.4, travel / BRAKE_TIME), abs=1e-9), x
+    for gap in (0.005, 0.015, 0.2):
+        hits, objects = _known([], readings=[(gap + REACH[0], 0.0)])
+        v = braked_speed(0.4, (0.0, 0.0, 0.0), hits, objects, 0, REACH)
+        assert v == pytest.approx(min(0.4, max(gap - BRAKE_STANDOFF, 0.0) / BRAKE_TIME)), gap
+    # behind, or beside beyond the grown disc: no brake
+    hits, objects = _known([(-0.05, 0.0), (0.1, 0.096), (0.1, -0.096)])
+    assert braked_speed(0.4, (0.0, 0.0, 0.0), hits, objects, 0, REACH) == 0.4
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_free_heading_is_the_nearest_free_one(seed):
+    # against trying every heading of the grid: the heading returned is free and none nearer
+    # the asked one is; a free asked heading is kept
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        pts = rng.uniform(-0.3, 0.3, (int(rng.integers(1, 40)), 2))
+        hits, objects = _known(pts)
+        pose, asked = (0.0, 0.0, 0.0), rng.uniform(-np.pi, np.pi)
+        got = free_heading(pose, asked, hits, objects, 0, REACH)
+
+        def travel(h, pts=pts):
+            return min((free_travel((0.0, 0.0, h), px, py, REACH[1]) for px, py in pts), default=math.inf)
+
+        if travel(asked) >= FREE_TRAVEL:
+            assert got == asked
+            continue
+        offsets = [side * q * HEADING_STEP for q in range(1, 19) for side in (1.0, -1.0)]
+        free = [o for o in offsets if travel(asked + o) >= FREE_TRAVEL]
+        if not free:
+            assert got == asked
+            continue
+        assert travel(got) >= FREE_TRAVEL
+        turned = abs(math.remainder(got - asked, 2 * math.pi))
+        assert turned == pytest.approx(abs(free[0]), abs=1e-9)
 
 
 def test_turning_speed_leaves_the_wheels_room_to_turn():
