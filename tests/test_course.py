@@ -15,6 +15,7 @@ import io
 import os
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -110,6 +111,8 @@ def test_no_solution_line_remains_and_nothing_else_changes(edition, name):
             kept = [line for line in a.source.splitlines() if line not in _solution_lines(a.source)]
             kept = [line for line in kept if line.strip() not in (student.BEGIN, student.END)]
             assert [line for line in b.source.splitlines() if line.strip() not in student.PLACEHOLDER] == kept
+        elif "answer" in _tags(a):
+            assert b.source == student.TEXT_STUB  # the model answer is left out
         else:
             assert b.source == a.source  # check cells among them, unchanged
 
@@ -135,6 +138,11 @@ def _stored(source):
     }
 
 
+def _defined(source):
+    """Names of the functions a piece of code defines (a solution block may be a function's body)."""
+    return {n.name for n in ast.walk(ast.parse(source)) if isinstance(n, ast.FunctionDef)}
+
+
 def _loaded(source):
     return {
         n.id for n in ast.walk(ast.parse(source)) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)
@@ -145,6 +153,8 @@ def _wrong(value):
     """A value that a check with tight tolerances must reject in place of ``value``."""
     if isinstance(value, sp.Basic):
         return 2 * value + 1
+    if callable(value):  # a function the student writes: the same calls, wrong results
+        return lambda *args, **kwargs: _wrong(value(*args, **kwargs))
     if isinstance(value, (bool, np.bool_)):
         return not value
     if isinstance(value, (int, float, np.number, np.ndarray)):
@@ -187,7 +197,9 @@ def test_checks_fail_for_a_missing_or_wrong_answer(name, monkeypatch):
                 _run(mine.cells[index].source, missing)
             with pytest.raises(Exception) as failed:
                 _run(check, missing)
-            assert not isinstance(failed.value, NotImplementedError), label
+            # a function left as its stub raises in the check, and that fails it too
+            if not _defined(solution):
+                assert not isinstance(failed.value, NotImplementedError), label
 
             # the full solution passes its check ...
             _run(solution, namespace)
@@ -198,7 +210,8 @@ def test_checks_fail_for_a_missing_or_wrong_answer(name, monkeypatch):
             block = _solution_lines(solution)
             rest = "\n".join(line for line in solution.splitlines() if line not in block)
             rest = rest.replace(student.BEGIN, "").replace(student.END, "")
-            answers = sorted(_stored("\n".join(block)) & (_loaded(check) | _loaded(rest)))
+            named = _stored(textwrap.dedent("\n".join(block))) | _defined(solution)
+            answers = sorted(named & (_loaded(check) | _loaded(rest)))
             assert answers, f"{label}: the check reads none of the solution's names"
             unchecked = [a for a in answers if a not in _loaded(check)]
             assert not unchecked, f"{label}: the cell shows {unchecked} but the check does not test them"
@@ -369,6 +382,18 @@ def test_notebook_reads_as_a_chapter(name):
     for cell in code[1:]:
         imports = [n for n in ast.walk(ast.parse(cell.source)) if isinstance(n, (ast.Import, ast.ImportFrom))]
         assert not imports, f"an import after the first code cell: {cell.source.splitlines()[0]}"
+    # the exercises, if any, come after the takeaways in a section of their own, so that a
+    # student's Run All renders every figure whatever the state of the answers
+    graded = {"solution", "check", "answer"}
+    starts = [
+        i for i, c in enumerate(cells) if c.source.startswith("## Exercises") and c.cell_type == "markdown"
+    ]
+    if starts:
+        (start,) = starts
+        for cell in cells[start + 1 :]:
+            assert cell.source.startswith("### Exercise") or graded & set(_tags(cell))
+        cells = cells[:start]
+    assert not [c for c in cells if graded & set(_tags(c))], "an exercise before the end"
     last = cells[-1]
     assert last.cell_type == "markdown" and last.source.startswith("## Takeaways\n")
     assert 3 <= sum(line.startswith("- ") for line in last.source.splitlines()) <= 5

@@ -13,7 +13,10 @@ the path written.
   markers (the given data, a print of the answer) are part of the task;
 * then, right after it, a code cell tagged ``check`` of plain ``assert`` statements with
   explicit tolerances against an independent computation, ending with
-  ``print("Exercise N.k: correct")``.
+  ``print("Exercise N.k: correct")``;
+* optionally, right after the check, Markdown cells tagged ``answer``: a written answer to the
+  exercise's conceptual question, graded by hand. The full notebook holds the model answer;
+  the student edition holds :data:`TEXT_STUB` in its place, as nbgrader's release does.
 
 In the student edition every BEGIN/END block, markers included, becomes the two lines
 ``# YOUR CODE HERE`` and ``raise NotImplementedError()``, indented as the BEGIN marker was;
@@ -73,11 +76,13 @@ BEGIN = "### BEGIN SOLUTION"
 END = "### END SOLUTION"
 #: What a student finds in place of each solution block.
 PLACEHOLDER = ("# YOUR CODE HERE", "raise NotImplementedError()")
-SOLUTION, CHECK = "solution", "check"
+SOLUTION, CHECK, ANSWER = "solution", "check", "answer"
+#: What a student finds in place of a written answer (nbgrader's text stub).
+TEXT_STUB = "YOUR ANSWER HERE"
 #: The heading of an exercise; group 1 is N, group 2 is k.
 HEADING = re.compile(r"### Exercise (\d+)\.(\d+) — \S")
 #: The tags a student edition keeps (those of the exercises, and the app's); others are dropped.
-KEPT_TAGS = (SOLUTION, CHECK, "notebook-only")
+KEPT_TAGS = (SOLUTION, CHECK, ANSWER, "notebook-only")
 #: The notebook metadata a student edition keeps: what picks and highlights its kernel.
 KEPT_METADATA = {
     "kernelspec": ("name", "display_name", "language"),
@@ -174,12 +179,11 @@ def student_notebook(nb, name: str = "notebook"):
     for index, cell in enumerate(cells):
         where = f"{name}, cell {index}"
         kind, tags, source = cell.get("cell_type"), _tags(cell), _text(cell)
+        if ANSWER in tags:
+            public[index]["source"] = _written_answer(where, kind, cells, index)
+            continue
         if kind == "markdown":
-            label = _heading(where, source, tags, want)
-            if label is not None:
-                if label in headings.values():
-                    raise ValueError(f"{where}: a second Exercise {label}")
-                headings[index] = label
+            _add_heading(headings, index, _heading(where, source, tags, want), where)
         elif kind == "code" and SOLUTION in tags:
             if CHECK in tags:
                 raise ValueError(f"{where}: a cell is either {SOLUTION!r} or {CHECK!r}, not both")
@@ -279,6 +283,27 @@ def _heading(where: str, source: str, tags: list, want: int | None) -> str | Non
     if want is not None and int(found.group(1)) != want:
         raise ValueError(f"{where}: Exercise {label} in notebook {want:02d} must be numbered {want}.k")
     return label
+
+
+def _add_heading(headings: dict, index: int, label: str | None, where: str) -> None:
+    if label is not None:
+        if label in headings.values():
+            raise ValueError(f"{where}: a second Exercise {label}")
+        headings[index] = label
+
+
+def _written_answer(where: str, kind, cells: list, index: int) -> str:
+    """What the student sees of a written answer, a Markdown cell right after its exercise's
+    check (or another answer): :data:`TEXT_STUB`."""
+    if kind != "markdown":
+        raise ValueError(f"{where}: only Markdown cells may be tagged {ANSWER!r}")
+    tags = _tags(cells[index - 1]) if index else []
+    if SOLUTION in _tags(cells[index]) or CHECK in _tags(cells[index]):
+        raise ValueError(f"{where}: a cell is either {ANSWER!r} or {SOLUTION!r}/{CHECK!r}, not both")
+    if CHECK not in tags and ANSWER not in tags:
+        raise ValueError(f"{where}: an {ANSWER!r} cell must follow its exercise's {CHECK!r} cell")
+    _no_markers(where, kind, _text(cells[index]))
+    return TEXT_STUB
 
 
 def _follows_solution(where: str, cells: list, index: int) -> None:
