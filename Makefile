@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: figures studies test test-random lint format lab app book student bench peer freeze clean
+.PHONY: figures studies test test-random lint format lab app book student student-book course bench peer freeze clean
 
 # The interpreters the project supports (pyproject.toml's requires-python), checked in one
 # line before anything is created; a .venv made by another Python than $(PYTHON) is rebuilt.
@@ -71,6 +71,11 @@ book: $(STAMP)  ## the notebooks executed and built into a static HTML book in b
 
 student: $(STAMP)  ## the student edition of the notebooks, solutions removed, in build/student
 	$(PY) -m formation_lib.course.student --out build/student
+
+# The course for nbgrader: build/course/source/<chapter>/ and its release version (nbgrader
+# generate_assignment) in build/course/release/; a teacher runs nbgrader in build/course.
+course: $(STAMP)  ## the nbgrader course folder, source and release versions, in build/course
+	$(PY) -m formation_lib.course.nbgrader_course --out build/course --release
 
 PEER := .venv-peer/bin/python
 bench: $(STAMP)  ## performance figures P1-P6, F and the IR-SIM peer into benchmarks/results.json (not part of test)
