@@ -81,6 +81,109 @@ WRONG = {
             "outside = (np.asarray(d) >= threshold).any(axis=1)\nreturn t[np.flatnonzero(outside)[-1]]"
         ),
     },
+    "6.1": {
+        # the Wald interval: the standard error of k/n, not of p
+        "Wald interval": (
+            "p_hat = k / n\n"
+            "half = z * np.sqrt(p_hat * (1 - p_hat) / n)\n"
+            "wilson_lo, wilson_hi = p_hat - half, p_hat + half"
+        ),
+        # one standard error wide, z forgotten
+        "z forgotten": (
+            "p_hat = k / n\n"
+            "centre = (p_hat + 1 / (2 * n)) / (1 + 1 / n)\n"
+            "half = 1 / (1 + 1 / n) * np.sqrt(p_hat * (1 - p_hat) / n + 1 / (4 * n**2))\n"
+            "wilson_lo, wilson_hi = centre - half, centre + half"
+        ),
+    },
+    "7.1": {
+        # one robot's beams only
+        "one robot": (
+            "samples = int(round(paper.duration / paper.dt))\n"
+            "readings = samples * len(paper.sensors.directions_deg)\n"
+            "p_clean = (1.0 - p) ** readings"
+        ),
+        # 1 - p n, the first term of the binomial
+        "1 - p n": (
+            "samples = int(round(paper.duration / paper.dt))\n"
+            "readings = samples * paper.n_robots * len(paper.sensors.directions_deg)\n"
+            "p_clean = max(0.0, 1.0 - p * readings)"
+        ),
+    },
+    "8.1": {
+        # the rotation forgotten
+        "not rotated": (
+            "d = np.asarray(points, dtype=float) - np.asarray(center, dtype=float)\n"
+            "return (d[:, 0] / a) ** 2 + (d[:, 1] / b) ** 2 <= 1.0 + 1e-12"
+        ),
+        # rotated by +angle
+        "rotated the wrong way": (
+            "d = np.asarray(points, dtype=float) - np.asarray(center, dtype=float)\n"
+            "c, s = np.cos(angle), np.sin(angle)\n"
+            "x_e, y_e = c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]\n"
+            "return (x_e / a) ** 2 + (y_e / b) ** 2 <= 1.0 + 1e-12"
+        ),
+        # the centre forgotten
+        "about the origin": (
+            "d = np.asarray(points, dtype=float)\n"
+            "c, s = np.cos(angle), np.sin(angle)\n"
+            "x_e, y_e = c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]\n"
+            "return (x_e / a) ** 2 + (y_e / b) ** 2 <= 1.0 + 1e-12"
+        ),
+    },
+    "9.1": {
+        # the angles taken as radians
+        "degrees as radians": (
+            "phi = np.asarray(six.phi_deg)\n"
+            "nodes = np.column_stack((np.asarray(six.D) * np.cos(phi), np.asarray(six.D) * np.sin(phi)))\n"
+            "gaps = np.linalg.norm(nodes[:, None, :] - nodes[None, :, :], axis=-1)\n"
+            "closest = gaps[np.triu_indices(len(nodes), 1)].min()\n"
+            "fits = bool(closest > 2 * R_R)"
+        ),
+        # the arc between neighbours instead of the chord
+        "arc, not chord": (
+            "closest = float(np.min(np.abs(np.diff(np.radians(sorted(six.phi_deg))))) * six.D[0])\n"
+            "fits = bool(closest > 2 * R_R)"
+        ),
+    },
+    "11.1": {
+        # every point joined to the cluster's first point only (complete-linkage-like)
+        "joined to the first point": (
+            "pts = np.asarray(points, dtype=float)\n"
+            "left, count = list(range(len(pts))), 0\n"
+            "while left:\n"
+            "    first = left[0]\n"
+            "    left = [j for j in left if np.linalg.norm(pts[j] - pts[first]) >= gap]\n"
+            "    count += 1\n"
+            "return count"
+        ),
+        # points within the gap counted as one cluster each pair: n minus the close pairs
+        "close pairs subtracted": (
+            "pts = np.asarray(points, dtype=float)\n"
+            "close = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1) <= gap\n"
+            "return len(pts) - int((close.sum() - len(pts)) // 2)"
+        ),
+    },
+    "12.1": {
+        # the circular cycle's rotation, m y and -m x, on the ellipse
+        "rotation not scaled": (
+            "x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)\n"
+            "pull = mu * (1.0 - x**2 / A**2 - y**2 / B**2)\n"
+            "return m * y + pull * x, -m * x + pull * y"
+        ),
+        # the sign of m turned
+        "counter-clockwise for m = +1": (
+            "x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)\n"
+            "pull = mu * (1.0 - x**2 / A**2 - y**2 / B**2)\n"
+            "return -m * (A / B) * y + pull * x, m * (B / A) * x + pull * y"
+        ),
+        # the pull of a circle of radius A
+        "circular pull": (
+            "x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)\n"
+            "pull = mu * (1.0 - (x**2 + y**2) / A**2)\n"
+            "return m * (A / B) * y + pull * x, -m * (B / A) * x + pull * y"
+        ),
+    },
 }
 
 PLACEHOLDER = ("# YOUR CODE HERE", "raise NotImplementedError()")

@@ -29,15 +29,8 @@ from formation_lib.course import student
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 ALL = sorted(p.name for p in NOTEBOOKS.glob("*.ipynb"))
 #: Notebooks that must hold at least one exercise, each of whose checks is shown not to be
-#: vacuous below. Notebooks 05 and 10 join this list when their exercises are in.
-EXERCISED = [
-    "01_setpoint_derivation.ipynb",
-    "02_formation_exact.ipynb",
-    "03_ellipse_heuristic.ipynb",
-    "04_separate_vs_cooperative.ipynb",
-    "05_interactive.ipynb",
-    "10_validity_map.ipynb",
-]
+#: vacuous below.
+EXERCISED = sorted(p.name for p in NOTEBOOKS.glob("[01][0-9]_*.ipynb"))  # every chapter, 01-12
 
 
 def _read(path):
