@@ -60,8 +60,11 @@ format: $(STAMP)
 
 PORT ?=
 ARGS ?=
-lab: $(STAMP)  ## JupyterLab on notebooks/ (make lab PORT=9000 ARGS=--no-browser)
-	$(VENV)/bin/jupyter lab --notebook-dir=notebooks $(if $(PORT),--port=$(PORT)) $(ARGS)
+# STUDENT=1: the student edition, written into build/student first (make student)
+STUDENT ?=
+lab: $(STAMP)  ## JupyterLab on notebooks/ (make lab PORT=9000 ARGS=--no-browser; STUDENT=1: on build/student)
+	$(if $(STUDENT),$(PY) -m formation_lib.course.student --out build/student)
+	$(VENV)/bin/jupyter lab --notebook-dir=$(if $(STUDENT),build/student,notebooks) $(if $(PORT),--port=$(PORT)) $(ARGS)
 
 app: $(STAMP)  ## notebooks/05_interactive.ipynb alone as a web app (Voila, nothing from a CDN; make app PORT=9000)
 	$(PY) -m formation_lib.view.app notebooks/05_interactive.ipynb $(if $(PORT),--port=$(PORT)) $(ARGS)
@@ -74,6 +77,9 @@ student: $(STAMP)  ## the student edition of the notebooks, solutions removed, i
 
 # The course for nbgrader: build/course/source/<chapter>/ and its release version (nbgrader
 # generate_assignment) in build/course/release/; a teacher runs nbgrader in build/course.
+student-book: $(STAMP)  ## the student edition as a static HTML book (no solutions) in build/student-book
+	$(PY) -m formation_lib.course.book --student --out build/student-book
+
 course: $(STAMP)  ## the nbgrader course folder, source and release versions, in build/course
 	$(PY) -m formation_lib.course.nbgrader_course --out build/course --release
 

@@ -11,6 +11,14 @@ the README leaves out. A page includes a study's table (``{include}`` of ``../da
 rather than retyping it. The book lands in ``OUT/html/index.html``, whose path is printed at
 the end.
 
+The course's pages come first: ``syllabus.md`` (order, time, prerequisites, and each
+chapter's learning goals, taken from its first cell at build time), ``notation.md`` and
+``instructor.md``, the discussion of every exercise. ``--student`` (``make student-book``)
+builds the student edition into its own folder: the notebooks still run in full, so that every
+figure is there, but each exercise's cells are shown as :mod:`formation_lib.course.student`
+writes them, without outputs, and the instructor notes are left out with their entry in the
+table of contents. The solutions edition marks every exercise as such under its heading.
+
 ``--short`` (or ``FORMATION_LAB_SHORT=1``) runs the notebooks with the short sizes the tests
 use, and says so on the front page.
 
@@ -57,7 +65,22 @@ from . import publish
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
 #: The book's own pages, beside the notebooks; each but index.md is listed in its table of contents.
-PAGES = ("index.md", "claims.md", "studies.md", "manual.md", "choices.md", "model.md", "guarantees.md")
+PAGES = (
+    "index.md",
+    "syllabus.md",
+    "notation.md",
+    "instructor.md",
+    "claims.md",
+    "studies.md",
+    "manual.md",
+    "choices.md",
+    "model.md",
+    "guarantees.md",
+)
+#: The pages of the solutions edition only: the student book leaves them out, and its toctree entry.
+INSTRUCTOR_ONLY = ("instructor.md",)
+#: The line of syllabus.md that becomes each chapter's learning goals, as its first cell states them.
+GOALS_MARK = "<!-- the learning goals of each chapter -->"
 SIBLINGS = ("data", "figures")  # folders beside notebooks/ that the pages include from
 MARKER = ".formation-lab-book"
 CELL_TIMEOUT = 3600  # [s] per cell; a full study cell takes minutes on two cores
@@ -91,6 +114,19 @@ WIDGET_NOTE = """```{note}
 On this page the widgets below are still pictures: moving them needs a running kernel. Run
 the notebook in JupyterLab (`make lab`) or as a web app (`make app`) to use them.
 ```"""
+
+STUDENT_NOTE = """
+```{note}
+This is the student edition: each exercise shows the cell to complete (`# YOUR CODE HERE`) and
+its check, without outputs; the solutions and the instructor notes are not in it.
+```
+"""
+
+SOLUTIONS_NOTE = (
+    "\n\n```{admonition} Solutions edition\n"
+    "The cells below hold the solution and the model answer; the student edition (`make student`, "
+    "`make student-book`) shows `# YOUR CODE HERE` in their place.\n```"
+)
 
 SHORT_NOTE = """
 ```{note}
@@ -274,7 +310,7 @@ def _check_sources(folder: Path) -> list[Path]:
     return names
 
 
-def _lay_out(work: Path, folder: Path, short: bool) -> Path:
+def _lay_out(work: Path, folder: Path, short: bool, student: bool = False) -> Path:
     """The sources of the book in ``work``: the pages, and links to the folders they include from."""
     src = work / folder.name
     src.mkdir(parents=True)
@@ -282,22 +318,80 @@ def _lay_out(work: Path, folder: Path, short: bool) -> Path:
         if (folder.parent / sibling).is_dir():
             (work / sibling).symlink_to(folder.parent / sibling, target_is_directory=True)
     for page in PAGES:
+        if student and page in INSTRUCTOR_ONLY:
+            continue
         text = (folder / page).read_text(encoding="utf-8")
-        if page == "index.md" and short:
+        if page == "index.md":
             title, _, rest = text.partition("\n")
-            text = f"{title}\n{SHORT_NOTE}{rest}"
+            notes = (SHORT_NOTE if short else "") + (STUDENT_NOTE if student else "")
+            text = f"{title}\n{notes}{rest}"
+            if student:
+                hidden = {Path(p).stem for p in INSTRUCTOR_ONLY}
+                text = "\n".join(line for line in text.splitlines() if line.strip() not in hidden) + "\n"
+        if page == "syllabus.md":
+            text = text.replace(GOALS_MARK, learning_goals(folder))
         (src / page).write_text(text, encoding="utf-8")
     return src
 
 
-def _build(stage: Path, folder: Path, names: list[Path], short: bool) -> float:
+def learning_goals(folder: Path = NOTEBOOKS) -> str:
+    """Each notebook's title and learning goals, as its first cell states them, in Markdown."""
+    parts = []
+    for path in notebooks(folder):
+        first = read_notebook(path).cells[0].source
+        title = first.splitlines()[0].lstrip("# ").strip()
+        goals = first.split("**Learning goals.**", 1)[1] if "**Learning goals.**" in first else ""
+        lines = goals.strip().splitlines()
+        kept = []
+        for line in lines:  # the goals' list: its lead-in sentence and its items, up to a blank line
+            if not line.strip() and kept and kept[-1].startswith(("- ", "  ")):
+                break
+            kept.append(line)
+        parts.append(f"**{title}.** " + "\n".join(kept).strip())
+    return "\n\n".join(parts)
+
+
+def student_cells(nb, full, name: str):
+    """The executed notebook ``nb`` with its exercise cells as the student edition shows them:
+    the source of :func:`formation_lib.course.student.student_notebook`, no outputs."""
+    from . import student
+
+    mine, _ = student.student_notebook(full, name)
+    tagged = (student.SOLUTION, student.CHECK, student.ANSWER)
+    for cell, public in zip(nb.cells, mine.cells):
+        if any(tag in cell.metadata.get("tags", []) for tag in tagged):
+            cell.source = public.source
+            if cell.cell_type == "code":
+                cell.outputs, cell.execution_count = [], None
+    return nb
+
+
+def mark_solutions(nb):
+    """The executed notebook ``nb`` with a note under each exercise's heading that the cells
+    after it are the solution (the solutions edition)."""
+    from . import student
+
+    for cell in nb.cells:
+        if cell.cell_type == "markdown" and student.HEADING.match(cell.source):
+            cell.source = cell.source.rstrip() + SOLUTIONS_NOTE
+    return nb
+
+
+def _build(stage: Path, folder: Path, names: list[Path], short: bool, student: bool = False) -> float:
     """Run the notebooks and build the HTML into ``stage``; the notebooks' time [s]."""
     work = stage / "work"
-    src = _lay_out(work, folder, short)
+    src = _lay_out(work, folder, short, student)
     started = time.monotonic()
     for k, path in enumerate(names, 1):
         t0 = time.monotonic()
         nb = execute(path, folder, work / f"{path.stem}.kernel.log")
+        if student:  # run in full, so that every figure is there; shown as the student edition
+            try:
+                nb = student_cells(nb, read_notebook(path), path.name)
+            except ValueError as exc:
+                raise BookError(_one_line(exc)) from None
+        else:
+            nb = mark_solutions(nb)
         nbformat.write(nb, src / path.name)
         _say(f"[{k}/{len(names)}] {path.stem} ran in {time.monotonic() - t0:.1f} s")
     ran = time.monotonic() - started
@@ -310,14 +404,17 @@ def _build(stage: Path, folder: Path, names: list[Path], short: bool) -> float:
         raise BookError("the HTML build wrote no index.html")
     shutil.rmtree(work)
     shutil.rmtree(stage / "jupyter_execute", ignore_errors=True)  # myst-nb's, empty here
-    (stage / MARKER).write_text(
-        f"built by python -m formation_lib.course.book{' --short' if short else ''}\n", encoding="utf-8"
-    )
+    flags = (" --short" if short else "") + (" --student" if student else "")
+    (stage / MARKER).write_text(f"built by python -m formation_lib.course.book{flags}\n", encoding="utf-8")
     return ran
 
 
-def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path:
-    """Execute every notebook of ``folder`` and build the book into ``out``; its index.html."""
+def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False, student: bool = False) -> Path:
+    """Execute every notebook of ``folder`` and build the book into ``out``; its index.html.
+
+    ``student``: the student edition, every exercise as :mod:`formation_lib.course.student`
+    shows it and the instructor notes left out; else the solutions edition, each exercise
+    marked as such."""
     out = Path(out).absolute()
     folder = Path(folder).absolute()
     names = _check_sources(folder)
@@ -330,7 +427,7 @@ def build_book(out: Path, folder: Path = NOTEBOOKS, short: bool = False) -> Path
     stage = publish.stage(out)
     stage.mkdir()
     try:
-        ran = _build(stage, folder, names, short)
+        ran = _build(stage, folder, names, short, student)
         try:
             publish.publish(stage, out)
         except OSError as exc:  # the folder of OUT not writable, its file system full, ...
@@ -358,11 +455,12 @@ def main(argv=None) -> int:
         default=os.environ.get("FORMATION_LAB_SHORT") == "1",
         help="the short sizes of the tests (also FORMATION_LAB_SHORT=1)",
     )
+    p.add_argument("--student", action="store_true", help="the student edition, without solutions")
     args = p.parse_args(argv)
     if not Path(args.notebooks).is_dir():
         p.error(f"--notebooks must be a folder of notebooks, not {args.notebooks!r}")
     try:
-        index = build_book(Path(args.out), Path(args.notebooks), short=args.short)
+        index = build_book(Path(args.out), Path(args.notebooks), short=args.short, student=args.student)
     except BookError as exc:
         _print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1

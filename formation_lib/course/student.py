@@ -49,6 +49,10 @@ cell without markers), and one whose student edition would still give a solution
 Each refusal is a one-line ``ValueError`` naming the notebook, the cell and the line; the
 command prints it on standard error and exits with status 2, having written nothing.
 
+Beside the notebooks the edition holds ``README.md``, its front page (how to start, each
+chapter with its number of exercises), and the syllabus and the notation (:data:`COURSE_PAGES`);
+never the instructor notes.
+
 **The output folder** must be apart from the notebooks: one that is the notebooks folder
 (by any spelling or link), lies inside it, holds it, or holds a link to (or a second name
 of) one of the full notebooks is refused in one line before anything is written
@@ -89,6 +93,8 @@ KEPT_METADATA = {
     "language_info": ("name", "pygments_lexer", "file_extension", "mimetype"),
 }
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
+#: The book's pages a student edition carries beside the notebooks (the instructor notes not).
+COURSE_PAGES = ("syllabus.md", "notation.md")
 MAX_BYTES = 50_000_000  # a notebook stored without outputs is far smaller
 
 
@@ -385,7 +391,30 @@ def build_edition(out, notebooks=NOTEBOOKS) -> list[Written]:
         text = nbformat.writes(nb)
         path = atomic_write(target / name, (text if text.endswith("\n") else text + "\n").encode("utf-8"))
         written.append(Written(name, count, path))
+    for page in COURSE_PAGES:  # the syllabus and the notation, as they are
+        if (source / page).is_file():
+            atomic_write(target / page, (source / page).read_bytes())
+    atomic_write(target / "README.md", index_page(written).encode("utf-8"))
     return written
+
+
+def index_page(written: list[Written]) -> str:
+    """The student edition's front page: how to start, and each chapter with its exercises."""
+    lines = [
+        "# formation-lab, student edition",
+        "",
+        "The chapters of the course on *Cooperative On-line Object Detection using Multi-Robot",
+        "Formation* ([HAL hal-01714851](https://hal.science/hal-01714851)), one notebook each, in",
+        "order. Open a chapter, run it top to bottom (Run All): its figures come first, its",
+        "exercises last. Complete each cell marked `# YOUR CODE HERE` (delete the",
+        "`raise NotImplementedError()` line) and run the check cell after it; a cell that reads",
+        f"`{TEXT_STUB}` takes a written answer. `syllabus.md` gives the order, the time each",
+        "chapter takes and what it needs; `notation.md` the symbols.",
+        "",
+    ]
+    for w in written:
+        lines.append(f"- [{w.name}]({w.name}): {w.exercises} exercise{'' if w.exercises == 1 else 's'}")
+    return "\n".join(lines) + "\n"
 
 
 class _Parser(argparse.ArgumentParser):
