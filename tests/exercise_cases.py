@@ -43,6 +43,14 @@ WRONG = {
             "y_S1 = y_MT1 + D_1 * np.sin(theta_L - theta_1 + Phi_1)"
         ),
     },
+    "2.2": {
+        # the Gaussian's exponent not squared
+        "exp(-d / sigma)": "return v_max - (v_max - v_S) * np.exp(-np.asarray(d_S, dtype=float) / sigma)",
+        # the normal density's convention, 2 sigma^2
+        "2 sigma^2": "return v_max - (v_max - v_S) * np.exp(-(np.asarray(d_S) ** 2) / (2 * sigma**2))",
+        # the node's speed forgotten: the robot stops on its node
+        "v_S forgotten": "return v_max * (1 - np.exp(-np.asarray(d_S, dtype=float) ** 2 / sigma**2))",
+    },
     "3.1": {
         # eq. (22) forgotten: a is a_1 (half the farthest pair), b is a_2, whichever is larger
         "eq. (22) forgotten": (
@@ -94,6 +102,16 @@ WRONG = {
             "centre = (p_hat + 1 / (2 * n)) / (1 + 1 / n)\n"
             "half = 1 / (1 + 1 / n) * np.sqrt(p_hat * (1 - p_hat) / n + 1 / (4 * n**2))\n"
             "wilson_lo, wilson_hi = centre - half, centre + half"
+        ),
+    },
+    "6.2": {
+        # the Wald interval's sample size
+        "Wald's n": "n_needed = int(np.ceil(z**2 / (4 * margin**2)))",
+        # z = 2 for 95 %
+        "z = 2": (
+            "n_needed = 1\n"
+            "while 2 / (1 + 4 / n_needed) * np.sqrt(0.25 / n_needed + 4 / (4 * n_needed**2)) > margin:\n"
+            "    n_needed += 1"
         ),
     },
     "7.1": {
