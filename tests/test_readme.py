@@ -25,7 +25,7 @@ README = ROOT / "README.md"
 MAX_LINES = 150
 HAL = "https://hal.science/hal-01714851"
 #: What the comment above a typed table may declare its numbers to be.
-DECLARED = ("the paper", "parameters", "commands")
+DECLARED = ("the paper", "parameters", "commands", "the course plan")
 DECLARATION = re.compile(r"^<!-- table: (?P<kind>[^()]+?)\s*(\(.*\))?\s*-->$")
 #: A measured number: a decimal, or a whole number followed by a unit, per cent or degree.
 UNITS = r"%|‰|×|°|(?:mm|cm|nm|µm|km|m|ms|µs|us|s|min|h|rad|MB|GB)\b"
