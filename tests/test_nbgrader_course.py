@@ -21,11 +21,13 @@ from formation_lib.course import nbgrader_course, student
 pytest.importorskip("nbgrader")
 from nbgrader.api import Gradebook  # noqa: E402
 
-#: Two chapters of two kinds: a numerical exercise on given data (03) and a function the
-#: check tries on series of its own (04).
-CHAPTERS = ("03_ellipse_heuristic", "04_separate_vs_cooperative")
+#: Two chapters: 02 with two exercises of two kinds (a number read off a run, a function the
+#: check tries on numbers of its own), 03 with one numerical exercise on given data.
+CHAPTERS = ("02_formation_exact", "03_ellipse_heuristic")
 #: The wrong method each wrong submission uses, per exercise.
-CHOSEN = {"3.1": "eq. (22) forgotten", "4.1": "first time inside"}
+CHOSEN = {"2.1": "rotated the wrong way", "2.2": "2 sigma^2", "3.1": "eq. (22) forgotten"}
+#: A third submission of 02, wrong in its first exercise only: it loses that exercise's points alone.
+PARTLY = {"2.1"}
 
 
 def _nbgrader(course, *args):
@@ -78,6 +80,12 @@ def graded(tmp_path_factory):
                 right[label] = solution_block(cell.source)
         _submit(course, chapter, "correct", right)
         _submit(course, chapter, "wrong", {label: WRONG[label][CHOSEN[label]] for label in right})
+        if PARTLY & set(right):
+            partly = {
+                label: WRONG[label][CHOSEN[label]] if label in PARTLY else block
+                for label, block in right.items()
+            }
+            _submit(course, chapter, "partly", partly)
         _nbgrader(course, "autograde", chapter, "--create")
     return course, points
 
@@ -126,6 +134,18 @@ def test_the_correct_submission_gets_full_marks_and_each_wrong_method_loses_its_
         assert wrong[name] == (0, value), f"{chapter}: the wrong method of {name} keeps its points"
     for name in set(points[chapter]) - set(checks):  # written answers wait for the teacher
         assert right[name][0] is None and wrong[name][0] is None
+
+
+def test_a_submission_wrong_in_one_exercise_loses_that_exercises_points_alone(graded):
+    course, points = graded
+    (chapter,) = [
+        c for c in CHAPTERS if any(f"check-{label.replace('.', '_')}" in points[c] for label in PARTLY)
+    ]
+    scores = _scores(course, chapter, "partly")
+    for name, value in points[chapter].items():
+        if name.startswith("check-"):
+            lost = name.removeprefix("check-").replace("_", ".") in PARTLY
+            assert scores[name] == ((0 if lost else value), value), f"{name}: {scores[name]}"
 
 
 def test_a_notebook_that_breaks_the_convention_is_refused_in_one_line(tmp_path):
