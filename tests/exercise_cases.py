@@ -164,6 +164,12 @@ WRONG = {
             "fits = bool(closest > 2 * R_R)"
         ),
     },
+    "10.2": {
+        # the fraction read instead of its interval
+        "by the fraction": 'return "holds" if fraction > 0.5 else "fails"',
+        # an interval touching one half taken as deciding
+        "one half included": 'return "holds" if lo >= 0.5 else "fails" if hi <= 0.5 else "undecided"',
+    },
     "11.1": {
         # every point joined to the cluster's first point only (complete-linkage-like)
         "joined to the first point": (
@@ -180,6 +186,24 @@ WRONG = {
             "pts = np.asarray(points, dtype=float)\n"
             "close = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1) <= gap\n"
             "return len(pts) - int((close.sum() - len(pts)) // 2)"
+        ),
+    },
+    "11.2": {
+        # the cluster's centre within the gate, not any of its points
+        "the centre": (
+            "pts, labels = np.asarray(points, dtype=float), np.asarray(cluster)\n"
+            "centres = {int(c): pts[labels == c].mean(axis=0) for c in set(labels.tolist())}\n"
+            "return sorted(c for c, p in centres.items() if np.hypot(*(p - np.asarray(prediction))) < gate)"
+        ),
+        # a point on the gate counted as within it
+        "on the gate": (
+            "near = np.linalg.norm(np.asarray(points) - np.asarray(prediction), axis=1) <= gate\n"
+            "return sorted({int(c) for c in np.asarray(cluster)[near]})"
+        ),
+        # the nearest cluster alone
+        "the nearest only": (
+            "d = np.linalg.norm(np.asarray(points, dtype=float) - np.asarray(prediction), axis=1)\n"
+            "return [int(np.asarray(cluster)[np.argmin(d)])]"
         ),
     },
     "12.1": {

@@ -150,6 +150,8 @@ def _wrong(value):
         return lambda *args, **kwargs: _wrong(value(*args, **kwargs))
     if isinstance(value, (bool, np.bool_)):
         return not value
+    if isinstance(value, str):
+        return f"not {value}"
     if isinstance(value, (int, float, np.number, np.ndarray)):
         return np.asarray(value, dtype=float) * 1.5 + 1.0
     if isinstance(value, (tuple, list)):
