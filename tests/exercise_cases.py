@@ -164,6 +164,19 @@ WRONG = {
             "fits = bool(closest > 2 * R_R)"
         ),
     },
+    "9.2": {
+        # the node's angle from the leader, not the leader's from the node
+        "not turned": (
+            "bearings_deg = np.asarray(six.phi_deg, dtype=float)\n"
+            "in_fan = bool(np.all(np.abs(bearings_deg) <= fan_half))"
+        ),
+        # radians left as they are
+        "radians": (
+            "phi_six = np.radians(six.phi_deg)\n"
+            "bearings_deg = np.arctan2(-np.sin(phi_six), -np.cos(phi_six))\n"
+            "in_fan = bool(np.all(np.abs(bearings_deg) <= fan_half))"
+        ),
+    },
     "10.2": {
         # the fraction read instead of its interval
         "by the fraction": 'return "holds" if fraction > 0.5 else "fails"',
@@ -205,6 +218,14 @@ WRONG = {
             "d = np.linalg.norm(np.asarray(points, dtype=float) - np.asarray(prediction), axis=1)\n"
             "return [int(np.asarray(cluster)[np.argmin(d)])]"
         ),
+    },
+    "12.2": {
+        # the clearance forgotten
+        "the ellipse's own radius": "R_circ = obstacle[2]\nratio = R_circ**2 / (A * B)",
+        # the clearance added to the minor axis
+        "b + c": "R_circ = obstacle[3] + clearance\nratio = R_circ**2 / (A * B)",
+        # the radius ratio, not the areas'
+        "radii, not areas": "R_circ = obstacle[2] + clearance\nratio = R_circ / np.sqrt(A * B)",
     },
     "12.1": {
         # the circular cycle's rotation, m y and -m x, on the ellipse
