@@ -21,6 +21,27 @@ WRONG = {
             "node_turn_rate = sp.simplify((dx_S * ddy_S - dy_S * ddx_S) / (dx_S**2 + dy_S**2))"
         ),
     },
+    "1.2": {
+        # the offsets of eq. (1) not turned with the leader's heading
+        "offsets not turned": (
+            "def nodes_at(t):\n"
+            "    theta = w_lead * t\n"
+            "    x_lead, y_lead = v_lead / w_lead * np.sin(theta), v_lead / w_lead * (1.0 - np.cos(theta))\n"
+            "    return np.column_stack((x_lead + D_n * np.cos(phis), y_lead + D_n * np.sin(phis)))\n"
+            "\n"
+            "\n"
+            "node_speeds = np.linalg.norm(nodes_at(h) - nodes_at(-h), axis=1) / (2 * h)"
+        ),
+        # the leader turned in place, its own motion forgotten
+        "leader not moved": (
+            "def nodes_at(t):\n"
+            "    theta = w_lead * t\n"
+            "    return np.column_stack((D_n * np.cos(theta + phis), D_n * np.sin(theta + phis)))\n"
+            "\n"
+            "\n"
+            "node_speeds = np.linalg.norm(nodes_at(h) - nodes_at(-h), axis=1) / (2 * h)"
+        ),
+    },
     "2.1": {
         # the node's world position, not in robot 1's frame
         "world frame": "x_S1, y_S1 = result.target[k_ex, 0]",
@@ -127,6 +148,12 @@ WRONG = {
             "readings = samples * paper.n_robots * len(paper.sensors.directions_deg)\n"
             "p_clean = max(0.0, 1.0 - p * readings)"
         ),
+    },
+    "7.2": {
+        # one tail only
+        "one tail": "share_beyond = 0.5 * math.erfc(limit / (sigma_noise * math.sqrt(2.0)))",
+        # the standard normal's sqrt(2) forgotten
+        "sqrt(2) forgotten": "share_beyond = math.erfc(limit / sigma_noise)",
     },
     "8.1": {
         # the rotation forgotten
