@@ -94,6 +94,18 @@ WRONG = {
             "b_hand = np.abs(pts - center_hand)[:, 1].max()"
         ),
     },
+    "3.2": {
+        # the point taken as the end of the minor axis
+        "b = |y'|": (
+            "b_point = abs(p_rot[1])\n"
+            "q_inside = bool((q_rot[0] / a_1_given) ** 2 + (q_rot[1] / b_point) ** 2 <= 1.0)"
+        ),
+        # the distance of the point from the centre
+        "b = the point's distance": (
+            "b_point = float(np.hypot(*p_rot))\n"
+            "q_inside = bool((q_rot[0] / a_1_given) ** 2 + (q_rot[1] / b_point) ** 2 <= 1.0)"
+        ),
+    },
     "4.1": {
         # "from which ... until the end" read as "the first time both are inside"
         "first time inside": (

@@ -25,7 +25,7 @@ from nbgrader.api import Gradebook  # noqa: E402
 #: check tries on numbers of its own), 03 with one numerical exercise on given data.
 CHAPTERS = ("02_formation_exact", "03_ellipse_heuristic")
 #: The wrong method each wrong submission uses, per exercise.
-CHOSEN = {"2.1": "rotated the wrong way", "2.2": "2 sigma^2", "3.1": "eq. (22) forgotten"}
+CHOSEN = {"2.1": "rotated the wrong way", "2.2": "2 sigma^2", "3.1": "eq. (22) forgotten", "3.2": "b = |y'|"}
 #: A third submission of 02, wrong in its first exercise only: it loses that exercise's points alone.
 PARTLY = {"2.1"}
 
