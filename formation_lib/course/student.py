@@ -13,7 +13,10 @@ the path written.
   markers (the given data, a print of the answer) are part of the task;
 * then, right after it, a code cell tagged ``check`` of plain ``assert`` statements with
   explicit tolerances against an independent computation, ending with
-  ``print("Exercise N.k: correct")``.
+  ``print("Exercise N.k: correct")``;
+* optionally, right after the check, Markdown cells tagged ``answer``: a written answer to the
+  exercise's conceptual question, graded by hand. The full notebook holds the model answer;
+  the student edition holds :data:`TEXT_STUB` in its place, as nbgrader's release does.
 
 In the student edition every BEGIN/END block, markers included, becomes the two lines
 ``# YOUR CODE HERE`` and ``raise NotImplementedError()``, indented as the BEGIN marker was;
@@ -46,6 +49,10 @@ cell without markers), and one whose student edition would still give a solution
 Each refusal is a one-line ``ValueError`` naming the notebook, the cell and the line; the
 command prints it on standard error and exits with status 2, having written nothing.
 
+Beside the notebooks the edition holds ``README.md``, its front page (how to start, each
+chapter with its number of exercises), and the syllabus and the notation (:data:`COURSE_PAGES`);
+never the instructor notes.
+
 **The output folder** must be apart from the notebooks: one that is the notebooks folder
 (by any spelling or link), lies inside it, holds it, or holds a link to (or a second name
 of) one of the full notebooks is refused in one line before anything is written
@@ -73,17 +80,21 @@ BEGIN = "### BEGIN SOLUTION"
 END = "### END SOLUTION"
 #: What a student finds in place of each solution block.
 PLACEHOLDER = ("# YOUR CODE HERE", "raise NotImplementedError()")
-SOLUTION, CHECK = "solution", "check"
+SOLUTION, CHECK, ANSWER = "solution", "check", "answer"
+#: What a student finds in place of a written answer (nbgrader's text stub).
+TEXT_STUB = "YOUR ANSWER HERE"
 #: The heading of an exercise; group 1 is N, group 2 is k.
 HEADING = re.compile(r"### Exercise (\d+)\.(\d+) — \S")
-#: The tags a student edition keeps (those of the exercises, and the app's); others are dropped.
-KEPT_TAGS = (SOLUTION, CHECK, "notebook-only")
+#: The tags a student edition keeps (the exercises', the app's, the book's remove-input); others are dropped.
+KEPT_TAGS = (SOLUTION, CHECK, ANSWER, "notebook-only", "remove-input")
 #: The notebook metadata a student edition keeps: what picks and highlights its kernel.
 KEPT_METADATA = {
     "kernelspec": ("name", "display_name", "language"),
     "language_info": ("name", "pygments_lexer", "file_extension", "mimetype"),
 }
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
+#: The book's pages a student edition carries beside the notebooks (the instructor notes not).
+COURSE_PAGES = ("syllabus.md", "notation.md")
 MAX_BYTES = 50_000_000  # a notebook stored without outputs is far smaller
 
 
@@ -174,12 +185,11 @@ def student_notebook(nb, name: str = "notebook"):
     for index, cell in enumerate(cells):
         where = f"{name}, cell {index}"
         kind, tags, source = cell.get("cell_type"), _tags(cell), _text(cell)
+        if ANSWER in tags:
+            public[index]["source"] = _written_answer(where, kind, cells, index)
+            continue
         if kind == "markdown":
-            label = _heading(where, source, tags, want)
-            if label is not None:
-                if label in headings.values():
-                    raise ValueError(f"{where}: a second Exercise {label}")
-                headings[index] = label
+            _add_heading(headings, index, _heading(where, source, tags, want), where)
         elif kind == "code" and SOLUTION in tags:
             if CHECK in tags:
                 raise ValueError(f"{where}: a cell is either {SOLUTION!r} or {CHECK!r}, not both")
@@ -281,6 +291,27 @@ def _heading(where: str, source: str, tags: list, want: int | None) -> str | Non
     return label
 
 
+def _add_heading(headings: dict, index: int, label: str | None, where: str) -> None:
+    if label is not None:
+        if label in headings.values():
+            raise ValueError(f"{where}: a second Exercise {label}")
+        headings[index] = label
+
+
+def _written_answer(where: str, kind, cells: list, index: int) -> str:
+    """What the student sees of a written answer, a Markdown cell right after its exercise's
+    check (or another answer): :data:`TEXT_STUB`."""
+    if kind != "markdown":
+        raise ValueError(f"{where}: only Markdown cells may be tagged {ANSWER!r}")
+    tags = _tags(cells[index - 1]) if index else []
+    if SOLUTION in _tags(cells[index]) or CHECK in _tags(cells[index]):
+        raise ValueError(f"{where}: a cell is either {ANSWER!r} or {SOLUTION!r}/{CHECK!r}, not both")
+    if CHECK not in tags and ANSWER not in tags:
+        raise ValueError(f"{where}: an {ANSWER!r} cell must follow its exercise's {CHECK!r} cell")
+    _no_markers(where, kind, _text(cells[index]))
+    return TEXT_STUB
+
+
 def _follows_solution(where: str, cells: list, index: int) -> None:
     before = cells[index - 1] if index else None
     if before is None or before.get("cell_type") != "code" or SOLUTION not in _tags(before):
@@ -360,7 +391,30 @@ def build_edition(out, notebooks=NOTEBOOKS) -> list[Written]:
         text = nbformat.writes(nb)
         path = atomic_write(target / name, (text if text.endswith("\n") else text + "\n").encode("utf-8"))
         written.append(Written(name, count, path))
+    for page in COURSE_PAGES:  # the syllabus and the notation, as they are
+        if (source / page).is_file():
+            atomic_write(target / page, (source / page).read_bytes())
+    atomic_write(target / "README.md", index_page(written).encode("utf-8"))
     return written
+
+
+def index_page(written: list[Written]) -> str:
+    """The student edition's front page: how to start, and each chapter with its exercises."""
+    lines = [
+        "# formation-lab, student edition",
+        "",
+        "The chapters of the course on *Cooperative On-line Object Detection using Multi-Robot",
+        "Formation* ([HAL hal-01714851](https://hal.science/hal-01714851)), one notebook each, in",
+        "order. Open a chapter, run it top to bottom (Run All): its figures come first, its",
+        "exercises last. Complete each cell marked `# YOUR CODE HERE` (delete the",
+        "`raise NotImplementedError()` line) and run the check cell after it; a cell that reads",
+        f"`{TEXT_STUB}` takes a written answer. `syllabus.md` gives the order, the time each",
+        "chapter takes and what it needs; `notation.md` the symbols.",
+        "",
+    ]
+    for w in written:
+        lines.append(f"- [{w.name}]({w.name}): {w.exercises} exercise{'' if w.exercises == 1 else 's'}")
+    return "\n".join(lines) + "\n"
 
 
 class _Parser(argparse.ArgumentParser):
