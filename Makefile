@@ -75,25 +75,29 @@ book: $(STAMP)  ## the notebooks executed and built into a static HTML book in b
 student: $(STAMP)  ## the student edition of the notebooks, solutions removed, in build/student
 	$(PY) -m formation_lib.course.student --out build/student
 
-# The course for nbgrader: build/course/source/<chapter>/ and its release version (nbgrader
-# generate_assignment) in build/course/release/; a teacher runs nbgrader in build/course.
 student-book: $(STAMP)  ## the student edition as a static HTML book (no solutions) in build/student-book
 	$(PY) -m formation_lib.course.book --student --out build/student-book
 
+# The course for nbgrader: build/course/source/<chapter>/ and its release version (nbgrader
+# generate_assignment) in build/course/release/; a teacher runs nbgrader in build/course.
 course: $(STAMP)  ## the nbgrader course folder, source and release versions, in build/course
 	$(PY) -m formation_lib.course.nbgrader_course --out build/course --release
 
 PEER := .venv-peer/bin/python
-bench: $(STAMP)  ## performance figures P1-P6, F and the IR-SIM peer into benchmarks/results.json (not part of test)
-	$(PY) benchmarks/run.py $(if $(wildcard $(PEER)),--peer-python $(PEER))
+PEER_X := .venv-peer-x/bin/python
+bench: $(STAMP)  ## performance figures P1-P6, F and the IR-SIM peers into benchmarks/results.json (not part of test)
+	$(PY) benchmarks/run.py $(if $(wildcard $(PEER)),--peer-python $(PEER)) $(if $(wildcard $(PEER_X)),--peer-x-python $(PEER_X))
 
-peer:  ## IR-SIM 2.12, the benchmark's optional peer, in an environment of its own
+# irsim-x installs as the same package, irsim, so each peer has an environment of its own
+peer:  ## IR-SIM 2.12 and irsim-x 1.1.4 (C++ lidar), the benchmark's optional peers
 	test -x $(PEER) || $(PYTHON) -m venv .venv-peer
 	$(PEER) -m pip install --quiet ir-sim==2.12.0
+	test -x $(PEER_X) || $(PYTHON) -m venv .venv-peer-x
+	$(PEER_X) -m pip install --quiet irsim-x==1.1.4
 
 freeze: $(STAMP)
 	@{ sed -n '1,2p' requirements.txt; echo "-e ."; $(PY) -m pip freeze --exclude-editable | grep -v '^formation'; } > requirements.tmp
 	@mv requirements.tmp requirements.txt
 
 clean:
-	rm -rf $(VENV) .venv-peer .pytest_cache .ruff_cache build
+	rm -rf $(VENV) .venv-peer .venv-peer-x .pytest_cache .ruff_cache build

@@ -57,6 +57,24 @@ robot:
 """
 
 
+def _make(irsim, yaml_path):
+    """IR-SIM's environment, headless: IR-SIM 2.12 takes ``headless``, irsim-x (1.1) only
+    ``display`` and ``disable_all_plot``."""
+    try:
+        return irsim.make(yaml_path, display=False, headless=True, log_level="ERROR")
+    except TypeError:
+        return irsim.make(yaml_path, display=False, disable_all_plot=True, log_level="ERROR")
+
+
+def _hits(lidar) -> int:
+    """The beams of ``lidar`` that hit something in the last step (IR-SIM 2.12 keeps a mask,
+    irsim-x only the scan)."""
+    if hasattr(lidar, "valid"):
+        return int(np.count_nonzero(lidar.valid))
+    scan = lidar.get_scan()
+    return int(np.count_nonzero(np.asarray(scan["ranges"]) < float(scan["range_max"]) - 1e-9))
+
+
 def main(path, repeats):
     import irsim
 
@@ -78,14 +96,14 @@ def main(path, repeats):
     times, cpu, hits = [], [], 0
     try:
         for _ in range(repeats):
-            env = irsim.make(yaml_path, display=False, headless=True, log_level="ERROR")
+            env = _make(irsim, yaml_path)
             t0, c0 = time.perf_counter(), time.process_time()
             for k in range(len(leader)):
                 actions = [leader[k].reshape(2, 1)] + [cmds[k, i].reshape(2, 1) for i in range(cmds.shape[1])]
                 env.step(actions)
             times.append(time.perf_counter() - t0)
             cpu.append(time.process_time() - c0)
-            hits = int(sum(np.count_nonzero(r.lidar.valid) for r in env.robot_list if r.lidar is not None))
+            hits = sum(_hits(r.lidar) for r in env.robot_list if r.lidar is not None)
             env.end(0)
     finally:
         os.unlink(yaml_path)

@@ -616,7 +616,7 @@ def peer(reps, python, ours, x_python=None):
     return {
         "closed_loop": peer_closed_loop(reps),
         "replay": peer_replay(reps, python, ours),
-        "irsim-x": peer_irsimx(x_python),
+        "irsim-x": peer_irsimx(reps, x_python, ours),
     }
 
 
@@ -665,14 +665,17 @@ def _ours(res, out):
         return None
 
 
-def peer_irsimx(python):
-    """irsim-x (IR-SIM with C++ lidar and collisions): only in an environment of its own."""
+def peer_irsimx(reps, python, ours):
+    """irsim-x (IR-SIM with C++ lidar and collisions, ``make peer`` puts it in .venv-peer-x: it
+    installs as the same ``irsim`` package) replaying our commands, as :func:`peer_replay`. Its
+    lidar does not hit robots, so the leader, a robot in that world, is not seen: the figure is
+    the cost of moving the robots and casting beams at nothing but the world's edges."""
     if python is None:
-        return {
-            "skipped": "irsim-x 1.1.4 (an sdist with C++) did not install in a fresh environment within "
-            "5 minutes (pip was still fetching and building); pass --peer-x-python with a Python that has it"
-        }
-    return {"skipped": f"irsim-x: no driver for {python} yet (its lidar does not hit robots)"}
+        return {"skipped": "irsim-x is not installed: make peer puts it in .venv-peer-x (or --peer-x-python)"}
+    out = peer_replay(reps, python, ours)
+    if "skipped" not in out:
+        out["note"] = f"its lidar does not hit robots: the leader is not seen ({out['hits']} hits)"
+    return out
 
 
 def peer_replay(reps, python, ours):
@@ -713,6 +716,7 @@ def peer_replay(reps, python, ours):
     run = stats(data["cpu"])  # CPU time: the machine's load does not count
     return {
         "version": data["version"],
+        "hits": data["hits"],
         "run": run,
         "wall": stats(data["seconds"]),
         "ms_per_step": 1e3 * run["median"] / data["steps"],
@@ -748,7 +752,15 @@ def peer_rows(pe) -> list[str]:
             f"{rp['ratio_to_compiled']:.0f}× faster; our interpreted loop takes "
             f"{1 / rp['ratio_to_interpreted']:.1f}× its time | | |"
         )
-    rows.append(f"| peer | irsim-x | {pe.get('irsim-x', {}).get('skipped', 'measured')} | | |")
+    rx = pe.get("irsim-x", {"skipped": "not measured"})
+    if "skipped" in rx:
+        rows.append(f"| peer | irsim-x | {rx['skipped']} | | |")
+    else:
+        rows.append(
+            f"| peer | irsim-x {rx['version']} (C++ lidar and collisions) replaying our commands | "
+            f"{rx['run']['median']:.2f} s CPU a run, {rx['ms_per_step']:.2f} ms a step: our compiled loop "
+            f"{rx['ratio_to_compiled']:.0f}× faster; {rx['note']} | | |"
+        )
     return rows
 
 
