@@ -49,18 +49,19 @@ from one of them, and the flow outwards from that centre runs into it.
 
 **The brake and the free heading** (:func:`braked_speed`, :func:`steer`), the last phases
 before a robot moves: whatever the controller, a robot drives no farther than it can before
-its disc grown by the margin (radius R_R + margin, the cycles' clearance) would touch a point
-it knows ahead, a reading of the sample (the leader's too) or a stored point of its obstacle
-objects; it slows over ``BRAKE_TIME`` before. When the heading its controller asks has less
-than ``FREE_TRAVEL`` of such free travel, it takes the nearest heading that has (steps of
-``HEADING_STEP`` either way), so that a blocked robot slides along what it knows instead of
-stopping. Neither needs a model of the body, only the points the beams gave, so they hold
-where the ellipse is wrong: inside a cycle that grew over the robot, where the flow alone led
-robots into centimetre overlaps in the hard worlds. What they cannot stop is a body no beam
-has met yet (a corner between two beams 30 degrees apart), and a robot boxed in by what it
-knows turns in place. The hard worlds of the obstacle study measure both: how often a run
-still ends in an overlap, and how many robots never settle at their node
-(``data/study_hard_worlds.md``).
+its disc grown by ``BRAKE_MARGIN`` (half the cycles' margin) would touch a point it knows
+ahead, a reading of the sample (the leader's too) or a stored point of its obstacle objects;
+it slows over ``BRAKE_TIME`` before. Off its cycle (under attraction, or deeper inside the
+cycle than the hysteresis), when the heading its controller asks has less than
+``FREE_TRAVEL`` of such room, it takes the nearest heading that has (steps of
+``HEADING_STEP`` either way), so that it slides along what it knows instead of stopping; on
+its cycle the flow keeps the margin and is left alone. Neither needs a model of the body, only
+the points the beams gave, so they hold where the ellipse is wrong: inside a cycle that grew
+over the robot, where the flow alone led robots into centimetre overlaps in the hard worlds.
+What they cannot stop is a body no beam has met yet (a corner between two beams 30 degrees
+apart). Their costs, measured by the obstacle study: robots that avoided drive decimetres
+more, and more robots never settle at their node in the hard worlds
+(``data/study_obstacles.md``, ``data/study_hard_worlds.md``).
 
 The heading set-point is the flow's direction, ``theta_d = atan2(y', x')`` back in the
 world frame, tracked with the paper's law of eq. (17): ``omega = theta_d' + K_p theta_tilde``
@@ -335,14 +336,19 @@ def avoided_cycle(robot, target, ell, parts, first, last, avoider, avoiding):
     return bs, bp
 
 
-#: choice: the brake (:func:`braked_speed`) stops a robot's grown disc this far [m] short of
-#: its readings, and slows it over this time [s] before (0.4 m/s at 4 cm of free travel): ten
-#: samples of 0.01 s. On the first 200 hard worlds (elliptic cycle) a brake of 0.05 s, or a free
-#: travel of 0.04 or 0.1 m below, left 2.5 % of the worlds with an overlap; these values 0.5 %.
-BRAKE_STANDOFF = 0.01
+#: choice: the brake and the free heading keep a robot's body this far [m] off every point it
+#: knows: half the cycles' margin, so that a robot near its cycle (its margin from the ellipse,
+#: its heading lagging the flow) is left to the cycle. With the cycles' whole margin the robots
+#: of the obstacle study that avoided drove 311 mm more than in the free run (median; 136 mm
+#: with half, 31 mm without the brake), for a deepest overlap in the hard worlds of 0.97 mm
+#: against 7.3 mm with half (one world of 1000). The brake slows a robot over this time [s] (0.4
+#: m/s at 4 cm of free travel), ten samples of 0.01 s; on the first 200 hard worlds 0.05 s left
+#: 2.5 % of the worlds with an overlap, 0.1 s 0.5 %.
+BRAKE_MARGIN = 0.015
 BRAKE_TIME = 0.1
 #: choice: a heading is free when the robot knows this much free travel [m] along it, about R_R
-#: (:func:`free_heading`); the headings tried turn from the asked one in steps of this [rad]
+#: (:func:`free_heading`; 0.04 or 0.1 m left 2.5 % of the first 200 hard worlds with an
+#: overlap, 0.06 m 0.5 %); the headings tried turn from the asked one in steps of this [rad]
 #: (10 degrees) up to half a turn either way.
 FREE_TRAVEL = 0.06
 HEADING_STEP = math.pi / 18
@@ -363,64 +369,78 @@ def free_travel(pose, px, py, radius):
 
 
 @kernel
-def known_travel(pose, hits, objects, g, reach):
-    """How far [m] a robot at ``pose`` can drive along its heading before it comes within what
-    it knows: a disc of radius ``reach[0]`` about it ``BRAKE_STANDOFF`` short of its readings of
-    the sample ``hits = (ranges, points)`` (every body a beam met, the leader included), one of
-    ``reach[1]`` short of the points of its store group ``g``'s obstacle objects. The loop's
-    free headings take the cycles' clearance R_R + margin for both, its brake R_R for the
-    readings: a heading is free with the margin the cycles keep, and the brake stops the body
-    itself short of a reading (the leader's too, beside which a robot's node may lie)."""
+def known_travel(pose, hits, objects, g, radius):
+    """How far [m] a robot at ``pose`` can drive along its heading before a disc of ``radius``
+    about it touches what it knows: its readings of the sample ``hits = (ranges, points)``
+    (every body a beam met, the leader included) and the points of its store group ``g``'s
+    obstacle objects. The loop passes R_R + ``BRAKE_MARGIN``."""
     ranges, points = hits
-    body, clearance = reach
     travel = math.inf
     for j in range(ranges.shape[0]):
         if not math.isnan(ranges[j]):
-            travel = min(travel, free_travel(pose, points[j, 0], points[j, 1], body) - BRAKE_STANDOFF)
+            travel = min(travel, free_travel(pose, points[j, 0], points[j, 1], radius))
     stores = objects.stores
     for st in range(g * objects.slots, (g + 1) * objects.slots):
         for a in range(stores.n[st]):
-            travel = min(travel, free_travel(pose, stores.x[st, a], stores.y[st, a], clearance))
-    return max(travel, 0.0)
+            travel = min(travel, free_travel(pose, stores.x[st, a], stores.y[st, a], radius))
+    return travel
 
 
 @kernel
-def braked_speed(v, pose, hits, objects, g, reach):
+def braked_speed(v, pose, hits, objects, g, radius):
     """The "brake": the speed [m/s] at most ``v`` that stops a robot at ``pose`` short of what
     it knows ahead (:func:`known_travel`, same arguments), slowing over ``BRAKE_TIME`` before."""
-    return min(v, known_travel(pose, hits, objects, g, reach) / BRAKE_TIME)
+    return min(v, known_travel(pose, hits, objects, g, radius) / BRAKE_TIME)
 
 
 @kernel
-def free_heading(pose, asked, hits, objects, g, reach):
+def free_heading(pose, asked, hits, objects, g, radius):
     """The heading [rad] nearest ``asked`` along which a robot at ``pose`` knows at least
     ``FREE_TRAVEL`` of free travel (:func:`known_travel`), trying ``HEADING_STEP`` either way in
     turn, counter-clockwise first; ``asked`` itself if it is free or no heading is."""
     x, y, _ = pose
-    if known_travel((x, y, asked), hits, objects, g, reach) >= FREE_TRAVEL:
+    if known_travel((x, y, asked), hits, objects, g, radius) >= FREE_TRAVEL:
         return asked
     steps = int(math.pi / HEADING_STEP)
     for q in range(1, steps + 1):
         for side in (1.0, -1.0):
             heading = wrap(asked + side * q * HEADING_STEP)
-            if known_travel((x, y, heading), hits, objects, g, reach) >= FREE_TRAVEL:
+            if known_travel((x, y, heading), hits, objects, g, radius) >= FREE_TRAVEL:
                 return heading
     return asked
 
 
 @kernel
-def steer(i, pose, theta_tilde, hits, objects, g, reach, sel):
-    """The "steer" phase for robot ``i`` at ``pose``: its heading error [rad] turned to the
-    nearest free heading when the asked one, ``theta + theta_tilde``, is not free
-    (:func:`free_heading`; ``hits, objects, g, reach`` as there), and whether the set-point's
-    feed-forward restarts: on every sample steered and the first after (a heading that jumps
-    has no rate). ``sel.steered`` remembers it."""
+def on_its_cycle(i, px, py, sel, depth):
+    """Whether robot ``i`` at ``(px, py)`` follows a cycle and lies no deeper than ``depth`` [m]
+    inside it: where the cycle's own margin keeps it off what the cycle encloses."""
+    if sel.controller[i] != AVOIDANCE:
+        return False
+    h, k, a_, b_, angle = sel.cycle[i]
+    inner = (h, k, max(a_ - depth, 1e-9), max(b_ - depth, 1e-9), angle)
+    r2, _ = segment_nearest(px, py, px, py, inner)
+    return r2 >= 1.0
+
+
+@kernel
+def steer(i, pose, theta_tilde, hits, objects, g, guard, sel):
+    """The "steer" phase for robot ``i`` at ``pose``: unless it is on its cycle (no deeper than
+    ``guard[1]`` inside, :func:`on_its_cycle`), whose flow keeps the margin, its heading error
+    [rad] turned to the nearest free heading when the asked one, ``theta + theta_tilde``, is
+    not free (:func:`free_heading`, a disc of radius ``guard[0]``; ``hits, objects, g`` as
+    there). Returns the heading error and whether the set-point's feed-forward restarts: on
+    every sample steered and the first after (a heading that jumps has no rate).
+    ``sel.steered`` remembers it."""
+    was = sel.steered[i] == 1
+    sel.steered[i] = 0
+    if on_its_cycle(i, pose[0], pose[1], sel, guard[1]):
+        return theta_tilde, was
     asked = wrap(pose[2] + theta_tilde)
-    heading = free_heading(pose, asked, hits, objects, g, reach)
-    steered = heading != asked
-    restart = steered or sel.steered[i] == 1
-    sel.steered[i] = 1 if steered else 0
-    return (wrap(heading - pose[2]) if steered else theta_tilde), restart
+    heading = free_heading(pose, asked, hits, objects, g, guard[0])
+    if heading == asked:
+        return theta_tilde, was
+    sel.steered[i] = 1
+    return wrap(heading - pose[2]), True
 
 
 class Selection(NamedTuple):

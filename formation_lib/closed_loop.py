@@ -39,7 +39,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .avoidance import ATTRACTION, AVOIDANCE, Selection, braked_speed, select_controller, steer
+from .avoidance import ATTRACTION, AVOIDANCE, BRAKE_MARGIN, Selection, braked_speed, select_controller, steer
 from .bodies import overlaps
 from .controller import setpoint, speed, turn_rate
 from .detection import Pool, carry_estimate, count_readings, share, store_add, store_carry, store_ellipse
@@ -248,7 +248,7 @@ def control(k, rules, robots, seen_now, sel, objects, log):
     (seen, wrong, gathered), (ranges, points, _) = seen_now
     controller, spin, cycle = sel.controller, sel.spin, sel.cycle
     lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
-    reach = (avoider.clearance, avoider.clearance)  # of the free headings: the cycles' margin
+    guard = f.radius + BRAKE_MARGIN  # the brake's and the free headings' disc
     last = k == track.leader_pose.shape[0] - 1
     for i in range(pose.shape[0]):
         st = 0 if pooled else i
@@ -267,15 +267,15 @@ def control(k, rules, robots, seen_now, sel, objects, log):
             if applied != controller[i]:
                 sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
             controller[i] = applied
-            spi, restart = steer(i, (x, y, th), spi, (ranges[i], points[i]), objects, st, reach, sel)
+            spi, restart = steer(
+                i, (x, y, th), spi, (ranges[i], points[i]), objects, st, (guard, avoider.hysteresis), sel
+            )
             if restart:
                 sp_prev[i] = np.nan
         w = turn_rate(spi, sp_prev[i], w_prev[i], f.dt, f.k_p)
         v, w, limited = limit(wheels, v, w, spi, applied == AVOIDANCE)
         if objects.slots:  # brake: short of every point the robot knows ahead
-            v = braked_speed(
-                v, (x, y, th), (ranges[i], points[i]), objects, st, (f.radius, avoider.clearance)
-            )
+            v = braked_speed(v, (x, y, th), (ranges[i], points[i]), objects, st, guard)
         row = log[k, i]
         row["theta_tilde"], row["v"], row["omega"], row["saturated"], row["limited"] = spi, v, w, sat, limited
         row["controller"], row["spin"] = applied, int(spin[i]) if applied == AVOIDANCE else 0

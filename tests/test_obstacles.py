@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 
 from formation_lib import scenarios, simulate
 from formation_lib.avoidance import (
-    BRAKE_STANDOFF,
+    BRAKE_MARGIN,
     BRAKE_TIME,
     FREE_TRAVEL,
     HEADING_STEP,
@@ -336,7 +336,7 @@ def test_free_travel_is_where_the_disc_first_touches_a_point(seed):
             assert abs(t - s[np.argmax(inside)]) <= step, (t, s[np.argmax(inside)])
 
 
-REACH = (0.065, 0.095)  # R_R of the paper's robots, and R_R + the default margin
+GUARD = 0.065 + BRAKE_MARGIN  # the disc the brake keeps off what it knows: R_R + its margin
 
 
 def _known(points, readings=()):
@@ -352,21 +352,20 @@ def _known(points, readings=()):
 
 
 def test_the_brake_stops_short_of_every_point_the_robot_knows():
-    # a wall of stored points across the way 0.2 m ahead: the robot's grown disc may come to
-    # 0.2 - 0.095 m; its reading of a body 1.5 cm ahead stops its body 1 cm short of it
+    # a wall of stored points across the way 0.2 m ahead: the robot's guarded disc may come to
+    # 0.2 - GUARD; the same for a reading of the sample; behind or beside it, no brake
     wall = [(0.2, y) for y in np.linspace(-0.3, 0.3, 61)]
     hits, objects = _known(wall)
-    for x in (-0.2, 0.0, 0.05, 0.1, 0.105, 0.15):
-        travel = max(0.2 - REACH[1] - x, 0.0)
-        v = braked_speed(0.4, (x, 0.0, 0.0), hits, objects, 0, REACH)
+    for x in (-0.2, 0.0, 0.05, 0.1, 0.12, 0.15):
+        travel = max(0.2 - GUARD - x, 0.0)
+        v = braked_speed(0.4, (x, 0.0, 0.0), hits, objects, 0, GUARD)
         assert v == pytest.approx(min(0.4, travel / BRAKE_TIME), abs=1e-9), x
-    for gap in (0.005, 0.015, 0.2):
-        hits, objects = _known([], readings=[(gap + REACH[0], 0.0)])
-        v = braked_speed(0.4, (0.0, 0.0, 0.0), hits, objects, 0, REACH)
-        assert v == pytest.approx(min(0.4, max(gap - BRAKE_STANDOFF, 0.0) / BRAKE_TIME)), gap
-    # behind, or beside beyond the grown disc: no brake
-    hits, objects = _known([(-0.05, 0.0), (0.1, 0.096), (0.1, -0.096)])
-    assert braked_speed(0.4, (0.0, 0.0, 0.0), hits, objects, 0, REACH) == 0.4
+    for gap in (0.0, 0.01, 0.03, 0.2):
+        hits, objects = _known([], readings=[(gap + GUARD, 0.0)])
+        v = braked_speed(0.4, (0.0, 0.0, 0.0), hits, objects, 0, GUARD)
+        assert v == pytest.approx(min(0.4, gap / BRAKE_TIME), abs=1e-9), gap
+    hits, objects = _known([(-0.05, 0.0), (0.1, GUARD + 1e-3), (0.1, -GUARD - 1e-3)])
+    assert braked_speed(0.4, (0.0, 0.0, 0.0), hits, objects, 0, GUARD) == 0.4
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -378,10 +377,10 @@ def test_free_heading_is_the_nearest_free_one(seed):
         pts = rng.uniform(-0.3, 0.3, (int(rng.integers(1, 40)), 2))
         hits, objects = _known(pts)
         pose, asked = (0.0, 0.0, 0.0), rng.uniform(-np.pi, np.pi)
-        got = free_heading(pose, asked, hits, objects, 0, REACH)
+        got = free_heading(pose, asked, hits, objects, 0, GUARD)
 
         def travel(h, pts=pts):
-            return min((free_travel((0.0, 0.0, h), px, py, REACH[1]) for px, py in pts), default=math.inf)
+            return min((free_travel((0.0, 0.0, h), px, py, GUARD) for px, py in pts), default=math.inf)
 
         if travel(asked) >= FREE_TRAVEL:
             assert got == asked

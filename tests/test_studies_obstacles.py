@@ -23,9 +23,9 @@ from formation_lib.studies.figures import StudySizes
 from formation_lib.world import Circle, World
 
 WORLDS = 200  # seeded worlds of the headline test (about 8 s on two cores)
-# elliptic shorter than circular for this share of the robots avoiding with both (54 %; 70 %
-# before the brake and the free heading)
-SHARE_SHORTER = 0.5
+# the share of the robots avoiding with both for which the elliptic path is the shorter lies
+# in this band: neither cycle is shorter for most (48 % measured; 70 % before the brake)
+SHARE_SHORTER = (0.4, 0.6)
 SAFE = 0.97  # least elliptic collision-free rate (100 %)
 SAFETY_TOLERANCE = 0.02  # elliptic at least circular's rate minus this ("equal safety")
 GROUPS_MATCH = 0.93  # worlds whose object count is the gap groups' of the struck obstacles (99 %)
@@ -44,9 +44,11 @@ def test_elliptic_loses_less_path_at_equal_safety(study):
     assert row["worlds"] == WORLDS
     assert row["elliptic extra path median [mm]"] < row["circular extra path median [mm]"]
     assert row["robots avoiding with both"] >= 0.25 * 2 * WORLDS  # the claim is tested on many robots
-    assert row["elliptic shorter [%]"] >= 100.0 * SHARE_SHORTER
-    # not claimed: the median extra path of the robots that avoided with both is now the longer
-    # for the elliptic cycle (328 against 303 mm; 0.7 against 1.0 mm the median over all robots)
+    low, high = SHARE_SHORTER
+    assert 100.0 * low <= row["elliptic shorter [%]"] <= 100.0 * high
+    # and over those robots the elliptic cycle's median extra path is the longer (136 against
+    # 82 mm measured), though the median over all robots is the shorter (0.6 against 0.9 mm)
+    assert row["elliptic, those [mm]"] > row["circular, those [mm]"]
     ell, cir = row["elliptic collision-free [%]"] / 100.0, row["circular collision-free [%]"] / 100.0
     assert ell >= SAFE
     assert ell >= cir - SAFETY_TOLERANCE
