@@ -30,7 +30,8 @@ NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 ALL = sorted(p.name for p in NOTEBOOKS.glob("*.ipynb"))
 #: Notebooks that must hold at least one exercise, each of whose checks is shown not to be
 #: vacuous below.
-EXERCISED = sorted(p.name for p in NOTEBOOKS.glob("[01][0-9]_*.ipynb"))  # every chapter, 01-12
+EXERCISED = sorted(p.name for p in NOTEBOOKS.glob("[01][0-9]_*.ipynb") if int(p.name[:2]) <= 12)
+# every chapter of the course, 01-12; 14 (the paper's run in IR-SIM) is an appendix beside it
 
 
 def _read(path):

@@ -203,7 +203,7 @@ def test_a_swap_that_the_system_refuses_is_one_line(tmp_path, monkeypatch, capsy
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(book, "_build", lambda stage, folder, names, short: 0.0)
+    monkeypatch.setattr(book, "_build", lambda stage, folder, names, short, student=False: 0.0)
     monkeypatch.setattr(publish.os, "symlink", refuse)
     folder = tmp_path / "notebooks"
     folder.mkdir()

@@ -99,6 +99,7 @@ def test_the_front_page_links_the_paper_and_the_course_pages():
     assert {"syllabus", "notation", "instructor"} <= set(book_module.toc_entries(NOTEBOOKS / "index.md"))
     syllabus = (NOTEBOOKS / "syllabus.md").read_text(encoding="utf-8")
     assert book_module.GOALS_MARK in syllabus and "Prerequisites" in syllabus
-    chapters = sorted(p.stem[:2] for p in NOTEBOOKS.glob("*.ipynb"))
+    # the course's chapters, 01-12 (14, the paper's run in IR-SIM, is an appendix)
+    chapters = sorted(p.stem[:2] for p in NOTEBOOKS.glob("*.ipynb") if int(p.stem[:2]) <= 12)
     missing = [c for c in chapters if not re.search(rf"^\| {c} ", syllabus, re.M)]
     assert missing == [], "chapters missing from the syllabus"

@@ -140,7 +140,7 @@ def build_course(out, notebooks=student.NOTEBOOKS, release: bool = False) -> dic
         )
     chapters = {}
     for path in paths:
-        chapters[path.stem] = chapter_cells(student._read(path), path.name)
+        chapters[path.stem] = chapter_cells(student.read_notebook(path), path.name)
     for chapter, (nb, _) in chapters.items():
         text = nbformat.writes(nb)
         folder = target / "source" / chapter
@@ -180,7 +180,7 @@ def generate_assignment(course, chapter: str) -> Path:
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line instead of usage + message
-        print(f"{PROG}: error: {student._one_line(message)}", file=sys.stderr)
+        print(f"{PROG}: error: {student.one_line(message)}", file=sys.stderr)
         raise SystemExit(2)
 
 
@@ -197,7 +197,7 @@ def main(argv=None) -> int:
     try:
         chapters = build_course(args.out, args.notebooks, release=args.release)
     except (ValueError, OSError) as exc:
-        print(f"{PROG}: error: {student._one_line(exc)}", file=sys.stderr)
+        print(f"{PROG}: error: {student.one_line(exc)}", file=sys.stderr)
         return 2
     for chapter, points in chapters.items():
         total = sum(points.values())

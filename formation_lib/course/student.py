@@ -107,7 +107,7 @@ class Written:
     path: Path
 
 
-def _one_line(text) -> str:
+def one_line(text) -> str:
     return printable(" ".join(str(text).split()))
 
 
@@ -335,13 +335,13 @@ def _solved_heading(name: str, cells: list, index: int, headings: dict, solved: 
     return heading
 
 
-def _read(path: Path):
+def read_notebook(path: Path):
     text = read_bounded(path, MAX_BYTES, "notebook").decode("utf-8", errors="strict")
     try:
         nb = nbformat.reads(text, as_version=4)
         nbformat.validate(nb)
     except Exception as exc:  # nbformat raises several kinds (JSON, validation, version)
-        raise ValueError(f"{path.name}: not a valid notebook ({_one_line(exc)[:200]})") from None
+        raise ValueError(f"{path.name}: not a valid notebook ({one_line(exc)[:200]})") from None
     return nb
 
 
@@ -379,7 +379,7 @@ def build_edition(out, notebooks=NOTEBOOKS) -> list[Written]:
     editions = []
     for path in paths:
         try:
-            editions.append((path.name, *student_notebook(_read(path), path.name)))
+            editions.append((path.name, *student_notebook(read_notebook(path), path.name)))
         except UnicodeDecodeError:
             raise ValueError(f"{path.name}: not UTF-8 text") from None
     try:
@@ -419,7 +419,7 @@ def index_page(written: list[Written]) -> str:
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line instead of usage + message
-        print(f"{PROG}: error: {_one_line(message)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(message)}", file=sys.stderr)
         raise SystemExit(2)
 
 
@@ -435,7 +435,7 @@ def main(argv=None) -> int:
     try:
         written = build_edition(args.out, args.notebooks)
     except (ValueError, OSError) as exc:
-        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
         return 2
     for w in written:
         print(printable(f"{w.name}: {w.exercises} exercise{'' if w.exercises == 1 else 's'} -> {w.path}"))

@@ -291,14 +291,14 @@ def paper_trajectories(base: Scenario | None = None) -> Trajectories:
 
 
 def plot_trajectories(traj: Trajectories, axes=None):
-    """The leader's and the followers' paths, ours solid and IR-SIM's dashed, a panel per mode,
-    with the largest distance between the two simulators' follower paths in each title."""
+    """The leader's and the followers' paths, ours solid and IR-SIM's dashed, a panel per mode
+    (its name in the title, :data:`formation_lib.parameters.MODES`), with the largest distance
+    between the two simulators' follower paths beside it, and one legend below."""
     import matplotlib.pyplot as plt
-
-    from ..view.plotting import MODE_TITLES
+    from matplotlib.ticker import MaxNLocator, MultipleLocator
 
     if axes is None:
-        fig, axes = plt.subplots(1, len(MODES), figsize=(12.0, 4.2), layout="constrained")
+        fig, axes = plt.subplots(1, len(MODES), figsize=(9.0, 6.0), layout="constrained")
     fig = axes[0].figure
     for ax, m in zip(axes, MODES):
         ours, theirs = traj.runs[(m, SIMULATORS[0])], traj.runs[(m, SIMULATORS[1])]
@@ -307,12 +307,14 @@ def plot_trajectories(traj: Trajectories, axes=None):
             ax.plot(*ours.pose[:, i, :2].T, color=f"C{i}", lw=1.0, label=f"robot {i + 1}, ours")
             ax.plot(*theirs.pose[:, i, :2].T, "--", color=f"C{i}", lw=1.2, label=f"robot {i + 1}, IR-SIM")
         gap = float(np.hypot(*(ours.pose[..., :2] - theirs.pose[..., :2]).transpose(2, 0, 1)).max())
-        ax.set_title(f"{MODE_TITLES[m]}\nlargest gap between the paths {1e3 * gap:.2g} mm", fontsize=9)
-        ax.set_aspect("equal")
+        ax.set_title(f"{m}, {1e3 * gap:.2g} mm", fontsize=9)
+        ax.xaxis.set_major_locator(MultipleLocator(1.0))  # not to scale: x and y in panels of one height
+        ax.yaxis.set_major_locator(MaxNLocator(2))
         ax.set_xlabel("x [m]")
         ax.grid(True, lw=0.3, alpha=0.6)
     axes[0].set_ylabel("y [m]")
-    axes[0].legend(fontsize=7, loc="upper left")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="outside lower center", ncol=3)
     return fig
 
 
