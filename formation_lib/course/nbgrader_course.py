@@ -47,7 +47,7 @@ import nbformat
 
 from .._validate import printable
 from ..files import atomic_write
-from . import apart, student
+from . import student
 
 PROG = "python -m formation_lib.course.nbgrader_course"
 CHECK_POINTS = 2  # an autograded check, all or nothing
@@ -125,22 +125,11 @@ def build_course(out, notebooks=student.NOTEBOOKS, release: bool = False) -> dic
         In one line: ``out`` is a file or not apart from the notebooks, ``notebooks`` holds no
         notebook, or a notebook breaks the exercise convention.
     """
-    source, target = Path(notebooks), Path(out)
-    if not source.is_dir():
-        raise ValueError(f"notebooks must be a folder of notebooks, got {str(source)!r}")
-    if target.exists() and not target.is_dir():
-        raise ValueError(f"out must be a folder, got the file {str(target)!r}")
-    paths = sorted(source.glob("*.ipynb"))
-    if not paths:
-        raise ValueError(f"notebooks: no .ipynb file in {str(source)!r}")
-    why = apart.overlap(source, target, [p.name for p in paths])
-    if why is not None:
-        raise ValueError(
-            f"out {str(target)!r}, notebooks {str(source)!r}: {why}; the course needs a folder apart"
-        )
+    paths = student.notebook_paths(notebooks, out, "the course needs a folder apart")
+    target = Path(out)
     chapters = {}
     for path in paths:
-        chapters[path.stem] = chapter_cells(student.read_notebook(path), path.name)
+        chapters[path.stem] = chapter_cells(student.load_chapter(path), path.name)
     for chapter, (nb, _) in chapters.items():
         text = nbformat.writes(nb)
         folder = target / "source" / chapter

@@ -335,7 +335,25 @@ def _solved_heading(name: str, cells: list, index: int, headings: dict, solved: 
     return heading
 
 
-def read_notebook(path: Path):
+def notebook_paths(notebooks, out, apart_why: str) -> list[Path]:
+    """The notebooks of the folder ``notebooks`` an edition is made from into the folder ``out``;
+    a one-line ValueError if either is not a folder, there is no notebook, or ``out`` is not apart
+    from them (``apart_why`` ends that message)."""
+    source, target = Path(notebooks), Path(out)
+    if not source.is_dir():
+        raise ValueError(f"notebooks must be a folder of notebooks, got {str(source)!r}")
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"out must be a folder, got the file {str(target)!r}")
+    paths = sorted(source.glob("*.ipynb"))
+    if not paths:
+        raise ValueError(f"notebooks: no .ipynb file in {str(source)!r}")
+    why = apart.overlap(source, target, [p.name for p in paths])
+    if why is not None:
+        raise ValueError(f"out {str(target)!r}, notebooks {str(source)!r}: {why}; {apart_why}")
+    return paths
+
+
+def load_chapter(path: Path):
     text = read_bounded(path, MAX_BYTES, "notebook").decode("utf-8", errors="strict")
     try:
         nb = nbformat.reads(text, as_version=4)
@@ -362,24 +380,17 @@ def build_edition(out, notebooks=NOTEBOOKS) -> list[Written]:
         In one line: ``out`` is not a folder, ``notebooks`` holds no notebook, or a notebook
         is unreadable or breaks the exercise convention.
     """
+    paths = notebook_paths(
+        notebooks,
+        out,
+        "the student edition needs a folder apart from the full notebooks, or it would "
+        "overwrite their solutions",
+    )
     source, target = Path(notebooks), Path(out)
-    if not source.is_dir():
-        raise ValueError(f"notebooks must be a folder of notebooks, got {str(source)!r}")
-    if target.exists() and not target.is_dir():
-        raise ValueError(f"out must be a folder, got the file {str(target)!r}")
-    paths = sorted(source.glob("*.ipynb"))
-    if not paths:
-        raise ValueError(f"notebooks: no .ipynb file in {str(source)!r}")
-    why = apart.overlap(source, target, [p.name for p in paths])
-    if why is not None:
-        raise ValueError(
-            f"out {str(target)!r}, notebooks {str(source)!r}: {why}; the student edition needs a folder "
-            "apart from the full notebooks, or it would overwrite their solutions"
-        )
     editions = []
     for path in paths:
         try:
-            editions.append((path.name, *student_notebook(read_notebook(path), path.name)))
+            editions.append((path.name, *student_notebook(load_chapter(path), path.name)))
         except UnicodeDecodeError:
             raise ValueError(f"{path.name}: not UTF-8 text") from None
     try:

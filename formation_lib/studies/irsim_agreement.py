@@ -223,7 +223,7 @@ def agreement_table(study: AgreementStudy) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index("mode")
 
 
-def claims_table(study: AgreementStudy) -> pd.DataFrame:
+def claims_in_both(study: AgreementStudy) -> pd.DataFrame:
     """C1-C3 in each simulator: the share of starts in which each holds [%]."""
     rates = claims_rates(study)
     frame = pd.DataFrame(
@@ -242,8 +242,8 @@ def markdown(study: AgreementStudy, table) -> str:
         "[2.5 %, 97.5 %] (formation_lib.studies.irsim_agreement.agreement_table)\n\n"
         + table(agreement_table(study))
         + "\nThe claims in each simulator, the same starts "
-        "(formation_lib.studies.irsim_agreement.claims_table)"
-        "\n\n" + table(claims_table(study))
+        "(formation_lib.studies.irsim_agreement.claims_in_both)"
+        "\n\n" + table(claims_in_both(study))
     )
 
 
@@ -324,7 +324,7 @@ __all__ = [
     "PairRun",
     "agreement_study",
     "agreement_table",
-    "claims_table",
+    "claims_in_both",
     "differences",
     "paper_trajectories",
     "plot_trajectories",
