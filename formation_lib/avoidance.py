@@ -50,17 +50,20 @@ from one of them, and the flow outwards from that centre runs into it.
 **The brake and the free heading** (:func:`braked_speed`, :func:`steer`), the last phases
 before a robot moves: whatever the controller, a robot drives no farther than it can before
 its disc grown by ``BRAKE_MARGIN`` (half the cycles' margin) would touch a point it knows
-ahead, a reading of the sample (the leader's too) or a stored point of its obstacle objects;
-it slows over ``BRAKE_TIME`` before. Off its cycle (under attraction, or deeper inside the
-cycle than the hysteresis), when the heading its controller asks has less than
-``FREE_TRAVEL`` of such room, it takes the nearest heading that has (steps of
-``HEADING_STEP`` either way), so that it slides along what it knows instead of stopping; on
+ahead: a reading of the sample (the leader's too), one of its own readings it remembers while
+within ``NEAR_REACH`` of it (:func:`remember`), or a stored point or hull face of its obstacle
+objects; it slows over ``BRAKE_TIME`` before. The memory is what keeps a robot off a body its
+beams turned away from: an object's store keeps its hull, and a body in the pocket between two
+obstacles joined into one object lies inside that hull, out of the store. Off its cycle (under
+attraction, or deeper inside the cycle than the hysteresis), when the heading its controller
+asks has less than ``FREE_TRAVEL`` of such room, it takes the nearest heading that has (steps
+of ``HEADING_STEP`` either way), so that it slides along what it knows instead of stopping; on
 its cycle the flow keeps the margin and is left alone. Neither needs a model of the body, only
 the points the beams gave, so they hold where the ellipse is wrong: inside a cycle that grew
 over the robot, where the flow alone led robots into centimetre overlaps in the hard worlds.
 What they cannot stop is a body no beam has met yet (a corner between two beams 30 degrees
-apart). Their costs, measured by the obstacle study: robots that avoided drive decimetres
-more, and more robots never settle at their node in the hard worlds
+apart, ahead). Their costs, measured by the obstacle study: robots that avoided drive
+decimetres more, and more robots never settle at their node in the hard worlds
 (``data/study_obstacles.md``, ``data/study_hard_worlds.md``).
 
 The heading set-point is the flow's direction, ``theta_d = atan2(y', x')`` back in the
@@ -135,6 +138,7 @@ class Avoider(NamedTuple):
     influence: float  # [m] the ellipse of influence exceeds the cycle by this
     hysteresis: float  # [m] and by this more to leave avoidance
     mu: float  # [-] the cycle's pull to its orbit
+    gate: float  # [m] readings this close to the leader's estimate are the leader's (as segmented)
 
 
 #: Newton steps of :func:`enclosing_axes`: from its upper bracket the iteration falls
@@ -341,11 +345,25 @@ def avoided_cycle(robot, target, ell, parts, first, last, avoider, avoiding):
 #: its heading lagging the flow) is left to the cycle. With the cycles' whole margin the robots
 #: of the obstacle study that avoided drove 311 mm more than in the free run (median; 136 mm
 #: with half, 31 mm without the brake), for a deepest overlap in the hard worlds of 0.97 mm
-#: against 7.3 mm with half (one world of 1000). The brake slows a robot over this time [s] (0.4
+#: against 7.3 mm with half (one world of 1000), before the robots remembered their readings
+#: (``NEAR_POINTS``); with them, none at half. The brake slows a robot over this time [s] (0.4
 #: m/s at 4 cm of free travel), ten samples of 0.01 s; on the first 200 hard worlds 0.05 s left
 #: 2.5 % of the worlds with an overlap, 0.1 s 0.5 %.
 BRAKE_MARGIN = 0.015
 BRAKE_TIME = 0.1
+#: choice: what a robot remembers of its own readings for the brake and the free heading
+#: (:func:`remember`): at most this many points, the ones within ``NEAR_REACH`` [m] of its
+#: centre, a point within ``NEAR_DEDUP`` [m] of one remembered adding nothing. An object's
+#: store keeps its hull: a body inside the hull of a joined object, in the pocket where a
+#: robot squeezes between two obstacles, is there no more once the beams turn off it (six
+#: beams 30 degrees apart miss a 5 cm corner at the robot's side), and the hard worlds'
+#: deepest overlap (7.3 mm) came from one. 0.2 m: the brake's disc and a free heading's
+#: travel, R_R + ``BRAKE_MARGIN`` + ``FREE_TRAVEL`` = 0.14 m, with room; 64 points: that reach
+#: swept every 3 mm on both sides of a robot turning in place (the kernels loop over them, a
+#: few microseconds a sample).
+NEAR_POINTS = 64
+NEAR_REACH = 0.2
+NEAR_DEDUP = 0.003
 #: choice: a heading is free when the robot knows this much free travel [m] along it, about R_R
 #: (:func:`free_heading`; 0.04 or 0.1 m left 2.5 % of the first 200 hard worlds with an
 #: overlap, 0.06 m 0.5 %); the headings tried turn from the asked one in steps of this [rad]
@@ -369,20 +387,52 @@ def free_travel(pose, px, py, radius):
 
 
 @kernel
+def edge_travel(pose, ax, ay, bx, by, radius):
+    """How far [m] a disc of ``radius`` at ``pose`` can drive straight ahead before it touches
+    the edge from ``(ax, ay)`` to ``(bx, by)`` of a counter-clockwise hull from outside, at a
+    point between its ends (the ends are points of :func:`free_travel`): inf if it never does,
+    from the hull's side of the edge's line, or along it; 0 if it touches it already and
+    driving on brings it nearer."""
+    x, y, th = pose
+    ex, ey = bx - ax, by - ay
+    length2 = ex * ex + ey * ey
+    if length2 == 0.0:
+        return math.inf
+    length = math.sqrt(length2)
+    nx, ny = ey / length, -ex / length  # the outward normal of a counter-clockwise edge
+    ux, uy = math.cos(th), math.sin(th)
+    off, closing = (x - ax) * nx + (y - ay) * ny, ux * nx + uy * ny
+    if off <= 0.0 or closing >= 0.0:
+        return math.inf
+    travel = max((off - radius) / -closing, 0.0)
+    along = ((x + travel * ux - ax) * ex + (y + travel * uy - ay) * ey) / length2
+    return travel if 0.0 <= along <= 1.0 else math.inf
+
+
+@kernel
 def known_travel(pose, hits, objects, g, radius):
     """How far [m] a robot at ``pose`` can drive along its heading before a disc of ``radius``
-    about it touches what it knows: its readings of the sample ``hits = (ranges, points)``
-    (every body a beam met, the leader included) and the points of its store group ``g``'s
-    obstacle objects. The loop passes R_R + ``BRAKE_MARGIN``."""
-    ranges, points = hits
+    about it touches what it knows: its readings of the sample and the ones it remembers,
+    ``hits = (ranges, points, near, n_near)`` (every body a beam met, the leader included;
+    :func:`remember`), the points of its store group ``g``'s obstacle objects, and, where
+    a store keeps its object's hull (``objects.hull``), the hull's edges from outside: a face
+    seen at its two ends is a face, not two points. The loop passes R_R + ``BRAKE_MARGIN``."""
+    ranges, points, near, n_near = hits
     travel = math.inf
     for j in range(ranges.shape[0]):
         if not math.isnan(ranges[j]):
             travel = min(travel, free_travel(pose, points[j, 0], points[j, 1], radius))
+    for j in range(n_near):
+        travel = min(travel, free_travel(pose, near[j, 0], near[j, 1], radius))
     stores = objects.stores
     for st in range(g * objects.slots, (g + 1) * objects.slots):
-        for a in range(stores.n[st]):
+        n = stores.n[st]
+        for a in range(n):
             travel = min(travel, free_travel(pose, stores.x[st, a], stores.y[st, a], radius))
+            if objects.hull and n > 1:
+                b = (a + 1) % n
+                ax, ay, bx, by = stores.x[st, a], stores.y[st, a], stores.x[st, b], stores.y[st, b]
+                travel = min(travel, edge_travel(pose, ax, ay, bx, by, radius))
     return travel
 
 
@@ -408,6 +458,40 @@ def free_heading(pose, asked, hits, objects, g, radius):
             if known_travel((x, y, heading), hits, objects, g, radius) >= FREE_TRAVEL:
                 return heading
     return asked
+
+
+@kernel
+def remember(i, pose, readings, leader, gate, sel):
+    """The "remember" phase: robot ``i`` at ``pose`` keeps its readings of the sample
+    ``readings = (ranges, points)`` that are not the leader's (farther than ``gate`` from
+    ``leader``, its estimate (x, y): the leader moves on) in ``sel.near[i]``, the oldest
+    first, ``sel.near_n[i]`` of them; it forgets those farther than ``NEAR_REACH`` from it, and
+    the oldest when ``NEAR_POINTS`` are kept. Obstacles do not move, so a point once seen
+    stays where it was."""
+    near, n = sel.near[i], 0
+    for j in range(sel.near_n[i]):  # forget what is out of reach
+        if math.hypot(near[j, 0] - pose[0], near[j, 1] - pose[1]) <= NEAR_REACH:
+            near[n, 0], near[n, 1] = near[j, 0], near[j, 1]
+            n += 1
+    ranges, points = readings
+    for j in range(ranges.shape[0]):
+        px, py = points[j, 0], points[j, 1]
+        if math.isnan(ranges[j]) or math.hypot(px - leader[0], py - leader[1]) <= gate:
+            continue
+        new = True
+        for q in range(n):
+            if math.hypot(near[q, 0] - px, near[q, 1] - py) < NEAR_DEDUP:
+                new = False
+                break
+        if not new:
+            continue
+        if n == near.shape[0]:  # full: the oldest goes
+            for q in range(1, n):
+                near[q - 1, 0], near[q - 1, 1] = near[q, 0], near[q, 1]
+            n -= 1
+        near[n, 0], near[n, 1] = px, py
+        n += 1
+    sel.near_n[i] = n
 
 
 @kernel
@@ -451,6 +535,8 @@ class Selection(NamedTuple):
     followed: np.ndarray  # (N, 2) int64, the (slot, part) of that cycle, -1 under attraction
     cycle: np.ndarray  # (N, 5) the cycle row (h, k, A, B, angle) it follows, NaN under attraction
     steered: np.ndarray  # (N,) int8, 1 if it took a free heading instead of the asked one
+    near: np.ndarray  # (N, NEAR_POINTS, 2) the readings it remembers (:func:`remember`)
+    near_n: np.ndarray  # (N,) int64, how many
 
 
 def new_selection(robots: int) -> Selection:
@@ -461,6 +547,8 @@ def new_selection(robots: int) -> Selection:
         np.full((robots, 2), -1, dtype=np.int64),
         np.full((robots, 5), np.nan),
         np.zeros(robots, dtype=np.int8),
+        np.full((robots, NEAR_POINTS, 2), np.nan),
+        np.zeros(robots, dtype=np.int64),
     )
 
 

@@ -16,8 +16,9 @@ At every sample each follower
 6. **controls**: places its secondary target with eq. (1) in its local frame and applies
    eqs. (14)-(19) for ``(v, omega)`` (:mod:`formation_lib.controller`);
 7. **limits** the commands to what its drive delivers (:func:`formation_lib.drives.limit`),
-   and in a world with obstacles **brakes** short of every point it knows ahead
-   (:func:`formation_lib.avoidance.braked_speed`);
+   and in a world with obstacles **brakes** short of every point it knows ahead, its
+   readings, those it **remembers** and its objects'
+   (:func:`formation_lib.avoidance.braked_speed`, :func:`formation_lib.avoidance.remember`);
 8. **records** the sample into the :class:`Log`;
 
 and then everything **advances**: the followers along the exact arc of eq. (2) held over the
@@ -39,7 +40,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .avoidance import ATTRACTION, AVOIDANCE, BRAKE_MARGIN, Selection, braked_speed, select_controller, steer
+from .avoidance import (
+    ATTRACTION,
+    AVOIDANCE,
+    BRAKE_MARGIN,
+    Selection,
+    braked_speed,
+    remember,
+    select_controller,
+    steer,
+)
 from .bodies import overlaps
 from .controller import setpoint, speed, turn_rate
 from .detection import Pool, carry_estimate, count_readings, share, store_add, store_carry, store_ellipse
@@ -259,6 +269,9 @@ def control(k, rules, robots, seen_now, sel, objects, log):
             (x, y, th), (ex, ey, lth), (vs, beta, D[i], phi[i]), (f.v_max, f.sigma)
         )
         applied = ATTRACTION
+        if objects.slots:  # remember: its own readings the brake and the free heading may use
+            remember(i, (x, y, th), (ranges[i], points[i]), (ex, ey), avoider.gate, sel)
+        known = (ranges[i], points[i], sel.near[i], sel.near_n[i])
         if objects.slots:  # select: the hierarchical action selection of section III
             node = world_point(tx, ty, x, y, th)  # the secondary target in the world
             applied, heading, v = select_controller(i, (x, y, th), node, (v, vs), objects, st, avoider, sel)
@@ -267,15 +280,13 @@ def control(k, rules, robots, seen_now, sel, objects, log):
             if applied != controller[i]:
                 sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
             controller[i] = applied
-            spi, restart = steer(
-                i, (x, y, th), spi, (ranges[i], points[i]), objects, st, (guard, avoider.hysteresis), sel
-            )
+            spi, restart = steer(i, (x, y, th), spi, known, objects, st, (guard, avoider.hysteresis), sel)
             if restart:
                 sp_prev[i] = np.nan
         w = turn_rate(spi, sp_prev[i], w_prev[i], f.dt, f.k_p)
         v, w, limited = limit(wheels, v, w, spi, applied == AVOIDANCE)
         if objects.slots:  # brake: short of every point the robot knows ahead
-            v = braked_speed(v, (x, y, th), (ranges[i], points[i]), objects, st, guard)
+            v = braked_speed(v, (x, y, th), known, objects, st, guard)
         row = log[k, i]
         row["theta_tilde"], row["v"], row["omega"], row["saturated"], row["limited"] = spi, v, w, sat, limited
         row["controller"], row["spin"] = applied, int(spin[i]) if applied == AVOIDANCE else 0

@@ -132,6 +132,7 @@ def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
             influence=float(av.influence),
             hysteresis=float(av.hysteresis),
             mu=float(av.mu),
+            gate=float(av.gate),
         ),
         "wheels": Wheels(
             code=list(DRIVES).index(sc.robot.drive),
@@ -173,5 +174,5 @@ def new_run(plan: RunPlan):
         gap=np.empty(N),
     )
     state = State(robots, new_readings(N, M), new_pool(N, M), new_selection(N))
-    objects = new_objects(S, len(plan.obstacles.bounds))
+    objects = new_objects(S, len(plan.obstacles.bounds), plan.segmenter.many)
     return state, new_stores(S), objects, new_log(plan.track.leader_pose.shape[0], N)

@@ -251,11 +251,13 @@ class Objects(NamedTuple):
     parts: np.ndarray  # (groups * slots,) how many ellipses each has; 0: an unused slot
     struck: np.ndarray  # (obstacles,) ground truth: the beams that hit each true obstacle
     slots: int  # objects a store group keeps apart: MAX_OBJECTS, none in an empty world
+    hull: bool  # each store keeps its object's convex hull, counter-clockwise (not "many")
 
 
-def new_objects(groups: int, obstacles: int) -> Objects:
+def new_objects(groups: int, obstacles: int, many: bool = False) -> Objects:
     """No objects yet, for ``groups`` store groups in a world of ``obstacles`` obstacles: each
-    group has ``MAX_OBJECTS`` slots, or none in an empty world."""
+    group has ``MAX_OBJECTS`` slots, or none in an empty world; their stores keep every point
+    with ``many``, else each object's hull."""
     slots = MAX_OBJECTS if obstacles else 0
     return Objects(
         new_stores(groups * slots),
@@ -263,6 +265,7 @@ def new_objects(groups: int, obstacles: int) -> Objects:
         np.zeros(groups * slots, dtype=np.int64),
         np.zeros(obstacles, dtype=np.int64),
         slots,
+        not many,
     )
 
 
@@ -403,10 +406,10 @@ def add_to_objects(objects, g, pool, m, count, seg):
                 continue
         outside = _outside(objects, s, xs, ys, k)
         st, _ = store_add(st, s, xs, ys, k, False, seg.many, 1)
-        objects = Objects(st, objects.ell, objects.parts, objects.struck, objects.slots)
+        objects = Objects(st, objects.ell, objects.parts, objects.struck, objects.slots, objects.hull)
         for h in range(1, nh):  # the cluster bridges several objects: they are one
             st = _merge(objects, s, first + hits[h], seg.many)
-            objects = Objects(st, objects.ell, objects.parts, objects.struck, objects.slots)
+            objects = Objects(st, objects.ell, objects.parts, objects.struck, objects.slots, objects.hull)
             outside = True
         if outside:  # else its ellipses still enclose every point: they stand (module notes)
             _enclose_object(objects, s, seg)

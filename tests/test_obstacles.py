@@ -14,6 +14,7 @@ import pytest
 from matplotlib.path import Path as MplPath
 from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.integrate import solve_ivp
+from scipy.spatial import ConvexHull
 
 from formation_lib import scenarios, simulate
 from formation_lib.avoidance import (
@@ -21,6 +22,8 @@ from formation_lib.avoidance import (
     BRAKE_TIME,
     FREE_TRAVEL,
     HEADING_STEP,
+    NEAR_POINTS,
+    NEAR_REACH,
     braked_speed,
     continued_direction,
     cycle_axes,
@@ -29,6 +32,9 @@ from formation_lib.avoidance import (
     direction,
     free_heading,
     free_travel,
+    known_travel,
+    new_selection,
+    remember,
     segment_nearest,
     turning_speed,
 )
@@ -339,16 +345,18 @@ def test_free_travel_is_where_the_disc_first_touches_a_point(seed):
 GUARD = 0.065 + BRAKE_MARGIN  # the disc the brake keeps off what it knows: R_R + its margin
 
 
-def _known(points, readings=()):
-    """An object store holding ``points`` and a sample's ``readings`` of one robot."""
-    objects = new_objects(1, 1)
+def _known(points, readings=(), hull=False):
+    """An object store holding ``points`` and a sample's ``readings`` of one robot; with
+    ``hull``, the points are the object's hull, counter-clockwise (the store of one ellipse
+    an object), else any points (of "many")."""
+    objects = new_objects(1, 1, many=not hull)
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     objects.stores.x[0, : len(pts)], objects.stores.y[0, : len(pts)] = pts[:, 0], pts[:, 1]
     objects.stores.n[0] = len(pts)
     ranges, hits = np.full(6, np.nan), np.zeros((6, 2))
     for j, (x, y) in enumerate(readings):
         ranges[j], hits[j] = 0.1, (x, y)
-    return (ranges, hits), objects
+    return (ranges, hits, np.zeros((0, 2)), 0), objects
 
 
 def test_the_brake_stops_short_of_every_point_the_robot_knows():
@@ -366,6 +374,62 @@ def test_the_brake_stops_short_of_every_point_the_robot_knows():
         assert v == pytest.approx(min(0.4, gap / BRAKE_TIME), abs=1e-9), gap
     hits, objects = _known([(-0.05, 0.0), (0.1, GUARD + 1e-3), (0.1, -GUARD - 1e-3)])
     assert braked_speed(0.4, (0.0, 0.0, 0.0), hits, objects, 0, GUARD) == 0.4
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_brake_knows_a_hulls_faces_between_its_corners(seed):
+    # a store that keeps an object's hull knows its faces: against the hull's boundary sampled
+    # every 0.5 mm (SciPy's hull of random points, an independent construction), a robot whose
+    # guarded disc lies outside it may drive as far as the first sample point it would touch;
+    # a 0.3 m face seen at its two ends stops it, which the same two points as a store of
+    # "many" (no faces) do not
+    ends = [(0.2, -0.15), (0.2, 0.15)]
+    for hull, want in ((True, (0.2 - GUARD - 0.1) / BRAKE_TIME), (False, 0.4)):
+        hits, objects = _known(ends, hull=hull)
+        assert braked_speed(0.4, (0.1, 0.0, 0.0), hits, objects, 0, GUARD) == pytest.approx(want, abs=1e-9)
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        pts = rng.uniform(-0.15, 0.15, (int(rng.integers(2, 8)), 2)) * rng.uniform(0.1, 1.0, 2)
+        corners = pts[ConvexHull(pts).vertices] if len(pts) > 2 else pts  # counter-clockwise
+        ring = np.vstack([corners, corners[:1]])
+        sides = zip(ring[:-1], ring[1:])
+        dense = np.vstack([np.linspace(a, b, max(2, int(np.hypot(*(b - a)) / 5e-4) + 1)) for a, b in sides])
+        angle, far = rng.uniform(-np.pi, np.pi), rng.uniform(0.3, 0.5)
+        x, y = far * np.cos(angle), far * np.sin(angle)
+        if np.min(np.hypot(dense[:, 0] - x, dense[:, 1] - y)) <= GUARD:
+            continue
+        th = math.atan2(-y, -x) + rng.uniform(-0.6, 0.6)  # about towards the object
+        hits, objects = _known(corners, hull=True)
+        got = known_travel((x, y, th), hits, objects, 0, GUARD)
+        want = min(free_travel((x, y, th), px, py, GUARD) for px, py in dense)
+        assert got == pytest.approx(want, abs=1e-3) if want < math.inf else got == math.inf, (got, want)
+
+
+def test_a_robot_remembers_what_its_beams_turned_off():
+    # a point read once is known to the brake while the robot stays within NEAR_REACH of it,
+    # the leader's readings (within the gate of its estimate) are not kept, a point read again
+    # adds nothing, and when NEAR_POINTS are kept the oldest goes
+    sel, gate, leader = new_selection(2), 0.2, (5.0, 0.0)
+    ranges, points = np.full(6, np.nan), np.zeros((6, 2))
+    ranges[0], points[0] = 0.02, (0.1, 0.0)
+    ranges[1], points[1] = 0.05, (5.1, 0.0)  # the leader's
+    remember(1, (0.0, 0.0, 0.0), (ranges, points), leader, gate, sel)
+    assert sel.near_n[1] == 1 and sel.near_n[0] == 0 and tuple(sel.near[1, 0]) == (0.1, 0.0)
+    remember(1, (0.0, 0.0, 0.0), (ranges, points), leader, gate, sel)
+    assert sel.near_n[1] == 1
+    blind = np.full(6, np.nan)
+    known = (blind, points, sel.near[1], sel.near_n[1])
+    _, objects = _known([])
+    assert braked_speed(0.4, (0.0, 0.0, 0.0), known, objects, 0, GUARD) == pytest.approx(
+        (0.1 - GUARD) / BRAKE_TIME
+    )
+    remember(1, (NEAR_REACH + 0.1 + 1e-6, 0.0, 0.0), (blind, points), leader, gate, sel)
+    assert sel.near_n[1] == 0
+    for q in range(NEAR_POINTS + 3):
+        ranges, points = np.full(6, np.nan), np.zeros((6, 2))
+        ranges[0], points[0] = 0.02, (0.0, 0.004 * (q - 40))
+        remember(0, (0.0, 0.0, 0.0), (ranges, points), leader, gate, sel)
+    assert sel.near_n[0] == NEAR_POINTS and sel.near[0, 0, 1] == pytest.approx(0.004 * (3 - 40))
 
 
 @pytest.mark.parametrize("seed", range(3))
