@@ -122,6 +122,68 @@ WRONG = {
             "outside = (np.asarray(d) >= threshold).any(axis=1)\nreturn t[np.flatnonzero(outside)[-1]]"
         ),
     },
+    "4.2": {
+        # the last sample read as the steady state
+        "the last sample": (
+            "def steady_state(d):\n"
+            "    return np.asarray(d, dtype=float)[-1]\n"
+            "\n"
+            "\n"
+            'ratio = steady_state(results["separate"].d_S) / steady_state(results["cooperative"].d_S)'
+        ),
+        # the mean over the whole run, the approach included
+        "the whole run": (
+            "def steady_state(d):\n"
+            "    return np.asarray(d, dtype=float).mean(axis=0)\n"
+            "\n"
+            "\n"
+            'ratio = steady_state(results["separate"].d_S) / steady_state(results["cooperative"].d_S)'
+        ),
+        # the worse robot only, one number for the group
+        "the worse robot": (
+            "def steady_state(d):\n"
+            "    d = np.asarray(d, dtype=float)\n"
+            "    return d[int(0.9 * len(d)) :].mean(axis=0).max()\n"
+            "\n"
+            "\n"
+            'ratio = steady_state(results["separate"].d_S) / steady_state(results["cooperative"].d_S)'
+        ),
+        # the ratio turned over: how much pooling keeps, not how much it gains
+        "turned over": (
+            "def steady_state(d):\n"
+            "    d = np.asarray(d, dtype=float)\n"
+            "    return d[int(0.9 * len(d)) :].mean(axis=0)\n"
+            "\n"
+            "\n"
+            'ratio = steady_state(results["cooperative"].d_S) / steady_state(results["separate"].d_S)'
+        ),
+    },
+    "5.2": {
+        # one wheel's speed over the whole base: half the turn the wheels can give
+        "the whole base": (
+            "top_turn = robot.wheel_speed_max / robot.wheel_base\n"
+            "e_limit_deg = float(np.degrees(top_turn / k_p))\n"
+            "v_left = robot.wheel_speed_max - k_p * np.radians(e_limit_deg / 2) * robot.wheel_base / 2"
+        ),
+        # the limit left in radians
+        "radians": (
+            "top_turn = 2.0 * robot.wheel_speed_max / robot.wheel_base\n"
+            "e_limit_deg = float(top_turn / k_p)\n"
+            "v_left = robot.wheel_speed_max - k_p * np.radians(e_limit_deg / 2) * robot.wheel_base / 2"
+        ),
+        # the robot's v_max taken as the wheels' top speed
+        "v_max for the wheels": (
+            "top_turn = 2.0 * robot.wheel_speed_max / robot.wheel_base\n"
+            "e_limit_deg = float(np.degrees(top_turn / k_p))\n"
+            "v_left = robot.v_max - k_p * np.radians(e_limit_deg / 2) * robot.wheel_base / 2"
+        ),
+        # the whole turn taken off one wheel: omega b instead of omega b / 2
+        "omega b": (
+            "top_turn = 2.0 * robot.wheel_speed_max / robot.wheel_base\n"
+            "e_limit_deg = float(np.degrees(top_turn / k_p))\n"
+            "v_left = robot.wheel_speed_max - k_p * np.radians(e_limit_deg / 2) * robot.wheel_base"
+        ),
+    },
     "6.1": {
         # the Wald interval: the standard error of k/n, not of p
         "Wald interval": (
@@ -186,6 +248,32 @@ WRONG = {
             "c, s = np.cos(angle), np.sin(angle)\n"
             "x_e, y_e = c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]\n"
             "return (x_e / a) ** 2 + (y_e / b) ** 2 <= 1.0 + 1e-12"
+        ),
+    },
+    "8.2": {
+        # the ellipse inscribed in the box, the half-sides as semi-axes
+        "the inscribed ellipse": (
+            "circle = np.pi * (length**2 + width**2) / 4\n"
+            "ellipse = np.pi * (length / 2) * (width / 2)\n"
+            "return circle / ellipse"
+        ),
+        # the circle over the long side, not the diagonal
+        "the long side as diameter": (
+            "circle = np.pi * (length / 2) ** 2\n"
+            "ellipse = np.pi * (length / np.sqrt(2)) * (width / np.sqrt(2))\n"
+            "return circle / ellipse"
+        ),
+        # the sides taken as semi-axes
+        "the sides as semi-axes": (
+            "circle = np.pi * (length**2 + width**2) / 4\n"
+            "ellipse = np.pi * length * width\n"
+            "return circle / ellipse"
+        ),
+        # the ellipse's area over the circle's
+        "turned over": (
+            "circle = np.pi * (length**2 + width**2) / 4\n"
+            "ellipse = np.pi * (length / np.sqrt(2)) * (width / np.sqrt(2))\n"
+            "return ellipse / circle"
         ),
     },
     "9.1": {

@@ -175,3 +175,22 @@ def test_a_notebook_that_breaks_the_convention_is_refused_in_one_line(tmp_path):
     assert run.returncode == 2 and run.stdout == ""
     assert run.stderr.count("\n") == 1 and re.search(r"07_demo.ipynb, cell 1 .*solution", run.stderr)
     assert not (tmp_path / "c").exists()
+
+
+def test_every_chapter_has_two_graded_exercises_whose_wrong_methods_are_written_down(tmp_path):
+    points = nbgrader_course.build_course(tmp_path / "course")
+    chapters = [chapter for chapter in points if 1 <= int(chapter[:2]) <= 12]
+    assert len(chapters) == 12
+    labels = set()
+    for chapter in chapters:
+        checks = {
+            name.removeprefix("check-").replace("_", ".")
+            for name in points[chapter]
+            if name.startswith("check-")
+        }
+        assert len(checks) >= 2, f"{chapter}: {len(checks)} graded exercise(s), the course asks for two"
+        assert checks & set(WRONG), (
+            f"{chapter}: no exercise whose wrong methods tests/exercise_cases.py lists"
+        )
+        labels |= checks
+    assert set(WRONG) <= labels, f"wrong methods of no exercise: {sorted(set(WRONG) - labels)}"
