@@ -31,6 +31,7 @@ Without Chromium (at ``/usr/bin/chromium``, or where ``CHROMIUM`` names it) the 
 are skipped, saying why; with ``CI=true`` they must run, and fail instead.
 """
 
+import html
 import json
 import os
 import re
@@ -110,6 +111,24 @@ def test_notebook_ran_top_to_bottom_without_warnings(book, path):
         assert stderr == []
     if path.stem in STUDIES:
         assert any("image/png" in o.get("data", {}) for o in outputs), "the notebook shows its figures"
+
+
+#: What a chapter's page must not show: the test harness's variable and talk of it, the flag
+#: and helpers that pick the short sizes (their cells are hidden, ``remove-cell``), the
+#: executor classes (tests/test_notebooks.py checks the sources).
+DEVELOPER_WORDS = re.compile(
+    r"FORMATION_LAB_SHORT|os\.environ|\bSHORT\b|Executor|under test|test suite|the suite"
+    r"|run_sizes|short_run|sweep_executor"
+)
+
+
+@pytest.mark.parametrize("path", book_module.notebooks(NOTEBOOKS), ids=lambda p: p.stem)
+def test_a_chapters_page_shows_no_developer_words(book, path):
+    page = (book / f"{path.stem}.html").read_text(encoding="utf-8")
+    body = page.split('<article class="bd-article"', 1)[-1]  # the chapter, not the theme's frame
+    text = html.unescape(re.sub(r"<[^>]+>", "", body))
+    found = sorted({m.group(0) for m in DEVELOPER_WORDS.finditer(text)})
+    assert found == [], f"the page shows {found}"
 
 
 def test_the_quiet_notebooks_are_there():

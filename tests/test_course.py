@@ -376,6 +376,8 @@ def test_notebook_reads_as_a_chapter(name):
     assert 3 <= sum(line.startswith("- ") for line in goals.splitlines()) <= 4
     code = [c for c in cells if c.cell_type == "code"]
     for cell in code[1:]:
+        if "remove-cell" in _tags(cell):
+            continue  # a cell the book hides, which picks the run sizes, imports what it uses
         imports = [n for n in ast.walk(ast.parse(cell.source)) if isinstance(n, (ast.Import, ast.ImportFrom))]
         assert not imports, f"an import after the first code cell: {cell.source.splitlines()[0]}"
     # the exercises, if any, come after the takeaways in a section of their own, so that a

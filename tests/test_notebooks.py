@@ -1,14 +1,17 @@
 """The notebooks: stored clean, and run top to bottom in a fresh kernel.
 
 Every notebook runs top to bottom in the book's build (``tests/test_book.py``), with
-``FORMATION_LAB_SHORT=1``, which the notebooks read to shorten their simulations; there a run
-fails on any error and on a warning. Here notebook 05 runs once more in a kernel of its own and
-then gets its sliders moved from code in that kernel, as a reader would with the mouse.
+``FORMATION_LAB_SHORT=1``, which shortens their simulations (the notebooks take their sizes
+from ``formation_lib.studies.figures``); there a run fails on any error and on a warning.
+Here notebook 05 runs once more in a kernel of its own and then gets its sliders moved from
+code in that kernel, as a reader would with the mouse. No notebook reads the environment
+itself, and no cell the book shows holds the words of that machinery.
 
 The helpers the notebooks display (the heuristic taken apart, the leader's frame) are tested
 here too.
 """
 
+import re
 from pathlib import Path
 
 import nbformat
@@ -64,6 +67,38 @@ def test_notebook_is_stored_without_outputs(path):
             assert cell.outputs == [], f"cell {i} has outputs"
             assert cell.execution_count is None, f"cell {i} has an execution count"
     assert "widgets" not in nb.metadata, "widget state is stored"
+
+
+#: Words of the test harness and of the library's machinery that the book must not show: the
+#: variable that asks for the short sizes, a flag read from it, the executor classes, talk of
+#: the test suite. A notebook takes its sizes from ``formation_lib.studies.figures``
+#: (``run_sizes``, ``short_run``, ``sweep_executor``), in cells the book hides (``remove-cell``).
+DEVELOPER_WORDS = re.compile(r"\bSHORT\b|Executor|under test|test suite|the suite|test harness")
+#: What no cell holds, hidden or not: the notebooks do not read the environment themselves.
+ENVIRONMENT = re.compile(r"FORMATION_LAB_SHORT|os\.environ|getenv")
+
+
+@pytest.mark.parametrize("path", sorted(NOTEBOOKS.glob("*.ipynb")), ids=lambda p: p.name)
+def test_the_book_shows_no_developer_words(path):
+    nb = nbformat.read(path, as_version=4)
+    for i, cell in enumerate(nb.cells):
+        shown = "remove-cell" not in cell.metadata.get("tags", [])
+        for line in cell.source.splitlines():
+            assert not ENVIRONMENT.search(line), f"cell {i} reads the environment: {line.strip()!r}"
+            assert not (shown and DEVELOPER_WORDS.search(line)), f"cell {i}: {line.strip()!r}"
+
+
+def test_the_notebooks_sizes_come_from_the_library(monkeypatch):
+    from formation_lib.studies import SerialExecutor
+    from formation_lib.studies.figures import SHORT_ENV, StudySizes, run_sizes, sweep_executor
+
+    monkeypatch.setenv(SHORT_ENV, "1")
+    assert run_sizes() == StudySizes.short() and isinstance(sweep_executor(), SerialExecutor)
+    for value in ("0", ""):
+        monkeypatch.setenv(SHORT_ENV, value)
+        assert run_sizes() == StudySizes() and sweep_executor() is None
+    monkeypatch.delenv(SHORT_ENV)
+    assert run_sizes() == StudySizes() and sweep_executor() is None
 
 
 def _stderr(nb) -> list[str]:

@@ -85,8 +85,9 @@ SOLUTION, CHECK, ANSWER = "solution", "check", "answer"
 TEXT_STUB = "YOUR ANSWER HERE"
 #: The heading of an exercise; group 1 is N, group 2 is k.
 HEADING = re.compile(r"### Exercise (\d+)\.(\d+) — \S")
-#: The tags a student edition keeps (the exercises', the app's, the book's remove-input); others are dropped.
-KEPT_TAGS = (SOLUTION, CHECK, ANSWER, "notebook-only", "remove-input")
+#: The tags a student edition keeps (the exercises', the app's, the book's remove-input and
+#: remove-cell); others are dropped.
+KEPT_TAGS = (SOLUTION, CHECK, ANSWER, "notebook-only", "remove-input", "remove-cell")
 #: The notebook metadata a student edition keeps: what picks and highlights its kernel.
 KEPT_METADATA = {
     "kernelspec": ("name", "display_name", "language"),

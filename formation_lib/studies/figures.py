@@ -44,6 +44,7 @@ from . import (
     validity,
     validity_regions,
 )
+from .batch import SerialExecutor
 
 #: Folder, under the tables' folder, of the measurements of the machine (untracked).
 TIMINGS = "timings"
@@ -98,6 +99,21 @@ class StudySizes:
             irsim_starts=2,
             duration=6.0,
         )
+
+
+def run_sizes() -> StudySizes:
+    """The sizes to run: the short ones when :func:`short_run` asks for them, else the full ones.
+
+    The notebooks take their sizes from here, so that their text needs no word about how the
+    short sizes are asked for."""
+    return StudySizes.short() if short_run() else StudySizes()
+
+
+def sweep_executor() -> Executor | None:
+    """Where a notebook's sweeps run: at the short sizes a few runs, in this process
+    (:class:`~formation_lib.studies.batch.SerialExecutor`); else ``None``, the sweeps' default,
+    which uses every core."""
+    return SerialExecutor() if short_run() else None
 
 
 def markdown_table(frame: pd.DataFrame, digits: int = 3) -> str:
@@ -201,7 +217,7 @@ def _column(style: FigureStyle, rows: int, row_height: float, single: bool = Fal
 def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, style, only) -> list[Path]:
     import matplotlib.pyplot as plt
 
-    sizes = (StudySizes.short() if short_run() else StudySizes()) if sizes is None else sizes
+    sizes = run_sizes() if sizes is None else sizes
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     data = None if data_dir is None else Path(data_dir)
