@@ -1,5 +1,5 @@
 """The graded course with nbgrader itself: the course folder written by
-``python -m formation_lib.course.nbgrader_course``, the release version of two chapters made
+``python -m formation_lib.course.nbgrader_course``, the release version of three chapters made
 by ``nbgrader generate_assignment``, one correct and one wrong submission of each (every
 exercise filled in with a wrong method of tests/exercise_cases.py) autograded by
 ``nbgrader autograde`` in a temporary course folder with its own database, and the scores
@@ -21,11 +21,20 @@ from formation_lib.course import nbgrader_course, student
 pytest.importorskip("nbgrader")
 from nbgrader.api import Gradebook  # noqa: E402
 
-#: Two chapters: 02 with two exercises of two kinds (a number read off a run, a function the
-#: check tries on numbers of its own), 03 with one numerical exercise on given data.
-CHAPTERS = ("02_formation_exact", "03_ellipse_heuristic")
+#: Three chapters: 02 with two exercises of two kinds (a number read off a run, a function the
+#: check tries on numbers of its own), 03 with two numerical exercises on given data, 08 with
+#: a function tried on points of the check's own and a closed form checked against the
+#: library's enclosing methods.
+CHAPTERS = ("02_formation_exact", "03_ellipse_heuristic", "08_enclosing_methods")
 #: The wrong method each wrong submission uses, per exercise.
-CHOSEN = {"2.1": "rotated the wrong way", "2.2": "2 sigma^2", "3.1": "eq. (22) forgotten", "3.2": "b = |y'|"}
+CHOSEN = {
+    "2.1": "rotated the wrong way",
+    "2.2": "2 sigma^2",
+    "3.1": "eq. (22) forgotten",
+    "3.2": "b = |y'|",
+    "8.1": "not rotated",
+    "8.2": "the inscribed ellipse",
+}
 #: A third submission of 02, wrong in its first exercise only: it loses that exercise's points alone.
 PARTLY = {"2.1"}
 
