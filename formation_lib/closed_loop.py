@@ -47,6 +47,7 @@ from .drives import limit
 from .geometry import H, K
 from .jit import kernel, phase
 from .kinematics import arc, local_point, world_point, wrap
+from .localisation import dead_reckon, locate, place
 from .segmentation import segment
 from .sensing import Readings, sense
 from .virtual_structure import node_position
@@ -56,6 +57,12 @@ from .virtual_structure import node_position
 #: :class:`~formation_lib.simulation.SimResult` attributes and its frame.
 LOG_FIELDS = (
     ("pose", ("x", "y", "theta"), float, "the followers' world poses [m, m, rad]"),
+    (
+        "pose_error",
+        ("pose_error_x", "pose_error_y", "pose_error_theta"),
+        float,
+        "where each robot believes it is minus where it is (localisation; 0 under the truth) [m, m, rad]",
+    ),
     ("target", ("target_x", "target_y"), float, "the true secondary targets, eq. (1) at the true leader [m]"),
     ("estimate", ("estimate_x", "estimate_y"), float, "each robot's estimate of the leader's position [m]"),
     ("d_S", ("d_S",), float, "distance error, robot to its true secondary target [m]"),
@@ -162,6 +169,7 @@ class Robots(NamedTuple):
     """What the followers carry from one sample to the next, allocated once for a run."""
 
     pose: np.ndarray  # (N, 3) the followers' world poses
+    believed: np.ndarray  # (N, 3) where they believe they are: ``pose`` itself under the truth
     est: np.ndarray  # (S, 2) each store's estimate of the leader's position
     ell: np.ndarray  # (S, 5) and the ellipse behind it, NaN before the first detection
     sp_prev: np.ndarray  # (N,) the last sample's set-point, for eq. (19); NaN after a switch
@@ -196,15 +204,19 @@ def closed_loop(plan, state, stores, objects, rng, log):
     track, det, box, sensor, obstacles = plan.track, plan.detector, plan.box, plan.sensor, plan.obstacles
     pose, est, ell, touching, gap = robots.pose, robots.est, robots.ell, robots.touching, robots.gap
     dt, radius = plan.follower.dt, plan.follower.radius
-    rules = (track, plan.follower, plan.avoider, plan.wheels, plan.detects, plan.pooled)
+    rules = (track, plan.follower, plan.avoider, plan.wheels, plan.detects, plan.pooled, plan.locator)
     hits, into = (readings.ranges, readings.points, readings.labels), (pool.x, pool.y, pool.owner, pool.truth)
     counts = (pool.seen, pool.wrong, stores.gathered)  # a store's counts stay put when it grows
     T = track.leader_pose.shape[0]
     for k in range(T):
         leader = track.leader_pose[k]
         overlaps(pose, radius, leader, box, obstacles, touching, gap)
+        if plan.locator.active:  # locate: where each robot believes it is
+            locate(k, pose, robots.believed, plan.locator)
         if plan.senses:  # sense, share, segment, detect
             sense(pose, leader, box, sensor, obstacles, rng, readings)
+            if plan.locator.active:  # the hits placed from the believed pose
+                place(robots.believed, sensor, readings.ranges, readings.points)
             count_readings(readings.ranges, readings.labels, counts[:2], objects.struck)
             for st in range(est.shape[0]):
                 m = share(hits, st, plan.pooled, into)
@@ -237,13 +249,15 @@ def control(k, rules, robots, seen_now, sel, objects, log):
     it (**control**: eqs. (1), (14)-(19)), **limit** the command to the drive, **brake** short of
     what the robot knows ahead (in a world with obstacles), **record** the sample into row
     ``log[k, i]``, then **advance** the robot along its arc, eq. (2).
-    ``rules`` = (track, follower, avoider, wheels, detects, pooled) of the run plan;
+    Every decision is taken from where the robot believes it is (``robots.believed``), the
+    ground truth recorded and the advance made from where it is.
+    ``rules`` = (track, follower, avoider, wheels, detects, pooled, locator) of the run plan;
     ``seen_now`` = (counts, hits): the sample's (readings, mislabelled points, n_data of each
     store), and its readings (ranges, points, labels).
     """
-    track, f, avoider, wheels, detects, pooled = rules
+    track, f, avoider, wheels, detects, pooled, locator = rules
     # every array taken out of its record once: an attribute read in the loop counts a reference
-    pose, est, ell, sp_prev, w_prev, touching, gap = robots
+    pose, believed, est, ell, sp_prev, w_prev, touching, gap = robots
     node_v, node_beta, D, phi = track.node_v, track.node_beta, f.D, f.phi
     (seen, wrong, gathered), (ranges, points, _) = seen_now
     controller, spin, cycle = sel.controller, sel.spin, sel.cycle
@@ -253,7 +267,7 @@ def control(k, rules, robots, seen_now, sel, objects, log):
     for i in range(pose.shape[0]):
         st = 0 if pooled else i
         ex, ey = (est[st, 0], est[st, 1]) if detects else (lx, ly)
-        x, y, th = pose[i, 0], pose[i, 1], pose[i, 2]
+        x, y, th = believed[i, 0], believed[i, 1], believed[i, 2]
         vs, beta = node_v[k, i], node_beta[k, i]
         v, spi, sat, tx, ty = attraction(
             (x, y, th), (ex, ey, lth), (vs, beta, D[i], phi[i]), (f.v_max, f.sigma)
@@ -287,11 +301,15 @@ def control(k, rules, robots, seen_now, sel, objects, log):
             wrong[i],
         )
         at = ((lx, ly, lth), beta, D[i], phi[i])
-        record(row, (x, y, th), at, detects, knows, (touching[i], gap[i]), cycle[i])
+        px, py, pth = pose[i, 0], pose[i, 1], pose[i, 2]  # where it is
+        row["pose_error"][0], row["pose_error"][1], row["pose_error"][2] = x - px, y - py, wrap(th - pth)
+        record(row, (px, py, pth), at, detects, knows, (touching[i], gap[i]), cycle[i])
         if not last:  # advance: along the exact arc of eq. (2) held over the sample
-            dx, dy, dth = arc(th, v, w, f.dt)
-            pose[i, 0], pose[i, 1], pose[i, 2] = x + dx, y + dy, wrap(th + dth)
+            dx, dy, dth = arc(pth, v, w, f.dt)
+            pose[i, 0], pose[i, 1], pose[i, 2] = px + dx, py + dy, wrap(pth + dth)
             sp_prev[i], w_prev[i] = spi, w
+            if locator.active:  # and where it believes it went
+                dead_reckon(k, i, believed, (v, w), locator, f.dt)
 
 
 @kernel

@@ -112,6 +112,11 @@ def check_expressible(scenario: Scenario) -> Scenario:
             "sensors.noise_std: IR-SIM draws its lidar noise from its own global generator, not the "
             "scenario's seed; only 0 is allowed"
         )
+    if sc.localisation.model != "truth":
+        raise ValueError(
+            f"localisation.model: the IR-SIM adapter flies the paper's exact poses only, got "
+            f"{sc.localisation.model!r}; only 'truth' is allowed"
+        )
     d = np.asarray(s.directions)
     even = np.linspace(-abs(d[0]), abs(d[0]), len(d)) if len(d) > 1 else np.zeros(1)
     if not np.allclose(d, even, rtol=0.0, atol=_SPREAD_TOL):
@@ -315,7 +320,7 @@ def simulate_irsim(scenario: Scenario) -> SimResult:
     plan = plan._replace(track=plan.track._replace(leader_pose=np.empty_like(leader.pose)))  # IR-SIM's
     state, stores, objects, log = new_run(plan)
     track, robots, pool = plan.track, state.robots, state.pool
-    rules = (track, plan.follower, plan.avoider, plan.wheels, plan.detects, plan.pooled)
+    rules = (track, plan.follower, plan.avoider, plan.wheels, plan.detects, plan.pooled, plan.locator)
     T = track.leader_pose.shape[0]
     with irsim_environment(irsim_world(sc, leader)) as env:
         ctx = _context(env, sc)

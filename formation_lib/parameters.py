@@ -21,6 +21,7 @@ from .ellipse import EPS
 from .enclosing import METHODS
 from .infrared import KHEPERA3_DIRECTIONS_DEG
 from .infrared import MAX_RANGE as KHEPERA3_RANGE
+from .localisation import LOCALISERS
 from .sensing import SENSOR_MODELS
 from .world import MAX_EXTENT, World
 
@@ -321,6 +322,41 @@ class DetectionParams:
         )
 
 
+@dataclass(frozen=True)
+class LocalisationParams:
+    """Where each robot believes it is (beyond the paper, which grants the exact pose):
+    see :mod:`formation_lib.localisation` for the models.
+
+    ``model``: ``"truth"`` (the paper), ``"gps"`` (a fix every sample) or ``"odometry"``
+    (dead reckoning between fixes at ``fix_rate``). The errors are zero by default, so that
+    ``gps`` with the defaults is the truth again, drawn through the same loop.
+    """
+
+    model: str = "truth"
+    sigma: float = 0.0  # [m] white noise of a fix, on each coordinate
+    sigma_theta: float = 0.0  # [rad] white noise of a fix's heading
+    bias: float = 0.0  # [m] standard deviation of the fix's Gauss-Markov bias, each coordinate
+    # [s] choice: the bias's time constant, 60 s, of the order reported for GPS receivers'
+    # correlated error (longer than the paper's 30 s run: the bias drifts, it does not jitter)
+    tau: float = 60.0
+    encoder: float = 0.0  # [m/s] white noise of each wheel's speed as read (odometry)
+    fix_rate: float = 1.0  # [Hz] fixes a second under odometry. choice: 1 Hz, a GPS receiver's usual rate
+
+    def __post_init__(self):
+        check.choice("model", self.model, LOCALISERS)
+        check.non_negative("sigma", self.sigma)
+        check.non_negative("sigma_theta", self.sigma_theta)
+        check.non_negative("bias", self.bias)
+        check.positive("tau", self.tau)
+        check.non_negative("encoder", self.encoder)
+        check.positive("fix_rate", self.fix_rate)
+        if self.model == "truth" and (self.sigma or self.sigma_theta or self.bias or self.encoder):
+            raise ValueError(
+                'model "truth" carries no pose error: choose model "gps" or "odometry" to give '
+                "sigma, sigma_theta, bias or encoder"
+            )
+
+
 #: [m] least width of an obstacle's ellipse (AvoidanceParams.thickness). choice: 2 cm, the
 #: thinnest obstacle of the studies' random worlds (a rectangle of half-size 3 cm at aspect 3).
 #: The robots see a face from one side: points on a line give a flat ellipse (b = 0) that says
@@ -434,14 +470,18 @@ class Scenario:
         within ``GUESS_RADIUS`` of the leader's true start (:func:`default_initial_guess`,
         choice); the result records the guess used.
     seed : int
-        Seed of the run's randomness: the default initial guesses (``default_rng([seed, 1])``)
-        and sensor noise (``default_rng(seed)``); the paper's model is otherwise deterministic.
+        Seed of the run's randomness: the default initial guesses (``default_rng([seed, 1])``),
+        the pose errors (``default_rng([seed, 2])``) and sensor noise (``default_rng(seed)``);
+        the paper's model is otherwise deterministic.
     world : formation_lib.world.World
         Static obstacles (beyond the paper); the default, an empty world, is the paper's. With
         obstacles the robots segment their range data and avoid what they detect
         (``avoidance``).
     avoidance : AvoidanceParams
         The obstacle-avoidance controller and segmentation; unused in an empty world.
+    localisation : LocalisationParams
+        Where each robot believes it is; the default, the truth, is the paper's. The errors
+        are drawn from ``default_rng([seed, 2])``.
     """
 
     mode: str = "cooperative"
@@ -458,6 +498,7 @@ class Scenario:
     seed: int = 0
     world: World = field(default_factory=World)
     avoidance: AvoidanceParams = field(default_factory=AvoidanceParams)
+    localisation: LocalisationParams = field(default_factory=LocalisationParams)
 
     def __post_init__(self):
         for name, cls in (
@@ -469,6 +510,7 @@ class Scenario:
             ("detection", DetectionParams),
             ("world", World),
             ("avoidance", AvoidanceParams),
+            ("localisation", LocalisationParams),
         ):
             check.instance(name, getattr(self, name), cls)
         check.choice("mode", self.mode, MODES)
@@ -546,6 +588,7 @@ _NESTED = {
     "detection": DetectionParams,
     "profile": LeaderProfile,
     "avoidance": AvoidanceParams,
+    "localisation": LocalisationParams,
 }
 
 

@@ -21,6 +21,7 @@ from .detection import Detector, new_pool, new_stores
 from .drives import DRIVES, Wheels
 from .enclosing import METHODS
 from .leader import LeaderTrajectory, leader_trajectory
+from .localisation import Locator, locator_of
 from .parameters import Scenario, default_initial_guess
 from .segmentation import Segmenter, new_objects
 from .sensing import Sensor, half_sides, new_readings, obstacle_arrays, sensor_of
@@ -63,6 +64,7 @@ class RunPlan(NamedTuple):
     segmenter: Segmenter
     avoider: Avoider
     wheels: Wheels
+    locator: Locator  # where each robot believes it is
     detects: bool  # the robots estimate the leader from range data (not in exact mode)
     pooled: bool  # one estimate from everybody's data (cooperative mode)
     senses: bool  # the robots read their sensors: they detect, or there are obstacles
@@ -138,6 +140,9 @@ def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
             wheel_base=float(sc.robot.wheel_base),
             wheel_speed_max=float(sc.robot.wheel_speed_max),
         ),
+        "locator": locator_of(
+            sc.localisation, sc.steps + 1, sc.n_robots, float(sc.dt), float(sc.robot.wheel_base), sc.seed
+        ),
     }
 
 
@@ -163,8 +168,10 @@ def new_run(plan: RunPlan):
     """What the loop writes into: ``(state, stores, objects, log)`` for ``plan`` (``log`` a log table)."""
     N, M = plan.pose0.shape[0], plan.sensor.directions.shape[0]
     S = plan.guess.shape[0]
+    pose = plan.pose0.copy()
     robots = Robots(
-        pose=plan.pose0.copy(),
+        pose=pose,
+        believed=pose.copy() if plan.locator.active else pose,  # one array for both: the truth
         est=plan.guess.copy(),
         ell=np.full((S, 5), np.nan),
         sp_prev=np.full(N, np.nan),
