@@ -4,8 +4,9 @@ At every sample each follower
 
 1. **senses**: casts its beams against the leader's body (and the obstacles) and turns the
    hits into common-frame points (:func:`formation_lib.sensing.sense`);
-2. **shares** its points with the robots that pool them (``cooperative`` mode;
-   :func:`formation_lib.detection.share`);
+2. **shares** its points with the robots that pool them (``cooperative`` mode), at once and
+   without loss as in the paper (:func:`formation_lib.detection.share`) or through a channel
+   with delay, losses and a message size (:mod:`formation_lib.communication`);
 3. **segments** them into the leader's and obstacle objects, in a world with obstacles
    (:func:`formation_lib.segmentation.segment`; in an empty world every point is the leader's);
 4. **detects** the leader: the centre of the enclosing ellipse of its store
@@ -41,8 +42,18 @@ import numpy as np
 
 from .avoidance import ATTRACTION, AVOIDANCE, BRAKE_MARGIN, Selection, braked_speed, select_controller, steer
 from .bodies import overlaps
+from .communication import AGE, LOST, RECEIVED, SENT, Inbox
 from .controller import setpoint, speed, turn_rate
-from .detection import Pool, carry_estimate, count_readings, share, store_add, store_carry, store_ellipse
+from .detection import (
+    Pool,
+    carry_estimate,
+    count_readings,
+    gather,
+    store_add,
+    store_carry,
+    store_ellipse,
+    transmit,
+)
 from .drives import limit
 from .geometry import H, K
 from .jit import kernel, phase
@@ -64,6 +75,15 @@ LOG_FIELDS = (
         "where each robot believes it is minus where it is (localisation; 0 under the truth) [m, m, rad]",
     ),
     ("target", ("target_x", "target_y"), float, "the true secondary targets, eq. (1) at the true leader [m]"),
+    ("sent", ("sent",), np.int64, "points the robot sent its partners this sample (communication)"),
+    ("received", ("received",), np.int64, "partners' points that reached it this sample"),
+    ("lost", ("lost",), np.int64, "partners' points sent to it this sample and lost on the way"),
+    (
+        "age",
+        ("age",),
+        np.int64,
+        "samples since the newest partner point it has was sensed; -1 before any",
+    ),
     ("estimate", ("estimate_x", "estimate_y"), float, "each robot's estimate of the leader's position [m]"),
     ("d_S", ("d_S",), float, "distance error, robot to its true secondary target [m]"),
     ("e_theta", ("e_theta",), float, "orientation error, heading minus its node's heading, wrapped [rad]"),
@@ -185,6 +205,7 @@ class State(NamedTuple):
     readings: Readings  # the sample's readings
     pool: Pool  # the points of a store group, and per-robot counts
     selection: Selection  # what the action selection remembers
+    inbox: Inbox  # the messages under way, and what each robot heard
 
 
 @kernel
@@ -206,7 +227,7 @@ def closed_loop(plan, state, stores, objects, rng, log):
     dt, radius = plan.follower.dt, plan.follower.radius
     rules = (track, plan.follower, plan.avoider, plan.wheels, plan.detects, plan.pooled, plan.locator)
     hits, into = (readings.ranges, readings.points, readings.labels), (pool.x, pool.y, pool.owner, pool.truth)
-    counts = (pool.seen, pool.wrong, stores.gathered)  # a store's counts stay put when it grows
+    counts = (pool.seen, pool.wrong, stores.gathered, state.inbox.heard)  # they stay put when a store grows
     T = track.leader_pose.shape[0]
     for k in range(T):
         leader = track.leader_pose[k]
@@ -218,8 +239,9 @@ def closed_loop(plan, state, stores, objects, rng, log):
             if plan.locator.active:  # the hits placed from the believed pose
                 place(robots.believed, sensor, readings.ranges, readings.points)
             count_readings(readings.ranges, readings.labels, counts[:2], objects.struck)
+            transmit(k, hits, plan.pooled, plan.messenger, state.inbox)  # send: to the partners
             for st in range(est.shape[0]):
-                m = share(hits, st, plan.pooled, into)
+                m = gather(k, st, hits, plan.pooled, plan.messenger, state.inbox, into)
                 if objects.slots:
                     centre = est[st] if plan.detects else leader[:2]
                     objects, m = segment(pool, m, st, centre, plan.segmenter, objects)
@@ -253,19 +275,19 @@ def control(k, rules, robots, seen_now, sel, objects, log):
     ground truth recorded and the advance made from where it is.
     ``rules`` = (track, follower, avoider, wheels, detects, pooled, locator) of the run plan;
     ``seen_now`` = (counts, hits): the sample's (readings, mislabelled points, n_data of each
-    store), and its readings (ranges, points, labels).
+    store, what each robot heard), and its readings (ranges, points, labels).
     """
     track, f, avoider, wheels, detects, pooled, locator = rules
     # every array taken out of its record once: an attribute read in the loop counts a reference
     pose, believed, est, ell, sp_prev, w_prev, touching, gap = robots
     node_v, node_beta, D, phi = track.node_v, track.node_beta, f.D, f.phi
-    (seen, wrong, gathered), (ranges, points, _) = seen_now
+    (seen, wrong, gathered, heard), (ranges, points, _) = seen_now
     controller, spin, cycle = sel.controller, sel.spin, sel.cycle
     lx, ly, lth = track.leader_pose[k, 0], track.leader_pose[k, 1], track.leader_pose[k, 2]
     guard = f.radius + BRAKE_MARGIN  # the brake's and the free headings' disc
     last = k == track.leader_pose.shape[0] - 1
     for i in range(pose.shape[0]):
-        st = 0 if pooled else i
+        st = i if est.shape[0] == pose.shape[0] else 0  # its own store, or the group's one
         ex, ey = (est[st, 0], est[st, 1]) if detects else (lx, ly)
         x, y, th = believed[i, 0], believed[i, 1], believed[i, 2]
         vs, beta = node_v[k, i], node_beta[k, i]
@@ -303,6 +325,8 @@ def control(k, rules, robots, seen_now, sel, objects, log):
         at = ((lx, ly, lth), beta, D[i], phi[i])
         px, py, pth = pose[i, 0], pose[i, 1], pose[i, 2]  # where it is
         row["pose_error"][0], row["pose_error"][1], row["pose_error"][2] = x - px, y - py, wrap(th - pth)
+        row["sent"], row["received"] = heard[i, SENT], heard[i, RECEIVED]
+        row["lost"], row["age"] = heard[i, LOST], heard[i, AGE]
         record(row, (px, py, pth), at, detects, knows, (touching[i], gap[i]), cycle[i])
         if not last:  # advance: along the exact arc of eq. (2) held over the sample
             dx, dy, dth = arc(pth, v, w, f.dt)

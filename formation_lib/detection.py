@@ -32,6 +32,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import _validate as check
+from .communication import receive, send, tally
 from .ellipse import EPS, Ellipse, as_ellipse
 from .enclosing import METHODS, enclose
 from .geometry import ANGLE, H, K
@@ -145,6 +146,27 @@ def share(readings, st, pooled, into):
                     owner[m], truth[m] = i, labels[i, j]
                     m += 1
     return m
+
+
+@kernel
+def transmit(k, readings, pooled, messenger, inbox):
+    """The "send" phase at sample ``k``: through the channel
+    (:func:`formation_lib.communication.send`), or over the ideal one the tally of what the
+    group shares at once (:func:`formation_lib.communication.tally`)."""
+    if messenger.active:
+        send(k, readings, messenger, inbox)
+    else:
+        tally(k, readings[0], pooled, inbox.heard)
+
+
+@kernel
+def gather(k, st, readings, pooled, messenger, inbox, into):
+    """The "share" phase of store ``st`` at sample ``k``: what reached it through the channel
+    (:func:`formation_lib.communication.receive`), or over the ideal one the paper's
+    sharing (:func:`share`); how many points."""
+    if messenger.active:
+        return receive(k, st, readings, messenger, inbox, into)
+    return share(readings, st, pooled, into)
 
 
 class Detector(NamedTuple):

@@ -52,6 +52,7 @@ import numpy as np
 from . import _validate as check
 from .bodies import WITH_LEADER, WITH_OBSTACLE, WITH_ROBOT, overlaps
 from .closed_loop import as_log, control
+from .communication import tally
 from .detection import carry_estimate, count_readings, share, store_add, store_carry, store_ellipse
 from .drives import DRIVES
 from .geometry import H, K
@@ -111,6 +112,11 @@ def check_expressible(scenario: Scenario) -> Scenario:
         raise ValueError(
             "sensors.noise_std: IR-SIM draws its lidar noise from its own global generator, not the "
             "scenario's seed; only 0 is allowed"
+        )
+    if sc.communication.channel != "ideal":
+        raise ValueError(
+            f"communication.channel: the IR-SIM adapter shares points over the paper's ideal channel "
+            f"only, got {sc.communication.channel!r}; only 'ideal' is allowed"
         )
     if sc.localisation.model != "truth":
         raise ValueError(
@@ -259,11 +265,12 @@ def _observe(env, k, plan, state, ctx) -> None:
             _label(readings.points[i], readings.ranges[i], truth, readings.labels[i])
 
 
-def _detect(plan, state, stores, objects, leader):
+def _detect(k, plan, state, stores, objects, leader):
     """Share, segment and detect: the library's kernels on the sample's readings, as in the loop."""
     readings, pool, robots = state.readings, state.pool, state.robots
     est, ell, det = robots.est, robots.ell, plan.detector
     count_readings(readings.ranges, readings.labels, (pool.seen, pool.wrong), objects.struck)
+    tally(k, readings.ranges, plan.pooled, state.inbox.heard)  # the ideal channel: IR-SIM has no other
     hits, into = (readings.ranges, readings.points, readings.labels), (pool.x, pool.y, pool.owner, pool.truth)
     for st in range(est.shape[0]):
         m = share(hits, st, plan.pooled, into)
@@ -327,8 +334,8 @@ def simulate_irsim(scenario: Scenario) -> SimResult:
         for k in range(T):
             _observe(env, k, plan, state, ctx)
             if plan.senses:
-                stores, objects = _detect(plan, state, stores, objects, track.leader_pose[k])
-            counts = (pool.seen, pool.wrong, stores.gathered)
+                stores, objects = _detect(k, plan, state, stores, objects, track.leader_pose[k])
+            counts = (pool.seen, pool.wrong, stores.gathered, state.inbox.heard)
             hits = (state.readings.ranges, state.readings.points, state.readings.labels)
             control(k, rules, robots, (counts, hits), state.selection, objects, log)
             if k == T - 1:

@@ -16,6 +16,7 @@ import numpy as np
 
 from . import _validate as check
 from .avoidance import CYCLES
+from .communication import CHANNELS
 from .drives import DRIVES
 from .ellipse import EPS
 from .enclosing import METHODS
@@ -357,6 +358,46 @@ class LocalisationParams:
             )
 
 
+#: [samples] the longest delay a channel may have (10 s at the paper's dt): the messages under
+#: way are held in memory, one slot a sample.
+MAX_DELAY = 1000
+
+
+@dataclass(frozen=True)
+class CommunicationParams:
+    """The radio between the robots in cooperative mode (beyond the paper, which shares every
+    point at once): see :mod:`formation_lib.communication` for the channels.
+
+    ``channel``: ``"ideal"`` (the paper), ``"bernoulli"`` (independent losses) or
+    ``"gilbert_elliott"`` (bursts). Any channel but the ideal gives each robot its own store.
+    """
+
+    channel: str = "ideal"
+    delay: int = 0  # [samples] a message arrives this many samples after it is sent
+    loss: float = 0.0  # [-] chance a message is lost (in the good state, Gilbert-Elliott)
+    loss_bad: float = 1.0  # [-] in the bad state. choice: 1, Gilbert's channel: a burst loses all
+    # [-] chances a sample that a link turns bad, and good again. choice: 1 % and 10 %: bursts of
+    # 10 samples (0.1 s) on average, a link bad 9 % of the time
+    to_bad: float = 0.01
+    to_good: float = 0.1
+    capacity: int | None = None  # most points a message carries; None: every reading
+
+    def __post_init__(self):
+        check.choice("channel", self.channel, CHANNELS)
+        object.__setattr__(self, "delay", check.integer("delay", self.delay, minimum=0, maximum=MAX_DELAY))
+        for name in ("loss", "loss_bad", "to_bad", "to_good"):
+            value = check.finite(name, getattr(self, name))
+            if not 0.0 <= value <= 1.0:
+                raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}")
+        if self.capacity is not None:
+            object.__setattr__(self, "capacity", check.integer("capacity", self.capacity, minimum=1))
+        if self.channel == "ideal" and (self.delay or self.loss or self.capacity is not None):
+            raise ValueError(
+                'channel "ideal" has no delay, loss or capacity: choose channel "bernoulli" or '
+                '"gilbert_elliott" to give them'
+            )
+
+
 #: [m] least width of an obstacle's ellipse (AvoidanceParams.thickness). choice: 2 cm, the
 #: thinnest obstacle of the studies' random worlds (a rectangle of half-size 3 cm at aspect 3).
 #: The robots see a face from one side: points on a line give a flat ellipse (b = 0) that says
@@ -482,6 +523,9 @@ class Scenario:
     localisation : LocalisationParams
         Where each robot believes it is; the default, the truth, is the paper's. The errors
         are drawn from ``default_rng([seed, 2])``.
+    communication : CommunicationParams
+        The radio between the robots in cooperative mode; the default, the ideal channel, is
+        the paper's. The messages' fates are drawn from ``default_rng([seed, 3])``.
     """
 
     mode: str = "cooperative"
@@ -499,6 +543,7 @@ class Scenario:
     world: World = field(default_factory=World)
     avoidance: AvoidanceParams = field(default_factory=AvoidanceParams)
     localisation: LocalisationParams = field(default_factory=LocalisationParams)
+    communication: CommunicationParams = field(default_factory=CommunicationParams)
 
     def __post_init__(self):
         for name, cls in (
@@ -511,6 +556,7 @@ class Scenario:
             ("world", World),
             ("avoidance", AvoidanceParams),
             ("localisation", LocalisationParams),
+            ("communication", CommunicationParams),
         ):
             check.instance(name, getattr(self, name), cls)
         check.choice("mode", self.mode, MODES)
@@ -589,6 +635,7 @@ _NESTED = {
     "profile": LeaderProfile,
     "avoidance": AvoidanceParams,
     "localisation": LocalisationParams,
+    "communication": CommunicationParams,
 }
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from .avoidance import CYCLES, Avoider, new_selection
 from .bodies import Box, Obstacles
 from .closed_loop import Robots, State, new_log
+from .communication import Messenger, messenger_of, new_inbox
 from .detection import Detector, new_pool, new_stores
 from .drives import DRIVES, Wheels
 from .enclosing import METHODS
@@ -65,6 +66,7 @@ class RunPlan(NamedTuple):
     avoider: Avoider
     wheels: Wheels
     locator: Locator  # where each robot believes it is
+    messenger: Messenger  # the radio between them (cooperative mode)
     detects: bool  # the robots estimate the leader from range data (not in exact mode)
     pooled: bool  # one estimate from everybody's data (cooperative mode)
     senses: bool  # the robots read their sensors: they detect, or there are obstacles
@@ -89,12 +91,17 @@ def guesses_of(scenario: Scenario) -> np.ndarray:
 
 
 def store_guesses(scenario: Scenario, guesses: np.ndarray) -> np.ndarray:
-    """Each store's first estimate: the robots' guesses, or, pooled, their mean (one store).
+    """Each store's first estimate: the robots' guesses, or, pooled, their mean (one store;
+    one a robot behind a channel other than the ideal one, each at the mean).
 
     choice: robots that pool their data share one estimate, and start it at the mean of
     their guesses, the one guess they can agree on without knowing better.
     """
-    return np.ascontiguousarray(guesses.mean(axis=0, keepdims=True) if scenario.pooled else guesses)
+    if not scenario.pooled:
+        return np.ascontiguousarray(guesses)
+    mean = guesses.mean(axis=0, keepdims=True)
+    stores = 1 if scenario.communication.channel == "ideal" else guesses.shape[0]
+    return np.ascontiguousarray(np.repeat(mean, stores, axis=0))
 
 
 def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
@@ -143,6 +150,9 @@ def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
         "locator": locator_of(
             sc.localisation, sc.steps + 1, sc.n_robots, float(sc.dt), float(sc.robot.wheel_base), sc.seed
         ),
+        "messenger": messenger_of(
+            sc.communication, sc.steps + 1, sc.n_robots, len(sc.sensors.directions_deg), sc.pooled, sc.seed
+        ),
     }
 
 
@@ -179,6 +189,7 @@ def new_run(plan: RunPlan):
         touching=np.zeros(N, dtype=np.int8),
         gap=np.empty(N),
     )
-    state = State(robots, new_readings(N, M), new_pool(N, M), new_selection(N))
+    inbox = new_inbox(plan.messenger, N, M)
+    state = State(robots, new_readings(N, M), new_pool(N, M), new_selection(N), inbox)
     objects = new_objects(S, len(plan.obstacles.bounds))
     return state, new_stores(S), objects, new_log(plan.track.leader_pose.shape[0], N)
