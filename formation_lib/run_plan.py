@@ -17,10 +17,12 @@ import numpy as np
 from .avoidance import CYCLES, Avoider, new_selection
 from .bodies import Box, Obstacles
 from .closed_loop import Robots, State, new_log
+from .communication import Messenger, messenger_of, new_inbox
 from .detection import Detector, new_pool, new_stores
 from .drives import DRIVES, Wheels
 from .enclosing import METHODS
 from .leader import LeaderTrajectory, leader_trajectory
+from .localisation import Locator, locator_of
 from .parameters import Scenario, default_initial_guess
 from .segmentation import Segmenter, new_objects
 from .sensing import Sensor, half_sides, new_readings, obstacle_arrays, sensor_of
@@ -63,6 +65,8 @@ class RunPlan(NamedTuple):
     segmenter: Segmenter
     avoider: Avoider
     wheels: Wheels
+    locator: Locator  # where each robot believes it is
+    messenger: Messenger  # the radio between them (cooperative mode)
     detects: bool  # the robots estimate the leader from range data (not in exact mode)
     pooled: bool  # one estimate from everybody's data (cooperative mode)
     senses: bool  # the robots read their sensors: they detect, or there are obstacles
@@ -87,12 +91,17 @@ def guesses_of(scenario: Scenario) -> np.ndarray:
 
 
 def store_guesses(scenario: Scenario, guesses: np.ndarray) -> np.ndarray:
-    """Each store's first estimate: the robots' guesses, or, pooled, their mean (one store).
+    """Each store's first estimate: the robots' guesses, or, pooled, their mean (one store;
+    one a robot behind a channel other than the ideal one, each at the mean).
 
     choice: robots that pool their data share one estimate, and start it at the mean of
     their guesses, the one guess they can agree on without knowing better.
     """
-    return np.ascontiguousarray(guesses.mean(axis=0, keepdims=True) if scenario.pooled else guesses)
+    if not scenario.pooled:
+        return np.ascontiguousarray(guesses)
+    mean = guesses.mean(axis=0, keepdims=True)
+    stores = 1 if scenario.communication.channel == "ideal" else guesses.shape[0]
+    return np.ascontiguousarray(np.repeat(mean, stores, axis=0))
 
 
 def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
@@ -139,6 +148,12 @@ def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
             wheel_base=float(sc.robot.wheel_base),
             wheel_speed_max=float(sc.robot.wheel_speed_max),
         ),
+        "locator": locator_of(
+            sc.localisation, sc.steps + 1, sc.n_robots, float(sc.dt), float(sc.robot.wheel_base), sc.seed
+        ),
+        "messenger": messenger_of(
+            sc.communication, sc.steps + 1, sc.n_robots, len(sc.sensors.directions_deg), sc.pooled, sc.seed
+        ),
     }
 
 
@@ -164,8 +179,10 @@ def new_run(plan: RunPlan):
     """What the loop writes into: ``(state, stores, objects, log)`` for ``plan`` (``log`` a log table)."""
     N, M = plan.pose0.shape[0], plan.sensor.directions.shape[0]
     S = plan.guess.shape[0]
+    pose = plan.pose0.copy()
     robots = Robots(
-        pose=plan.pose0.copy(),
+        pose=pose,
+        believed=pose.copy() if plan.locator.active else pose,  # one array for both: the truth
         est=plan.guess.copy(),
         ell=np.full((S, 5), np.nan),
         sp_prev=np.full(N, np.nan),
@@ -173,6 +190,7 @@ def new_run(plan: RunPlan):
         touching=np.zeros(N, dtype=np.int8),
         gap=np.empty(N),
     )
-    state = State(robots, new_readings(N, M), new_pool(N, M), new_selection(N))
+    inbox = new_inbox(plan.messenger, N, M)
+    state = State(robots, new_readings(N, M), new_pool(N, M), new_selection(N), inbox)
     objects = new_objects(S, len(plan.obstacles.bounds), plan.segmenter.many)
     return state, new_stores(S), objects, new_log(plan.track.leader_pose.shape[0], N)
