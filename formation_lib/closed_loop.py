@@ -287,7 +287,7 @@ def control(k, rules, robots, seen_now, sel, objects, log):
     ``seen_now`` = (counts, hits): the sample's (readings, mislabelled points, n_data of each
     store, what each robot heard), and its readings (ranges, points, labels).
     """
-    track, f, avoider, wheels, detects, pooled, locator = rules
+    track, f, avoider, wheels, detects, _, locator = rules  # pooled: the stores say it (est)
     # every array taken out of its record once: an attribute read in the loop counts a reference
     pose, believed, est, ell, sp_prev, w_prev, touching, gap = robots
     node_v, node_beta, D, phi = track.node_v, track.node_beta, f.D, f.phi
@@ -343,7 +343,7 @@ def control(k, rules, robots, seen_now, sel, objects, log):
             dx, dy, dth = arc(pth, v, w, f.dt)
             pose[i, 0], pose[i, 1], pose[i, 2] = px + dx, py + dy, wrap(pth + dth)
             sp_prev[i], w_prev[i] = spi, w
-            if locator.active:  # and where it believes it went
+            if locator.every > 1:  # and where it believes it went, between fixes (odometry)
                 dead_reckon(k, i, believed, (v, w), locator, f.dt)
 
 

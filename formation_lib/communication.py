@@ -114,6 +114,20 @@ def new_inbox(messenger: Messenger, robots: int, beams: int) -> Inbox:
 
 
 @kernel
+def pool_own(i, readings, into, m):
+    """Robot ``i``'s hits of the sample (``readings = (ranges, points, labels)``) into the pool
+    ``into = (x, y, owner, truth)`` from row ``m``, in beam order; the rows filled after."""
+    ranges, points, labels = readings
+    x, y, owner, truth = into
+    for j in range(ranges.shape[1]):
+        if not math.isnan(ranges[i, j]):
+            x[m], y[m] = points[i, j, 0], points[i, j, 1]
+            owner[m], truth[m] = i, labels[i, j]
+            m += 1
+    return m
+
+
+@kernel
 def _nearest(ranges, j, capacity):
     """Whether beam ``j``'s reading is among the ``capacity`` nearest of ``ranges`` (ties to the
     lower beam)."""
@@ -161,19 +175,14 @@ def receive(k, st, readings, messenger, inbox, into):
     """The "share" phase of robot ``st`` behind a channel: its own readings of sample ``k`` and
     the partners' messages sent at ``k - delay`` into the pool ``into = (x, y, owner,
     truth)``, robot by robot in order (as the ideal group pools them); how many points."""
-    ranges, points, labels = readings
     x, y, owner, truth = into
-    N, M = ranges.shape
+    N = readings[0].shape[0]
     slot, sent = (k - messenger.delay) % (messenger.delay + 1), k - messenger.delay
     heard = inbox.heard
     m = 0
     for i in range(N):
         if i == st:
-            for j in range(M):
-                if not math.isnan(ranges[i, j]):
-                    x[m], y[m] = points[i, j, 0], points[i, j, 1]
-                    owner[m], truth[m] = i, labels[i, j]
-                    m += 1
+            m = pool_own(i, readings, into, m)
         elif sent >= 0:
             for q in range(inbox.n[slot, st, i]):
                 x[m], y[m] = inbox.x[slot, st, i, q], inbox.y[slot, st, i, q]

@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import _validate as check
-from .communication import receive, send, tally
+from .communication import pool_own, receive, send, tally
 from .ellipse import EPS, Ellipse, as_ellipse
 from .enclosing import METHODS, enclose
 from .geometry import ANGLE, H, K
@@ -134,17 +134,10 @@ def share(readings, st, pooled, into):
     ``readings`` = (ranges, points, labels) of every robot; ``into`` = (x, y, owner, truth) of
     the pool. Pooled (cooperative mode) every robot's hits; else robot ``st``'s own. The
     paper's robots exchange their points at once and without loss."""
-    ranges, points, labels = readings
-    x, y, owner, truth = into
-    N, M = ranges.shape
     m = 0
-    for i in range(N):
+    for i in range(readings[0].shape[0]):
         if pooled or i == st:
-            for j in range(M):
-                if not math.isnan(ranges[i, j]):
-                    x[m], y[m] = points[i, j, 0], points[i, j, 1]
-                    owner[m], truth[m] = i, labels[i, j]
-                    m += 1
+            m = pool_own(i, readings, into, m)
     return m
 
 

@@ -48,7 +48,7 @@ class Locator(NamedTuple):
     active: bool  # the believed pose may differ from the true one (not "truth")
     every: int  # a fix every this many samples (1: every sample)
     fixes: np.ndarray  # (T, N, 3) the error of a fix at each sample (x, y, theta)
-    wheels: np.ndarray  # (T, N, 2) the read (v, omega) minus the applied, for dead reckoning
+    wheels: np.ndarray  # (T, N, 2) the read (v, omega) minus the applied (odometry; else no rows)
 
 
 def gauss_markov(rng, samples: int, shape: tuple, std: float, tau: float, dt: float) -> np.ndarray:
@@ -78,10 +78,11 @@ def locator_of(params, samples: int, robots: int, dt: float, wheel_base: float, 
     fixes[:, :, :2] = params.sigma * rng.standard_normal((samples, robots, 2))
     fixes[:, :, :2] += gauss_markov(rng, samples, (robots, 2), params.bias, params.tau, dt)
     fixes[:, :, 2] = params.sigma_theta * rng.standard_normal((samples, robots))
-    wheels = np.zeros((samples, robots, 2))
+    wheels = np.zeros((0, robots, 2))  # a fix every sample: nothing is dead-reckoned
     every = 1
     if params.model == "odometry":
         every = max(1, int(round(1.0 / (params.fix_rate * dt))))
+        wheels = np.zeros((samples, robots, 2))
         right, left = params.encoder * rng.standard_normal((2, samples, robots))
         wheels[:, :, 0] = 0.5 * (right + left)
         wheels[:, :, 1] = (right - left) / wheel_base
