@@ -34,6 +34,9 @@ P5  Slider round trip of notebook 05_interactive: ``FormationExplorer.update`` (
 P6  Cold start: a new Python process that imports formation_lib and simulates the paper's
     cooperative scenario: with the compiled kernels in the disk cache, the first run ever on
     a machine (an empty numba cache: compiling), and interpreted. Goal: <= 3 s.
+T   The cost per sample of each detector: the paper's cooperative run with the heuristic
+    ellipse and with the particle-filter trackers (``DetectionParams.tracker``), on the ideal
+    sensor and the Khepera III's, interleaved; each over the heuristic's.
 O   The paper's cooperative run in the obstacle study's cluttered worlds (10 obstacles each)
     over the same run in the empty world, interleaved; the goal is at most 3x.
 F   ``make figures`` (the paper's figures and every study, into a temporary folder), and
@@ -70,6 +73,7 @@ from formation_lib import PointStore, scenarios
 from formation_lib.hull import convex_hull
 from formation_lib.kinematics import arc_displacement
 from formation_lib.leader import leader_trajectory
+from formation_lib.parameters import khepera3_sensors
 from formation_lib.sensing import cast_rays
 
 HERE = Path(__file__).resolve().parent
@@ -282,6 +286,39 @@ def o_cluttered(reps, n_worlds=10):
             cluttered.append(time.perf_counter() - t0)
     out = {"free": stats(free), "cluttered": stats(cluttered), "worlds": n_worlds}
     out["ratio"] = ratio(out["cluttered"], out["free"])
+    return out
+
+
+# --------------------------------------------------------------------------- T
+
+#: The detectors T compares, as DetectionParams: the paper's heuristic and the two trackers.
+DETECTORS = {
+    "heuristic": fl.DetectionParams(),
+    "square tracker": fl.DetectionParams(tracker="square"),
+    "disc tracker": fl.DetectionParams(tracker="disc"),
+}
+
+
+def t_trackers(reps):
+    """The cost per sample of each detector on the paper's cooperative run (ideal sensor and
+    the Khepera III's), interleaved round by round, and each over the heuristic's."""
+    out = {}
+    for sensor, params in (("ideal", fl.SensorParams()), ("khepera3", khepera3_sensors())):
+        runs = {
+            name: scenarios.paper("cooperative", sensors=params, detection=d) for name, d in DETECTORS.items()
+        }
+        for sc in runs.values():
+            fl.simulate(sc, warn=False)  # compiled already; warm the caches
+        times = {name: [] for name in runs}
+        for _ in range(max(reps, 5)):
+            for name, sc in runs.items():
+                t0 = time.perf_counter()
+                fl.simulate(sc, warn=False)
+                times[name].append((time.perf_counter() - t0) / (sc.steps + 1))
+        out[sensor] = {name: stats(t) for name, t in times.items()}
+        for name in runs:
+            out[sensor][name]["over_heuristic"] = ratio(out[sensor][name], out[sensor]["heuristic"])
+    out["particles"] = fl.DetectionParams().particles
     return out
 
 
@@ -893,6 +930,14 @@ def table(res) -> str:
         rows.append(
             f"| F | notebook {name}, headless, full length | {t:.1f} s | ≤ 30 s | {met(t <= GOALS['F_nb'])} |"
         )
+    if "T" in res:
+        for sensor in ("ideal", "khepera3"):
+            for name, v in res["T"][sensor].items():
+                rows.append(
+                    f"| T | a sample of the paper's cooperative run, {name}, {sensor} sensor | "
+                    f"{v['median'] * 1e6:.1f} µs ({v['min'] * 1e6:.1f}-{v['max'] * 1e6:.1f}); "
+                    f"{v['over_heuristic']:.1f}× the heuristic | | |"
+                )
     rows += peer_rows(res["peer"])
     return "\n".join(rows)
 
@@ -925,6 +970,7 @@ def main(argv=None):
         ("baseline", lambda: baseline(reps)),
         ("loop baseline", lambda: loop_baseline(reps)),
         ("O", lambda: o_cluttered(reps)),
+        ("T", lambda: t_trackers(reps)),
         ("P2", lambda: p2(reps)),
         ("P3", lambda: p3(reps)),
         ("P4", lambda: p4(reps, 100 if args.quick else 400)),

@@ -108,6 +108,16 @@ def discs_overlap(xa, ya, xb, yb, radius):
 
 
 @kernel
+def box_distance(px, py, half_x, half_y):
+    """Signed distance [m] from ``(px, py)``, in the box's own frame, to the boundary of the box
+    ``[-half_x, half_x] x [-half_y, half_y]``: positive outside, negative inside."""
+    dx, dy = abs(px) - half_x, abs(py) - half_y
+    if dx <= 0.0 and dy <= 0.0:
+        return max(dx, dy)
+    return math.hypot(max(dx, 0.0), max(dy, 0.0))
+
+
+@kernel
 def disc_box_overlap(x, y, radius, lx, ly, lth, half_x, half_y):
     """Whether a disc of ``radius`` at ``(x, y)`` overlaps the box ``[-half_x, half_x] x [-half_y,
     half_y]`` of the frame ``(lx, ly, lth)`` (the leader's body): its centre is nearer than

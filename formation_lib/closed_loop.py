@@ -9,8 +9,9 @@ At every sample each follower
    with delay, losses and a message size (:mod:`formation_lib.communication`);
 3. **segments** them into the leader's and obstacle objects, in a world with obstacles
    (:func:`formation_lib.segmentation.segment`; in an empty world every point is the leader's);
-4. **detects** the leader: the centre of the enclosing ellipse of its store
-   (:func:`formation_lib.detection.store_add`, ``store_ellipse``), or the truth in ``exact`` mode; until
+4. **detects** the leader (:func:`formation_lib.detection.detect`): the centre of the
+   enclosing ellipse of its store, or the mean of a particle filter's cloud
+   (:mod:`formation_lib.tracking`, the paper's ref. [17]), or the truth in ``exact`` mode; until
    ``n_data >= 3``, its initial guess carried along with the leader's known motion;
 5. **selects** the controller, attraction or the limit-cycle avoidance of a detected
    obstacle (:func:`formation_lib.avoidance.select_controller`);
@@ -23,7 +24,8 @@ At every sample each follower
 8. **records** the sample into the :class:`Log`;
 
 and then everything **advances**: the followers along the exact arc of eq. (2) held over the
-sample, the leader, and every store of points carried with the leader's known motion.
+sample, the leader, and every store of points and particles carried with the leader's known
+motion (:func:`formation_lib.detection.ride`).
 
 Each phase is a kernel in the module named after its idea; each choice (enclosing method,
 sensor model, drive, limit cycle) is a row of its module's registry. The loop's inputs are
@@ -54,23 +56,15 @@ from .avoidance import (
 from .bodies import overlaps
 from .communication import AGE, LOST, RECEIVED, SENT, Inbox
 from .controller import setpoint, speed, turn_rate
-from .detection import (
-    Pool,
-    carry_estimate,
-    count_readings,
-    gather,
-    store_add,
-    store_carry,
-    store_ellipse,
-    transmit,
-)
+from .detection import Pool, count_readings, detect, gather, ride, transmit
 from .drives import limit
-from .geometry import H, K
+from .geometry import H
 from .jit import kernel, phase
 from .kinematics import arc, local_point, world_point, wrap
 from .localisation import dead_reckon, locate, place
 from .segmentation import segment
 from .sensing import Readings, sense
+from .tracking import Particles
 from .virtual_structure import node_position
 
 #: Every quantity the loop logs per sample and robot: name, the columns of its components in
@@ -105,7 +99,8 @@ LOG_FIELDS = (
         "ellipse",
         ("ellipse_h", "ellipse_k", "ellipse_a", "ellipse_b", "ellipse_angle"),
         float,
-        "(h, k, a, b, angle) of the ellipse the robot uses; NaN before its first detection",
+        "(h, k, a, b, angle) of the ellipse the robot uses (a tracker's: its posterior's two-sigma "
+        "ellipse); NaN before its first detection",
     ),
     ("n_points", ("n_points",), np.int64, "range points n_data behind that ellipse"),
     (
@@ -216,6 +211,7 @@ class State(NamedTuple):
     pool: Pool  # the points of a store group, and per-robot counts
     selection: Selection  # what the action selection remembers
     inbox: Inbox  # the messages under way, and what each robot heard
+    particles: Particles  # every store's particle cloud (the tracker; none without)
 
 
 @kernel
@@ -232,13 +228,14 @@ def closed_loop(plan, state, stores, objects, rng, log):
     """
     robots, readings, pool, sel = state.robots, state.readings, state.pool, state.selection
     # every record and array taken out once: an attribute read inside the loop counts references
-    track, det, box, sensor, obstacles = plan.track, plan.detector, plan.box, plan.sensor, plan.obstacles
+    track, box, sensor, obstacles = plan.track, plan.box, plan.sensor, plan.obstacles
     pose, est, ell, touching, gap = robots.pose, robots.est, robots.ell, robots.touching, robots.gap
     dt, radius = plan.follower.dt, plan.follower.radius
     rules = (track, plan.follower, plan.avoider, plan.wheels, plan.detects, plan.pooled, plan.locator)
+    detecting = (plan.detector, plan.tracker, box)
     hits, into = (readings.ranges, readings.points, readings.labels), (pool.x, pool.y, pool.owner, pool.truth)
     counts = (pool.seen, pool.wrong, stores.gathered, state.inbox.heard)  # they stay put when a store grows
-    T = track.leader_pose.shape[0]
+    T, N, S = track.leader_pose.shape[0], pose.shape[0], est.shape[0]
     for k in range(T):
         leader = track.leader_pose[k]
         overlaps(pose, radius, leader, box, obstacles, touching, gap)
@@ -250,26 +247,30 @@ def closed_loop(plan, state, stores, objects, rng, log):
                 place(robots.believed, sensor, readings.ranges, readings.points)
             count_readings(readings.ranges, readings.labels, counts[:2], objects.struck)
             transmit(k, hits, plan.pooled, plan.messenger, state.inbox)  # send: to the partners
-            for st in range(est.shape[0]):
+            for st in range(S):
                 m = gather(k, st, hits, plan.pooled, plan.messenger, state.inbox, into)
                 if objects.slots:
                     centre = est[st] if plan.detects else leader[:2]
                     objects, m = segment(pool, m, st, centre, plan.segmenter, objects)
                 if plan.detects:
-                    stores, due = store_add(
-                        stores, st, into[0], into[1], m, det.current, det.keep_all, det.min_points
+                    first, last = (0, N) if S == 1 else (st, st + 1)  # the beams it reads at once
+                    beams = (robots.believed, sensor, readings.ranges, first, last)
+                    stores = detect(
+                        st,
+                        detecting,
+                        stores,
+                        state.particles,
+                        (into[0], into[1], m),
+                        beams,
+                        leader,
+                        (est, ell),
                     )
-                    if due:
-                        store_ellipse(stores, st, det.method, det.eps, ell[st])
-                        est[st, 0], est[st, 1] = ell[st, H], ell[st, K]
         control(
             k, rules, robots, (counts, hits), sel, objects, log
         )  # select, control, limit, brake, record, advance
         if plan.detects and k < T - 1:  # the data ride on the leader's known motion
-            dx, dy, dth = arc(leader[2], track.leader_v[k], track.leader_omega[k], dt)
-            for st in range(est.shape[0]):
-                store_carry(stores, st, (est[st, 0], est[st, 1]), dx, dy, dth)
-                carry_estimate(est[st], ell[st], dx, dy, dth)
+            motion = arc(leader[2], track.leader_v[k], track.leader_omega[k], dt)
+            ride(stores, state.particles, plan.tracker, (est, ell), motion)
     return stores, objects
 
 

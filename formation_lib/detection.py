@@ -39,6 +39,7 @@ from .geometry import ANGLE, H, K
 from .hull import monotone_chain, sorted_union, still_the_hull
 from .jit import kernel, phase
 from .parameters import MAX_MIN_POINTS, MEMORIES
+from .tracking import carry_particles, posterior, track
 
 _CAPACITY = 64  # points a new store has room for; it grows by doubling
 
@@ -283,6 +284,47 @@ def carry_estimate(est, ell, dx, dy, dth):
     ell[H] = ell[H] + dx
     ell[K] = ell[K] + dy
     ell[ANGLE] = (ell[ANGLE] + dth + 0.5 * np.pi) % np.pi - 0.5 * np.pi
+
+
+@phase
+def detect(st, rules, stores, parts, hits, beams, leader, estimate):
+    """The "detect" phase of store ``st``: its sample's ``hits`` = (x, y, m) into the enclosing
+    ellipse of its points (:func:`store_add`, :func:`store_ellipse`), or, with a tracker, into
+    its particle filter (:func:`formation_lib.tracking.track`, also weighing the free space of
+    ``beams``); once it has ``min_points`` points, its estimate of the leader's centre.
+
+    ``rules`` = (detector, tracker, box) of the run plan; ``leader`` its pose (the heading is
+    known to the robots); ``estimate`` = (est, ell) of every store. Returns ``stores`` (they
+    may have grown).
+    """
+    det, tracker, box = rules
+    est, ell = estimate
+    if tracker.active:
+        stores.gathered[st] += hits[2]  # n_data: the tracker keeps no point
+        track(st, tracker, parts, hits, beams, (math.cos(leader[2]), math.sin(leader[2])), box)
+        if stores.gathered[st] >= det.min_points:
+            posterior(parts, st, ell[st])
+            est[st, 0], est[st, 1] = ell[st, H], ell[st, K]
+        return stores
+    stores, due = store_add(stores, st, hits[0], hits[1], hits[2], det.current, det.keep_all, det.min_points)
+    if due:
+        store_ellipse(stores, st, det.method, det.eps, ell[st])
+        est[st, 0], est[st, 1] = ell[st, H], ell[st, K]
+    return stores
+
+
+@phase
+def ride(stores, parts, tracker, estimate, motion):
+    """Every store's points, estimate, ellipse and particles ride the leader's known ``motion``
+    = (dx, dy, dtheta) over one sample (:func:`store_carry`, :func:`carry_estimate`,
+    :func:`formation_lib.tracking.carry_particles`); ``estimate`` = (est, ell)."""
+    est, ell = estimate
+    dx, dy, dth = motion
+    for st in range(est.shape[0]):
+        store_carry(stores, st, (est[st, 0], est[st, 1]), dx, dy, dth)
+        carry_estimate(est[st], ell[st], dx, dy, dth)
+        if tracker.active:
+            carry_particles(parts, st, dx, dy)
 
 
 class PointStore:

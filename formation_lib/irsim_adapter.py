@@ -53,9 +53,8 @@ from . import _validate as check
 from .bodies import WITH_LEADER, WITH_OBSTACLE, WITH_ROBOT, overlaps
 from .closed_loop import as_log, control
 from .communication import tally
-from .detection import carry_estimate, count_readings, share, store_add, store_carry, store_ellipse
+from .detection import count_readings, detect, ride, share
 from .drives import DRIVES
-from .geometry import H, K
 from .irsim_worlds import obstacle_entries
 from .kinematics import wrap
 from .parameters import Scenario
@@ -268,30 +267,31 @@ def _observe(env, k, plan, state, ctx) -> None:
 def _detect(k, plan, state, stores, objects, leader):
     """Share, segment and detect: the library's kernels on the sample's readings, as in the loop."""
     readings, pool, robots = state.readings, state.pool, state.robots
-    est, ell, det = robots.est, robots.ell, plan.detector
+    est, ell = robots.est, robots.ell
     count_readings(readings.ranges, readings.labels, (pool.seen, pool.wrong), objects.struck)
     tally(k, readings.ranges, plan.pooled, state.inbox.heard)  # the ideal channel: IR-SIM has no other
     hits, into = (readings.ranges, readings.points, readings.labels), (pool.x, pool.y, pool.owner, pool.truth)
-    for st in range(est.shape[0]):
+    N, S = robots.pose.shape[0], est.shape[0]
+    for st in range(S):
         m = share(hits, st, plan.pooled, into)
         if objects.slots:
             objects, m = segment(
                 pool, m, st, est[st] if plan.detects else leader[:2], plan.segmenter, objects
             )
         if plan.detects:
-            stores, due = store_add(stores, st, pool.x, pool.y, m, det.current, det.keep_all, det.min_points)
-            if due:
-                store_ellipse(stores, st, det.method, det.eps, ell[st])
-                est[st, 0], est[st, 1] = ell[st, H], ell[st, K]
+            first, last = (0, N) if S == 1 else (st, st + 1)
+            beams = (robots.believed, plan.sensor, readings.ranges, first, last)
+            rules = (plan.detector, plan.tracker, plan.box)
+            stores = detect(
+                st, rules, stores, state.particles, (pool.x, pool.y, m), beams, leader, (est, ell)
+            )
     return stores, objects
 
 
-def _carry(stores, est, ell, before, after) -> None:
-    """The stores and estimates ride on the leader's motion over the step, as IR-SIM moved it."""
-    dx, dy, dth = after[0] - before[0], after[1] - before[1], wrap(after[2] - before[2])
-    for st in range(est.shape[0]):
-        store_carry(stores, st, (est[st, 0], est[st, 1]), dx, dy, dth)
-        carry_estimate(est[st], ell[st], dx, dy, dth)
+def _carry(plan, state, stores, before, after) -> None:
+    """The stores, estimates and particles ride on the leader's motion over the step, as IR-SIM moved it."""
+    motion = (after[0] - before[0], after[1] - before[1], wrap(after[2] - before[2]))
+    ride(stores, state.particles, plan.tracker, (state.robots.est, state.robots.ell), motion)
 
 
 def _context(env, sc: Scenario) -> dict:
@@ -344,7 +344,7 @@ def simulate_irsim(scenario: Scenario) -> SimResult:
             actions += [np.array([[log[k, i]["v"]], [log[k, i]["omega"]]]) for i in range(sc.n_robots)]
             env.step(actions)
             if plan.detects:
-                _carry(stores, robots.est, robots.ell, track.leader_pose[k], ctx["leader"].state[:3, 0])
+                _carry(plan, state, stores, track.leader_pose[k], ctx["leader"].state[:3, 0])
     detected = Detected.from_loop(objects, len(plan.guess)) if objects.slots else None
     return SimResult(
         scenario=sc, t=leader.t, leader=track.leader_pose, guess=guesses, log=as_log(log), detected=detected

@@ -24,6 +24,7 @@ from .infrared import KHEPERA3_DIRECTIONS_DEG
 from .infrared import MAX_RANGE as KHEPERA3_RANGE
 from .localisation import LOCALISERS
 from .sensing import SENSOR_MODELS
+from .tracking import MAX_PARTICLES, PARTICLES, TRACKERS
 from .world import MAX_EXTENT, World
 
 #: Detection modes (section V): the true leader position, each robot's own range data, or
@@ -311,6 +312,9 @@ class DetectionParams:
     eps: float = EPS  # [m] collinearity threshold of section IV-A. choice: 1 nm, rounding only
     min_points: int = 3  # n_data >= 3 before detection starts, paper section V
     method: str = "heuristic"  # enclosing method, formation_lib.enclosing; paper: the heuristic
+    # beyond the paper: a particle filter instead of the enclosing ellipse, formation_lib.tracking
+    tracker: str = "none"
+    particles: int = PARTICLES  # the tracker's particles per store
 
     def __post_init__(self):
         check.choice("memory", self.memory, MEMORIES)
@@ -321,6 +325,15 @@ class DetectionParams:
             "min_points",
             check.integer("min_points", self.min_points, minimum=3, maximum=MAX_MIN_POINTS),
         )
+        check.choice("tracker", self.tracker, TRACKERS)
+        object.__setattr__(
+            self, "particles", check.integer("particles", self.particles, minimum=1, maximum=MAX_PARTICLES)
+        )
+        if self.tracker != "none" and (self.memory != "sequential" or self.method != "heuristic"):
+            raise ValueError(
+                f"tracker: {self.tracker!r} replaces the enclosing ellipse and keeps its own memory; "
+                "leave method 'heuristic' and memory 'sequential', or choose tracker 'none'"
+            )
 
 
 @dataclass(frozen=True)

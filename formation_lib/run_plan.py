@@ -23,9 +23,10 @@ from .drives import DRIVES, Wheels
 from .enclosing import METHODS
 from .leader import LeaderTrajectory, leader_trajectory
 from .localisation import Locator, locator_of
-from .parameters import Scenario, default_initial_guess
+from .parameters import GUESS_RADIUS, Scenario, default_initial_guess
 from .segmentation import Segmenter, new_objects
-from .sensing import Sensor, half_sides, new_readings, obstacle_arrays, sensor_of
+from .sensing import SENSOR_MODELS, Sensor, half_sides, new_readings, obstacle_arrays, sensor_of
+from .tracking import Tracker, new_particles, tracker_of
 from .virtual_structure import node_track
 
 
@@ -62,6 +63,7 @@ class RunPlan(NamedTuple):
     sensor: Sensor
     obstacles: Obstacles
     detector: Detector
+    tracker: Tracker  # the particle filter, when it replaces the enclosing ellipse
     segmenter: Segmenter
     avoider: Avoider
     wheels: Wheels
@@ -107,6 +109,7 @@ def store_guesses(scenario: Scenario, guesses: np.ndarray) -> np.ndarray:
 def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
     av = sc.avoidance
     method = METHODS[sc.detection.method]
+    box = Box(*half_sides(sc.leader.side))
     return {
         "follower": Follower(
             dt=float(sc.dt),
@@ -117,7 +120,7 @@ def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
             D=np.asarray(sc.formation.D, dtype=float),
             phi=np.ascontiguousarray(sc.formation.phi, dtype=float),
         ),
-        "box": Box(*half_sides(sc.leader.side)),
+        "box": box,
         "sensor": sensor_of(sc.sensors, sc.robot.radius),
         "obstacles": obstacles,
         "detector": Detector(
@@ -127,6 +130,7 @@ def _specifications(sc: Scenario, obstacles: Obstacles) -> dict:
             current=sc.detection.memory == "current",
             keep_all=not method.hull_invariant,
         ),
+        "tracker": tracker_of(sc.detection, SENSOR_MODELS[sc.sensors.model], sc.sensors, box, sc.seed),
         "segmenter": Segmenter(
             gap=float(av.gap),
             gate=float(av.gate),
@@ -191,6 +195,7 @@ def new_run(plan: RunPlan):
         gap=np.empty(N),
     )
     inbox = new_inbox(plan.messenger, N, M)
-    state = State(robots, new_readings(N, M), new_pool(N, M), new_selection(N), inbox)
+    particles = new_particles(plan.tracker, plan.guess, GUESS_RADIUS, N * M)
+    state = State(robots, new_readings(N, M), new_pool(N, M), new_selection(N), inbox, particles)
     objects = new_objects(S, len(plan.obstacles.bounds), plan.segmenter.many)
     return state, new_stores(S), objects, new_log(plan.track.leader_pose.shape[0], N)

@@ -184,14 +184,20 @@ class SensorModel(NamedTuple):
     kernel: object  # read(ranges, rng): exact ranges (NaN = nothing) to readings, in place
     draws: bool  # the readings are random: a reading may be lost, or made up
     description: str
+    range_std: float = 0.0  # [m] a reading's standard deviation, as a tracker models it
+    sure_range: float = math.inf  # [m] within it a beam reads a body it meets (a tracker's free space)
 
 
 #: The range sensor models, one row each; the paper's ideal beam comes first. A row's
 #: position is its code inside the compiled loop.
 SENSOR_MODELS: dict[str, SensorModel] = {
     "ideal": SensorModel(exact_reading, False, "the paper's exact beam, up to max_range"),
+    # range_std, choice: the calibrated table's range deviation at 0.1 m (6.4 mm), about the
+    # distance of the paper's nodes from the leader; nearer readings are better, farther worse.
+    # sure_range: 0.095 m, where 1 % of the readings of a body fall below the threshold
+    # (infrared.THRESHOLD; 9 % at 0.1 m, half at 0.117 m)
     "khepera3": SensorModel(
-        measure, True, "a Khepera III's calibrated infrared sensor, formation_lib.infrared"
+        measure, True, "a Khepera III's calibrated infrared sensor, formation_lib.infrared", 0.0064, 0.095
     ),
 }
 _DRAWS = tuple(row.draws for row in SENSOR_MODELS.values())

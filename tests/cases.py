@@ -41,6 +41,11 @@ for _method in ("mvee", "pca", "circle", "consensus"):
     CASES[f"{_method}, cooperative"] = scenarios.paper(
         "cooperative", duration=3.0, sensors=NOISY, seed=5, detection=DetectionParams(method=_method)
     )
+# The tracker, both hypotheses, with few particles (interpreted, a particle a beam is slow)
+for _tracker, _mode in (("square", "cooperative"), ("disc", "separate")):
+    CASES[f"{_tracker} tracker, {_mode}"] = scenarios.paper(
+        _mode, duration=3.0, sensors=NOISY, seed=6, detection=DetectionParams(tracker=_tracker, particles=16)
+    )
 # Random starts: the first ten seeds, whatever their conditioning (test_one_model.py bounds the
 # agreement of each by its own response to a 1e-15 m shift of the world).
 for _seed in range(10):
