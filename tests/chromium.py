@@ -1,4 +1,5 @@
-"""The system Chromium for the browser tests (tests/test_browser.py, tests/test_book.py).
+"""The system Chromium for the browser tests (tests/test_browser.py, tests/test_book.py)
+and the browser benchmark (benchmarks/browser.py).
 
 Playwright drives Debian's ``chromium`` package (``playwright install`` is not needed), at
 ``/usr/bin/chromium`` or where ``CHROMIUM`` names it. Without it a test is skipped, saying
@@ -21,6 +22,22 @@ CHROMIUM_ARGS = [
 ]
 
 
+def missing() -> str | None:
+    """Why Chromium cannot be driven here (no browser, no playwright), or None."""
+    if not (Path(CHROMIUM).is_file() and os.access(CHROMIUM, os.X_OK)):
+        return f"no Chromium at {CHROMIUM} (install Debian's package: apt-get install chromium)"
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        return "the playwright package is not installed"
+    return None
+
+
+def launch(playwright):
+    """Headless Chromium through a started ``sync_playwright()``."""
+    return playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+
+
 def unavailable(reason: str):
     """Skip the test, or fail it under ``CI=true``, where the browser tests must run."""
     if os.environ.get("CI") == "true":
@@ -30,14 +47,13 @@ def unavailable(reason: str):
 
 def headless_chromium():
     """Yield a headless Chromium browser (a generator for a pytest fixture), closed after."""
-    if not (Path(CHROMIUM).is_file() and os.access(CHROMIUM, os.X_OK)):
-        unavailable(f"no Chromium at {CHROMIUM} (install Debian's package: apt-get install chromium)")
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        unavailable("the playwright package is not installed")
+    reason = missing()
+    if reason:
+        unavailable(reason)
+    from playwright.sync_api import sync_playwright
+
     with sync_playwright() as p:
-        chromium = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        chromium = launch(p)
         try:
             yield chromium
         finally:

@@ -1,6 +1,7 @@
 """Notebook 05 in a real browser: JupyterLab and the Voila app driven by Playwright through Chromium.
 
-A fixture starts JupyterLab on 127.0.0.1 with a fixed token on a free port, serving a
+A fixture starts JupyterLab (the servers and page helpers are ``tests/served.py``'s, shared
+with the browser benchmark) on 127.0.0.1 with a fixed token on a free port, serving a
 temporary folder that holds a copy of ``notebooks/05_interactive.ipynb``; Playwright drives
 the system Chromium (Debian's ``chromium`` package; ``playwright install`` is not needed).
 The JupyterLab test runs all cells, waits for the kernel to go idle, moves the sigma slider
@@ -23,38 +24,24 @@ skipped, saying why; with ``CI=true`` they must run, and fail instead.
 """
 
 import http.client
-import os
-import re
-import shutil
-import signal
-import socket
-import subprocess
-import sys
 import threading
-import time
 import types
-import urllib.request
 from pathlib import Path
 from urllib.parse import urlsplit
 
 import numpy as np
 import pytest
+import served
 from chromium import headless_chromium
 from PIL import Image
+from served import ERROR_OUTPUTS, KERNEL_IDLE, RUN_TIMEOUT, UPDATE_TIMEOUT, VIEWPORT
 
-from formation_lib.view.app import voila_command
 from formation_lib.view.interactive import FONT_PT, PLOT_DPI
 
-ROOT = Path(__file__).resolve().parents[1]
-NOTEBOOK = ROOT / "notebooks" / "05_interactive.ipynb"
-TOKEN = "formation-lab-browser-test"
-START_TIMEOUT = 90  # [s] for a server to answer on a loaded machine
-RUN_TIMEOUT = 180_000  # [ms] for all cells to run (a short run takes seconds)
-UPDATE_TIMEOUT = 60_000  # [ms] for the picture to change after a key press
-VIEWPORT = {"width": 1024, "height": 768}  # the window of a small laptop or a projector
 #: The narrowest a picture may be shown, as a fraction of its drawn width: its smallest text,
 #: min(FONT_PT) = 8 pt = 11.1 CSS px as drawn, stays at 9 CSS px or more.
 LEGIBLE = 9.0 / (min(FONT_PT.values()) * PLOT_DPI / 72.0)
+TOKEN_HEX = 48  # hex digits of the token jupyter_server draws (24 random bytes)
 
 
 @pytest.fixture(scope="module")
@@ -62,96 +49,29 @@ def browser():
     yield from headless_chromium()
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _serve(argv, url, tmp, env=None):
-    """Start a server in its own process group; wait until ``url`` answers."""
-    env = {**(env or os.environ), "FORMATION_LAB_SHORT": "1", "JUPYTER_CONFIG_DIR": str(tmp / "config")}
-    log = open(tmp / "server.log", "wb")  # noqa: SIM115  closed with the server
-    proc = subprocess.Popen(
-        argv, cwd=tmp, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
-    )
-    deadline = time.monotonic() + START_TIMEOUT
-    while True:
-        if proc.poll() is not None:
-            log.close()
-            pytest.fail(f"server exited with {proc.returncode}:\n{(tmp / 'server.log').read_text()[-3000:]}")
-        try:
-            with urllib.request.urlopen(url, timeout=5) as response:
-                if response.status == 200:
-                    break
-        except OSError:
-            pass
-        if time.monotonic() > deadline:
-            _stop(proc)
-            log.close()
-            pytest.fail(
-                f"server did not answer within {START_TIMEOUT} s:\n{(tmp / 'server.log').read_text()[-3000:]}"
-            )
-        time.sleep(0.5)
-    return proc, log
-
-
-def _stop(proc) -> None:
-    # The server and the kernels it started share its process group.
-    try:
-        os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
-    except ProcessLookupError:
-        pass
-
-
 @pytest.fixture
 def served_notebook(tmp_path):
-    shutil.copy(NOTEBOOK, tmp_path / NOTEBOOK.name)
+    served.copy_notebook(tmp_path)
     return tmp_path
+
+
+def _started(server):
+    """Enter a server's context; a server that does not start fails the test, with its log."""
+    try:
+        return server.__enter__()
+    except served.ServerError as exc:
+        pytest.fail(str(exc))
 
 
 @pytest.fixture
 def lab(served_notebook, browser):
     """JupyterLab on a free port of 127.0.0.1 with a fixed token; yields its base URL."""
-    port = _free_port()
-    base = f"http://127.0.0.1:{port}"
-    # No toast asking to fetch news: it would lie over the lower right of the notebook.
-    notification = served_notebook / "settings" / "@jupyterlab" / "apputils-extension"
-    notification.mkdir(parents=True)
-    (notification / "notification.jupyterlab-settings").write_text('{"fetchNews": "false"}')
-    argv = [
-        sys.executable,
-        "-m",
-        "jupyter",
-        "lab",
-        "--ServerApp.ip=127.0.0.1",
-        f"--ServerApp.port={port}",
-        "--ServerApp.port_retries=0",
-        f"--IdentityProvider.token={TOKEN}",
-        "--ServerApp.open_browser=False",
-        "--ServerApp.allow_root=True",
-        f"--ServerApp.root_dir={served_notebook}",
-        "--LabApp.expose_app_in_browser=True",
-        "--LabApp.news_url=None",
-        "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
-        f"--LabApp.workspaces_dir={served_notebook / 'workspaces'}",
-        f"--LabApp.user_settings_dir={served_notebook / 'settings'}",
-    ]
-    proc, log = _serve(argv, f"{base}/api/status?token={TOKEN}", served_notebook)
+    server = served.jupyterlab(served_notebook)
+    base = _started(server)
     try:
         yield base
     finally:
-        _stop(proc)
-        log.close()
-
-
-#: The line Voila prints with the address and the token it drew.
-SERVING = re.compile(r"Voilà is running at:\s+(http://127\.0\.0\.1:\d+/\?token=([0-9a-f]+))\s")
-TOKEN_HEX = 48  # hex digits of the token jupyter_server draws (24 random bytes)
+        server.__exit__(None, None, None)
 
 
 @pytest.fixture
@@ -159,22 +79,13 @@ def app_server(served_notebook):
     """The app on a free port, as ``make app`` serves it (voila_command); yields (base URL, token, URL).
 
     No token is given: the app draws its own, and the URL is the one it prints."""
-    port = _free_port()
-    argv, env = voila_command(
-        served_notebook / NOTEBOOK.name, "--no-browser", f"--port={port}", "--Voila.ip=127.0.0.1"
-    )
-    # A static file of the app's template answers once the server is up, without running the notebook.
-    ready = f"http://127.0.0.1:{port}/voila/templates/formation/static/voila-style.js"
-    proc, log = _serve(argv, ready, served_notebook, env)
+    server = served.voila_app(served_notebook)
+    base, token, url = _started(server)
     try:
-        printed = SERVING.search((served_notebook / "server.log").read_text(encoding="utf-8"))
-        assert printed, "the app did not print its address with a token"
-        url, token = printed.groups()
-        assert url.startswith(f"http://127.0.0.1:{port}/") and len(token) >= TOKEN_HEX
-        yield f"http://127.0.0.1:{port}", token, url
+        assert url.startswith(f"{base}/") and len(token) >= TOKEN_HEX
+        yield base, token, url
     finally:
-        _stop(proc)
-        log.close()
+        server.__exit__(None, None, None)
 
 
 @pytest.fixture
@@ -248,15 +159,7 @@ def test_the_browser_the_app_opens_is_sent_to_the_address_with_its_token(monkeyp
         page.unlink()
 
 
-def _press(page, widget_class: str, key: str, times: int) -> None:
-    handle = page.locator(f".{widget_class} .noUi-handle")
-    handle.focus()
-    for _ in range(times):
-        handle.press(key)
-
-
-def _source(page) -> str:
-    return page.locator("img.formation-trajectory").get_attribute("src")
+_press, _source = served.press, served.source
 
 
 def _wait_for_new_picture(page, before: str, what: str) -> str:
@@ -264,16 +167,9 @@ def _wait_for_new_picture(page, before: str, what: str) -> str:
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
     try:
-        page.wait_for_function(
-            "old => { const i = document.querySelector('img.formation-trajectory');"
-            " return i.src !== old && i.complete && i.naturalWidth > 0; }",
-            arg=before,
-            timeout=UPDATE_TIMEOUT,
-            polling=100,
-        )
+        return served.wait_for_new_picture(page, before)
     except PlaywrightTimeout:
         pytest.fail(f"the plot image did not change after {what}")
-    return _source(page)
 
 
 def _readout(page, widget_class: str) -> str:
@@ -410,58 +306,12 @@ NO_ERROR_SHOWN = """
       .map(e => e.textContent.slice(0, 300))
 """
 
-ALL_RUN_AND_IDLE = """
-() => {
-  const panel = window.jupyterapp.shell.currentWidget;
-  if (!panel || !panel.content || !panel.sessionContext.session) return false;
-  const kernel = panel.sessionContext.session.kernel;
-  const code = panel.content.widgets.filter(c => c.model.type === 'code');
-  const failed = code.some(c => {
-    for (let i = 0; i < c.model.outputs.length; i++) {
-      if (c.model.outputs.get(i).type === 'error') return true;
-    }
-    return false;
-  });
-  // Run all stops at an error: then the error is reported rather than waited for.
-  return kernel !== null && kernel.status === 'idle' && code.length > 0
-         && (failed || code.every(c => c.model.executionCount !== null));
-}
-"""
-
-ERROR_OUTPUTS = """
-() => {
-  const panel = window.jupyterapp.shell.currentWidget;
-  const errors = [];
-  for (const cell of panel.content.widgets) {
-    if (cell.model.type !== 'code') continue;
-    const outputs = cell.model.outputs;
-    for (let i = 0; i < outputs.length; i++) {
-      const o = outputs.get(i);
-      if (o.type === 'error') errors.push(o.toJSON().ename + ': ' + o.toJSON().evalue);
-    }
-  }
-  return errors;
-}
-"""
-
-KERNEL_IDLE = """
-() => {
-  const panel = window.jupyterapp.shell.currentWidget;
-  const session = panel && panel.sessionContext && panel.sessionContext.session;
-  return !!(session && session.kernel && session.kernel.status === 'idle');
-}
-"""
-
 
 def test_sliders_in_jupyterlab(lab, browser):
     page = browser.new_page(viewport=VIEWPORT)
     urls = _record_requests(page)
     try:
-        page.goto(f"{lab}/lab/tree/{NOTEBOOK.name}?token={TOKEN}", timeout=RUN_TIMEOUT)
-        page.wait_for_function("() => window.jupyterapp !== undefined", timeout=RUN_TIMEOUT)
-        page.wait_for_function(KERNEL_IDLE, timeout=RUN_TIMEOUT)
-        page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
-        page.wait_for_function(ALL_RUN_AND_IDLE, timeout=RUN_TIMEOUT, polling=500)
+        served.open_in_jupyterlab(page, lab)
         assert page.evaluate(ERROR_OUTPUTS) == []
         # beside the file browser: one picture a row, each at its drawn size
         _check_layout(page)

@@ -1,0 +1,166 @@
+"""Figure S of the benchmark: a slider's release to the new picture, in Chromium.
+
+Notebook 05 is served at full length (the paper's 30 s run, as a reader opens it), once by
+JupyterLab (every cell run) and once as the app (Voila, as ``make app`` serves it), with the
+servers and page helpers of the browser tests (``tests/served.py``, ``tests/chromium.py``).
+Headless Chromium, at 1024 x 768, presses an arrow key on the sigma slider's handle
+``presses`` times, right then left in turn (0.05 m and 0.055 m), waiting each time for the
+new pictures and the status line. The page itself times each press: from the ``keydown`` (a
+key press on a slider is its release: the value is sent at once) to the animation frame after
+a new picture has loaded and decoded, for each of the two plots (the trajectory and the errors;
+the view from the leader shows the run's first sample, which sigma does not change); the later
+of the two is the press's time. The first press is reported on its own (in Voila it is the first update of
+the app's kernel); the others give the median, minimum and maximum. The status line's
+in-kernel time of the same updates (simulation and drawing) is recorded beside them.
+
+``python benchmarks/browser.py [--presses N]`` prints the figure as JSON;
+``benchmarks/run.py`` measures it as ``S``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+import chromium  # noqa: E402
+import served  # noqa: E402
+
+PRESSES = 20  # key presses timed in each page, after the first
+GOAL = 0.150  # [s] median from a slider's release to the new picture
+SLIDER = "formation-sigma"
+KEYS = ("ArrowRight", "ArrowLeft")
+#: The pictures a step of sigma changes: the view from the leader shows the first sample, the
+#: same for every sigma (the same bytes: the widget sends nothing).
+PICTURES = ("trajectory", "errors")
+SETTLE = 0.2  # [s] between a press's last message and the next press
+
+#: Records the time of every key press and of every picture shown, in the page's clock.
+INSTALL = """
+() => {
+  const bench = window.formationBench = {keys: [], shown: {}};
+  document.addEventListener('keydown', () => bench.keys.push(performance.now()), true);
+  for (const img of document.querySelectorAll('img.formation-plots')) {
+    const name = [...img.classList].filter(c => c.startsWith('formation-')).pop().slice(10);
+    const shown = bench.shown[name] = [];
+    img.addEventListener('load', () => {
+      img.decode().catch(() => {}).then(() => requestAnimationFrame(() => shown.push(performance.now())));
+    });
+  }
+}
+"""
+COUNTS = (
+    "() => Object.fromEntries(Object.entries(window.formationBench.shown).map(([k, v]) => [k, v.length]))"
+)
+ALL_NEW = "n => Object.entries(n).every(([k, c]) => window.formationBench.shown[k].length > c)"
+STATUS = "() => document.querySelector('.formation-status').innerText"
+NEW_STATUS = f"old => ({STATUS})() !== old"
+#: The status line's timing of an update, in the kernel.
+IN_KERNEL = re.compile(r"update (\d+\.\d+) s = simulation (\d+\.\d+) s \+ drawing (\d+\.\d+) s")
+
+
+def stats(samples) -> dict:
+    """Median, min, max and count."""
+    s = [float(x) for x in samples]
+    return {"median": statistics.median(s), "min": min(s), "max": max(s), "n": len(s)}
+
+
+def _one_press(page, key: str) -> dict:
+    counts, status = page.evaluate(COUNTS), page.evaluate(STATUS)
+    served.press(page, SLIDER, key, 1)
+    page.wait_for_function(ALL_NEW, arg=counts, timeout=served.UPDATE_TIMEOUT, polling="raf")
+    page.wait_for_function(NEW_STATUS, arg=status, timeout=served.UPDATE_TIMEOUT)
+    times = page.evaluate(
+        "n => { const b = window.formationBench, key = b.keys[b.keys.length - 1];"
+        " return Object.fromEntries(Object.entries(n).map(([k, c]) => [k, (b.shown[k][c] - key) / 1000])); }",
+        counts,
+    )
+    kernel = IN_KERNEL.search(page.evaluate(STATUS))
+    total, simulate, draw = (float(x) for x in kernel.groups()) if kernel else (None, None, None)
+    time.sleep(SETTLE)
+    return {"shown": max(times.values()), **times, "kernel": total, "simulate": simulate, "draw": draw}
+
+
+def release_to_picture(page, presses: int) -> dict:
+    """Time ``presses`` + 1 key presses on the sigma slider of the explorer shown in ``page``."""
+    page.locator("img.formation-trajectory").wait_for(state="visible", timeout=served.RUN_TIMEOUT)
+    page.evaluate("() => document.querySelector('.formation-controls').scrollIntoView({block: 'center'})")
+    page.evaluate(INSTALL)
+    runs = [_one_press(page, KEYS[j % 2]) for j in range(presses + 1)]
+    first, rest = runs[0], runs[1:]
+    out = {"first": first["shown"], "presses": len(rest)}
+    for name in ("shown", *PICTURES, "kernel", "simulate", "draw"):
+        values = [r[name] for r in rest if r[name] is not None]
+        if values:
+            out[name] = stats(values)
+    out["goal"] = GOAL
+    out["met"] = out["shown"]["median"] <= GOAL
+    return out
+
+
+def in_jupyterlab(browser, presses: int) -> dict:
+    with tempfile.TemporaryDirectory() as folder:
+        folder = Path(folder)
+        served.copy_notebook(folder)
+        with served.jupyterlab(folder, short=False) as base:
+            page = browser.new_page(viewport=served.VIEWPORT)
+            try:
+                served.open_in_jupyterlab(page, base)
+                errors = page.evaluate(served.ERROR_OUTPUTS)
+                if errors:
+                    raise RuntimeError(f"notebook 05 failed in JupyterLab: {errors}")
+                return release_to_picture(page, presses)
+            finally:
+                page.close()
+
+
+def in_voila(browser, presses: int) -> dict:
+    with tempfile.TemporaryDirectory() as folder:
+        folder = Path(folder)
+        served.copy_notebook(folder)
+        with served.voila_app(folder, short=False) as (_, _, url):
+            page = browser.new_page(viewport=served.VIEWPORT)
+            try:
+                page.goto(url, timeout=served.RUN_TIMEOUT)
+                return release_to_picture(page, presses)
+            finally:
+                page.close()
+
+
+def measure(presses: int = PRESSES) -> dict:
+    """Figure S: ``{"jupyterlab": ..., "voila": ...}``, or ``{"skipped": why}`` without Chromium."""
+    reason = chromium.missing()
+    if reason:
+        return {"skipped": reason}
+    from playwright.sync_api import sync_playwright
+
+    out = {
+        "what": "sigma slider, key press to the new pictures shown, Chromium 1024 x 768, full-length run",
+        "goal": GOAL,
+    }
+    with sync_playwright() as p:
+        browser = chromium.launch(p)
+        try:
+            out["jupyterlab"] = in_jupyterlab(browser, presses)
+            out["voila"] = in_voila(browser, presses)
+        finally:
+            browser.close()
+    return out
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--presses", type=int, default=PRESSES, help="key presses timed in each page")
+    args = p.parse_args(argv)
+    print(json.dumps(measure(args.presses), indent=1))
+
+
+if __name__ == "__main__":
+    main()
