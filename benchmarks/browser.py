@@ -4,14 +4,17 @@ Notebook 05 is served at full length (the paper's 30 s run, as a reader opens it
 JupyterLab (every cell run) and once as the app (Voila, as ``make app`` serves it), with the
 servers and page helpers of the browser tests (``tests/served.py``, ``tests/chromium.py``).
 Headless Chromium, at 1024 x 768, presses an arrow key on the sigma slider's handle
-``presses`` times, right then left in turn (0.05 m and 0.055 m), waiting each time for the
-new pictures and the status line. The page itself times each press: from the ``keydown`` (a
-key press on a slider is its release: the value is sent at once) to the animation frame after
-a new picture has loaded and decoded, for each of the two plots (the trajectory and the errors;
-the view from the leader shows the run's first sample, which sigma does not change); the later
-of the two is the press's time. The first press is reported on its own (in Voila it is the first update of
-the app's kernel); the others give the median, minimum and maximum. The status line's
-in-kernel time of the same updates (simulation and drawing) is recorded beside them.
+``presses`` + 1 times to the right (0.05 m up in steps of 0.005 m: a new run every time),
+waiting each time for the new pictures and the status line. The page itself times each
+press: from the ``keydown`` (a key press on a slider is its release: the value is sent at
+once) to the animation frame after a new picture has loaded and decoded, for each of the two
+plots (the trajectory and the errors; the view from the leader shows the run's first sample,
+which sigma does not change); the later of the two is the press's time. Nothing polls the
+page meanwhile (a poll at every frame makes the page draw, and take a processor from the
+kernel). The first press is reported on its own (in Voila it is the first update of the
+app's kernel); the others give the median, minimum and maximum. The status line's in-kernel
+time of the same updates (simulation and drawing) and the load average are recorded beside
+them.
 
 ``python benchmarks/browser.py [--presses N]`` prints the figure as JSON;
 ``benchmarks/run.py`` measures it as ``S``.
@@ -36,7 +39,7 @@ import served  # noqa: E402
 PRESSES = 20  # key presses timed in each page, after the first
 GOAL = 0.150  # [s] median from a slider's release to the new picture
 SLIDER = "formation-sigma"
-KEYS = ("ArrowRight", "ArrowLeft")
+KEY = "ArrowRight"
 #: The pictures a step of sigma changes: the view from the leader shows the first sample, the
 #: same for every sigma (the same bytes: the widget sends nothing).
 PICTURES = ("trajectory", "errors")
@@ -45,13 +48,16 @@ SETTLE = 0.2  # [s] between a press's last message and the next press
 #: Records the time of every key press and of every picture shown, in the page's clock.
 INSTALL = """
 () => {
-  const bench = window.formationBench = {keys: [], shown: {}};
+  const bench = window.formationBench = {keys: [], shown: {}, waiting: null};
   document.addEventListener('keydown', () => bench.keys.push(performance.now()), true);
   for (const img of document.querySelectorAll('img.formation-plots')) {
     const name = [...img.classList].filter(c => c.startsWith('formation-')).pop().slice(10);
     const shown = bench.shown[name] = [];
     img.addEventListener('load', () => {
-      img.decode().catch(() => {}).then(() => requestAnimationFrame(() => shown.push(performance.now())));
+      img.decode().catch(() => {}).then(() => requestAnimationFrame(() => {
+        shown.push(performance.now());
+        if (bench.waiting) bench.waiting();
+      }));
     });
   }
 }
@@ -59,7 +65,22 @@ INSTALL = """
 COUNTS = (
     "() => Object.fromEntries(Object.entries(window.formationBench.shown).map(([k, v]) => [k, v.length]))"
 )
-ALL_NEW = "n => Object.entries(n).every(([k, c]) => window.formationBench.shown[k].length > c)"
+#: Resolves once every picture has been shown once more than ``n`` counts: no polling, which
+#: would make the page draw frames (and take the processor) while the kernel computes.
+ALL_NEW = """
+([n, timeout]) => new Promise((resolve, reject) => {
+  const bench = window.formationBench;
+  setTimeout(() => reject(new Error(`no new pictures within ${timeout} ms`)), timeout);
+  const check = () => {
+    if (Object.entries(n).every(([k, c]) => bench.shown[k].length > c)) {
+      bench.waiting = null;
+      resolve(true);
+    }
+  };
+  bench.waiting = check;
+  check();
+})
+"""
 STATUS = "() => document.querySelector('.formation-status').innerText"
 NEW_STATUS = f"old => ({STATUS})() !== old"
 #: The status line's timing of an update, in the kernel.
@@ -75,8 +96,8 @@ def stats(samples) -> dict:
 def _one_press(page, key: str) -> dict:
     counts, status = page.evaluate(COUNTS), page.evaluate(STATUS)
     served.press(page, SLIDER, key, 1)
-    page.wait_for_function(ALL_NEW, arg=counts, timeout=served.UPDATE_TIMEOUT, polling="raf")
-    page.wait_for_function(NEW_STATUS, arg=status, timeout=served.UPDATE_TIMEOUT)
+    page.evaluate(ALL_NEW, [counts, served.UPDATE_TIMEOUT])
+    page.wait_for_function(NEW_STATUS, arg=status, timeout=served.UPDATE_TIMEOUT, polling=50)
     times = page.evaluate(
         "n => { const b = window.formationBench, key = b.keys[b.keys.length - 1];"
         " return Object.fromEntries(Object.entries(n).map(([k, c]) => [k, (b.shown[k][c] - key) / 1000])); }",
@@ -93,7 +114,7 @@ def release_to_picture(page, presses: int) -> dict:
     page.locator("img.formation-trajectory").wait_for(state="visible", timeout=served.RUN_TIMEOUT)
     page.evaluate("() => document.querySelector('.formation-controls').scrollIntoView({block: 'center'})")
     page.evaluate(INSTALL)
-    runs = [_one_press(page, KEYS[j % 2]) for j in range(presses + 1)]
+    runs = [_one_press(page, KEY) for _ in range(presses + 1)]
     first, rest = runs[0], runs[1:]
     out = {"first": first["shown"], "presses": len(rest)}
     for name in ("shown", *PICTURES, "kernel", "simulate", "draw"):

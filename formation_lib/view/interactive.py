@@ -447,8 +447,14 @@ class FormationExplorer:
             hold_limits(ax, limits)
         self._titles()
         self._show_outcome()
+        # The plots first, and shown at once: a slider's release waits for them; the view from
+        # the leader follows.
+        for name in ("trajectory", "errors"):
+            self._pngs[name] = self._renderers[name].render()
+        if self._ui is not None:
+            self._show_plots()
         self.animation.set_result(result)
-        self._pngs = {name: r.render() for name, r in self._renderers.items()}
+        self._pngs["animation"] = self._renderers["animation"].render()
         t2 = time.perf_counter()
         self.timings.append(UpdateTiming(simulate=t1 - t0, draw=t2 - t1))
         if self._ui is not None:
@@ -734,10 +740,13 @@ class FormationExplorer:
         empty = self._values["obstacles"] == 0
         self.controls["obstacle_size"].disabled = self.readouts["obstacle_size"].disabled = empty
 
-    def _refresh_ui(self):
-        self._sync_controls()
+    def _show_plots(self):
         self.image.value = self._pngs["trajectory"]
         self.errors_image.value = self._pngs["errors"]
+
+    def _refresh_ui(self):
+        self._show_plots()
+        self._sync_controls()
         last = self.animation.frames - 1
         self.play.max = self.frame.max = last
         self.animation_image.value = self._pngs["animation"]

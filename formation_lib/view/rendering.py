@@ -8,22 +8,40 @@ limits stand; :class:`BlitRenderer` draws them once and afterwards only the data
 
 from __future__ import annotations
 
-import io
+import struct
+import zlib
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 from matplotlib.transforms import Bbox, IdentityTransform
-from PIL import Image as PILImage
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def encode_png(rgb: np.ndarray) -> bytes:
+    """An RGB image, ``(height, width, 3)`` uint8, as PNG bytes.
+
+    The rows go unfiltered into deflate at level 1: for a plot's large flat areas this
+    compresses as well as Pillow's adaptive filters at level 1, in two thirds of the time.
+    """
+    rgb = np.asarray(rgb)
+    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+        raise ValueError(f"rgb must be a (height, width, 3) uint8 array, got {rgb.dtype} {rgb.shape}")
+    height, width, _ = rgb.shape
+    rows = np.zeros((height, 1 + 3 * width), dtype=np.uint8)  # each row: filter type 0 (none), pixels
+    rows[:, 1:] = rgb.reshape(height, 3 * width)
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits, RGB, no interlace
+    data = zlib.compress(rows, 1)
+    return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")
 
 
 def _encode_png(canvas) -> bytes:
-    width, height = canvas.get_width_height(physical=True)
-    image = PILImage.frombuffer("RGBA", (width, height), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
-    out = io.BytesIO()
-    # Level 1 compresses a plot to within a few per cent of the default, at a third of the time.
-    image.convert("RGB").save(out, format="png", compress_level=1)
-    return out.getvalue()
+    return encode_png(np.asarray(canvas.buffer_rgba())[..., :3])
 
 
 def render_png(figure: Figure) -> bytes:
@@ -56,9 +74,7 @@ def side_by_side_png(figures, stacked: bool = False) -> bytes:
         x += p.shape[1]
     if stacked:
         out = np.ascontiguousarray(out.transpose(1, 0, 2))
-    buffer = io.BytesIO()
-    PILImage.fromarray(out).save(buffer, format="png", compress_level=1)
-    return buffer.getvalue()
+    return encode_png(out)
 
 
 class BlitRenderer:
@@ -85,6 +101,8 @@ class BlitRenderer:
         self._state = None
         self._boxes = None  # each axes' extent on the canvas, labels included, when drawn
         self._legends = {}  # legend identity and place -> its pixels (opaque: they need no redraw)
+        self._legend_boxes = {}  # legend identity, entries and axes' box -> its extent
+        self._last = None  # the pixels last encoded and their PNG
         self.background_draws = 0
 
     @staticmethod
@@ -165,7 +183,7 @@ class BlitRenderer:
             legend = ax.get_legend()
             if legend is None or not legend.get_visible():
                 continue
-            box = legend.get_window_extent()
+            box = self._legend_box(ax, legend)
             key = (id(legend), tuple(np.round(box.bounds, 3)))
             if key in self._legends:
                 canvas.restore_region(self._legends[key])
@@ -178,7 +196,32 @@ class BlitRenderer:
             else:
                 ax.draw_artist(legend)
                 self._legends[key] = canvas.copy_from_bbox(box)
-        return _encode_png(canvas)
+        return self._png()
+
+    def _legend_box(self, ax, legend):
+        """The legend's extent on the canvas. Laying a legend out costs as much as drawing a
+        few lines; a legend placed by a fixed location (not "best", which follows the data)
+        stands where it stood while its entries and its axes' box stand."""
+        if legend._loc == 0:  # "best"
+            return legend.get_window_extent()
+        texts = tuple(t.get_text() for t in legend.texts)
+        key = (id(legend), legend._loc, texts, legend.get_bbox_to_anchor().bounds, tuple(ax.bbox.bounds))
+        box = self._legend_boxes.get(key)
+        if box is None:
+            if len(self._legend_boxes) > 64:  # legends replaced (with the mode): forget the old ones
+                self._legend_boxes.clear()
+            box = self._legend_boxes[key] = legend.get_window_extent()
+        return box
+
+    def _png(self) -> bytes:
+        # A picture unchanged (the view from the leader at the first sample, for most slider
+        # steps) is not encoded again: the same bytes, which a widget does not send again.
+        pixels = np.asarray(self.figure.canvas.buffer_rgba())[..., :3]
+        if self._last is not None and np.array_equal(self._last[0], pixels):
+            return self._last[1]
+        png = encode_png(pixels)
+        self._last = (pixels.copy(), png)
+        return png
 
 
 def hold_limits(ax, previous, slack: float = 1.6, margin: float = 0.05) -> None:
