@@ -7,8 +7,10 @@ that ``make figures`` uses, and the run seen from the leader
 (:class:`~formation_lib.view.animation.FormationAnimation`). :meth:`FormationExplorer.update`
 runs :func:`formation_lib.simulate` with the changed parameters and moves the existing
 artists to the new result (no new figure), then renders each figure to a PNG for an
-``Image`` widget of :attr:`FormationExplorer.ui`. Every update records how long the
-simulation and the drawing took (:attr:`FormationExplorer.timings`).
+``Image`` widget of :attr:`FormationExplorer.ui`: the trajectory and the errors first, each
+sent to its widget as soon as it is drawn, the view from the leader after them, since a
+slider's release waits for the plots. Every update records how long the simulation and the
+drawing took (:attr:`FormationExplorer.timings`).
 
 The figures are plain Agg :class:`~matplotlib.figure.Figure` objects, not pyplot figures:
 they are shown only through the widgets (or :meth:`FormationExplorer.png`), work the same in
@@ -447,12 +449,12 @@ class FormationExplorer:
             hold_limits(ax, limits)
         self._titles()
         self._show_outcome()
-        # The plots first, and shown at once: a slider's release waits for them; the view from
-        # the leader follows.
+        # The plots first, each shown as soon as it is drawn (the page shows one while the
+        # other is drawn): a slider's release waits for them; the view from the leader follows.
         for name in ("trajectory", "errors"):
             self._pngs[name] = self._renderers[name].render()
-        if self._ui is not None:
-            self._show_plots()
+            if self._ui is not None:
+                self._show_plots()
         self.animation.set_result(result)
         self._pngs["animation"] = self._renderers["animation"].render()
         t2 = time.perf_counter()
@@ -658,13 +660,15 @@ class FormationExplorer:
         self._apply(key, change["new"])
 
     def _apply(self, key, value):
-        with self.log:
-            try:
-                self.update(**{key: value})
-            except Exception as exc:
-                self._sync_controls()  # back to the values shown
-                self._say(f"{_label(key)} = {value!r} was not simulated: {type(exc).__name__}: {exc}")
-                if not isinstance(exc, ValueError):
+        # The log is entered only for a defect: entering it sends the page two messages and
+        # flushes the kernel's output streams, at every update.
+        try:
+            self.update(**{key: value})
+        except Exception as exc:
+            self._sync_controls()  # back to the values shown
+            self._say(f"{_label(key)} = {value!r} was not simulated: {type(exc).__name__}: {exc}")
+            if not isinstance(exc, ValueError):
+                with self.log:
                     raise  # a defect: its traceback goes to the log under the plots
 
     def _on_typed(self, key, change):
