@@ -13,8 +13,9 @@ which sigma does not change); the later of the two is the press's time. Nothing 
 page meanwhile (a poll at every frame makes the page draw, and take a processor from the
 kernel). The first press is reported on its own (in Voila it is the first update of the
 app's kernel); the others give the median, minimum and maximum. The status line's in-kernel
-time of the same updates (simulation and drawing) and the load average are recorded beside
-them.
+time of the same updates (simulation and drawing), the processor time the browser and the
+server with its kernel took from the key to the pictures (``cpu browser``, ``cpu server and
+kernel``; with psutil) and the load average are recorded beside them.
 
 ``python benchmarks/browser.py [--presses N]`` prints the figure as JSON;
 ``benchmarks/run.py`` measures it as ``S``.
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import statistics
 import sys
@@ -93,10 +95,32 @@ def stats(samples) -> dict:
     return {"median": statistics.median(s), "min": min(s), "max": max(s), "n": len(s)}
 
 
+def processor_times() -> dict:
+    """Processor time [s] so far of this benchmark's children: the browser's processes and the
+    server's with its kernel (empty without psutil)."""
+    try:
+        import psutil
+    except ImportError:
+        return {}
+    out = {"browser": 0.0, "server and kernel": 0.0}
+    for child in psutil.Process().children(recursive=True):
+        try:
+            name, times = " ".join(child.cmdline()[:3]), child.cpu_times()
+        except psutil.Error:
+            continue  # gone meanwhile
+        if "chrom" in name:
+            out["browser"] += times.user + times.system
+        elif "jupyter" in name or "voila" in name or "ipykernel" in name:
+            out["server and kernel"] += times.user + times.system
+    return out
+
+
 def _one_press(page, key: str) -> dict:
     counts, status = page.evaluate(COUNTS), page.evaluate(STATUS)
+    before = processor_times()
     served.press(page, SLIDER, key, 1)
     page.evaluate(ALL_NEW, [counts, served.UPDATE_TIMEOUT])
+    after = processor_times()
     page.wait_for_function(NEW_STATUS, arg=status, timeout=served.UPDATE_TIMEOUT, polling=50)
     times = page.evaluate(
         "n => { const b = window.formationBench, key = b.keys[b.keys.length - 1];"
@@ -106,7 +130,8 @@ def _one_press(page, key: str) -> dict:
     kernel = IN_KERNEL.search(page.evaluate(STATUS))
     total, simulate, draw = (float(x) for x in kernel.groups()) if kernel else (None, None, None)
     time.sleep(SETTLE)
-    return {"shown": max(times.values()), **times, "kernel": total, "simulate": simulate, "draw": draw}
+    cpu = {f"cpu {k}": after[k] - before[k] for k in after}
+    return {"shown": max(times.values()), **times, "kernel": total, "simulate": simulate, "draw": draw, **cpu}
 
 
 def release_to_picture(page, presses: int) -> dict:
@@ -117,8 +142,8 @@ def release_to_picture(page, presses: int) -> dict:
     runs = [_one_press(page, KEY) for _ in range(presses + 1)]
     first, rest = runs[0], runs[1:]
     out = {"first": first["shown"], "presses": len(rest)}
-    for name in ("shown", *PICTURES, "kernel", "simulate", "draw"):
-        values = [r[name] for r in rest if r[name] is not None]
+    for name in ("shown", *PICTURES, "kernel", "simulate", "draw", "cpu browser", "cpu server and kernel"):
+        values = [r[name] for r in rest if r.get(name) is not None]
         if values:
             out[name] = stats(values)
     out["goal"] = GOAL
@@ -165,6 +190,7 @@ def measure(presses: int = PRESSES) -> dict:
     out = {
         "what": "sigma slider, key press to the new pictures shown, Chromium 1024 x 768, full-length run",
         "goal": GOAL,
+        "load_average_before": list(os.getloadavg()),
     }
     with sync_playwright() as p:
         browser = chromium.launch(p)
@@ -173,6 +199,7 @@ def measure(presses: int = PRESSES) -> dict:
             out["voila"] = in_voila(browser, presses)
         finally:
             browser.close()
+    out["load_average_after"] = list(os.getloadavg())
     return out
 
 
@@ -185,3 +212,66 @@ def main(argv=None):
 
 if __name__ == "__main__":
     main()
+
+
+def _ms(s: dict) -> str:
+    return f"{1e3 * s['median']:.0f} ms ({1e3 * s['min']:.0f}-{1e3 * s['max']:.0f})"
+
+
+WHERE = {"jupyterlab": "JupyterLab", "voila": "Voila (the app)"}
+
+
+def rows(figure: dict) -> list[str]:
+    """Figure S as rows of the benchmark's table (``| figure | what | measured | goal | |``)."""
+    if "skipped" in figure:
+        return [f"| S | slider release to the new picture, in Chromium | skipped: {figure['skipped']} | | |"]
+    out = []
+    for key, where in WHERE.items():
+        f = figure[key]
+        kernel = f"; in the kernel {_ms(f['kernel'])}" if "kernel" in f else ""
+        out.append(
+            f"| S | slider release to the new picture, Chromium, {where}, {f['presses']} presses | "
+            f"{_ms(f['shown'])}; first press {1e3 * f['first']:.0f} ms{kernel} | "
+            f"≤ {1e3 * GOAL:.0f} ms | {'met' if f['met'] else '**missed**'} |"
+        )
+    return out
+
+
+def markdown(res: dict) -> str:
+    """The sliders' figures of a benchmark run (``results.json``): the table that
+    ``benchmarks/README.md`` includes."""
+    figure, p5 = res.get("S", {"skipped": "not measured"}), res["P5"]
+    lines = [
+        "| where | release to the new picture: median (min-max) | first press | "
+        "in the kernel: update, and its parts (medians: they need not add up) | goal | |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    if "skipped" in figure:
+        lines.append(f"| Chromium | skipped: {figure['skipped']} | | | | |")
+    else:
+        for key, where in WHERE.items():
+            f = figure[key]
+            first = f"{1e3 * f['first']:.0f} ms"
+            lines.append(
+                f"| Chromium, {where}, {f['presses']} presses | {_ms(f['shown'])} | {first} | "
+                f"{_ms(f['kernel'])}: simulation {_ms(f['simulate'])}, drawing {_ms(f['draw'])} | "
+                f"≤ {1e3 * GOAL:.0f} ms | {'met' if f['met'] else '**missed**'} |"
+            )
+    parts = f": simulation {_ms(p5['simulate'])}, drawing {_ms(p5['draw'])}" if "simulate" in p5 else ""
+    lines.append(
+        f"| in process (P5), {p5['round_trip']['n']} updates, no browser | | | "
+        f"{_ms(p5['round_trip'])}{parts} | ≤ {1e3 * GOAL:.0f} ms | "
+        f"{'met' if p5['round_trip']['median'] <= GOAL else '**missed**'} |"
+    )
+    if "skipped" not in figure:
+        before, after = figure["load_average_before"][0], figure["load_average_after"][0]
+        lines += ["", f"Load average (1 min) {before:.1f} before and {after:.1f} after the browser figure."]
+        cpu = [
+            f"{where}: the browser {_ms(figure[key]['cpu browser'])}, the server and its kernel "
+            f"{_ms(figure[key]['cpu server and kernel'])}"
+            for key, where in WHERE.items()
+            if "cpu browser" in figure[key]
+        ]
+        if cpu:
+            lines += ["", f"Processor time from the key to the pictures, a press: {'; '.join(cpu)}."]
+    return "\n".join(lines) + "\n"

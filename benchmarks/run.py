@@ -4,7 +4,9 @@ Run ``python benchmarks/run.py`` (``make bench``); it prints a table and writes
 ``benchmarks/results.json``. Every figure is the median of at least five runs, with the
 minimum and maximum beside it, and every ratio is taken between figures measured in the same
 run, on the same machine, one after the other (the machine may be shared: the load average
-is recorded). ``--quick`` takes fewer runs, for trying the script out.
+is recorded). ``--quick`` takes fewer runs, for trying the script out. ``--only S,P5 --merge``
+measures those figures again and writes them into the last ``results.json`` (the others kept,
+the figures measured again named under ``remeasured``).
 
 The baseline: the version before the model was written once (commit ``BASELINE``, its two
 copies of the loop), extracted from git into ``.bench/`` and measured in the same run by
@@ -31,6 +33,12 @@ P4  Monte Carlo throughput: the paper's cooperative scenario with the studies' r
     process pool returning reduced results, and one process; each also as CPU time per run.
 P5  Slider round trip of notebook 05_interactive: ``FormationExplorer.update`` (simulate and
     redraw, PNG bytes ready) after a change of sigma. Goal: <= 150 ms.
+S   The sliders in Chromium (``benchmarks/browser.py``): notebook 05 served by JupyterLab and
+    as the Voila app, the sigma slider pressed 20 times (15 with ``--quick``), each press timed
+    in the page from the key to the new pictures shown; median, min and max, the first press
+    apart, and the kernel's own time of the same updates. Goal: <= 150 ms. Skipped without
+    Chromium and playwright. Its table is written to ``benchmarks/sliders.md``, which
+    ``benchmarks/README.md`` includes.
 P6  Cold start: a new Python process that imports formation_lib and simulates the paper's
     cooperative scenario: with the compiled kernels in the disk cache, the first run ever on
     a machine (an empty numba cache: compiling), and interpreted. Goal: <= 3 s.
@@ -67,6 +75,7 @@ import numpy as np
 
 import formation_lib as fl
 from formation_lib import PointStore, scenarios
+from formation_lib.course import includes
 from formation_lib.hull import convex_hull
 from formation_lib.kinematics import arc_displacement
 from formation_lib.leader import leader_trajectory
@@ -75,6 +84,7 @@ from formation_lib.sensing import cast_rays
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "tests"))
+import browser  # noqa: E402
 from baseline import point_sets, timed  # noqa: E402
 from oracle import heuristic_all_pairs  # noqa: E402
 
@@ -876,6 +886,8 @@ def table(res) -> str:
     )
     if "simulate" in P5:
         rows.append(f"| P5 | of which simulate / draw | {ms(P5['simulate'])} / {ms(P5['draw'])} | | |")
+    if "S" in res:
+        rows += browser.rows(res["S"])
     P6 = res["P6"]
     for key, what in (
         ("cached", "kernels cached"),
@@ -907,7 +919,14 @@ def main(argv=None):
         "--only",
         help="measure only these figures (comma-separated) and print them; results.json is kept",
     )
+    p.add_argument(
+        "--merge",
+        action="store_true",
+        help="with --only: write the figures measured into the results.json of the last full run",
+    )
     args = p.parse_args(argv)
+    if args.merge and not args.only:
+        p.error("--merge needs --only: the figures to measure again")
     reps = 2 if args.quick else 5
     warnings.simplefilter("ignore", fl.FeasibilityWarning)
     res = {
@@ -930,6 +949,7 @@ def main(argv=None):
         ("P4", lambda: p4(reps, 100 if args.quick else 400)),
         ("P4 cluster", lambda: p4_cluster(reps, 100 if args.quick else 400)),
         ("P5", lambda: p5(reps)),
+        ("S", lambda: browser.measure(15 if args.quick else browser.PRESSES)),
         ("P6", lambda: p6(reps, 1 if args.quick else reps)),
         ("F", lambda: {"figures": f_figures(), "notebooks": f_notebooks()}),
         ("peer", lambda: peer(reps, args.peer_python, _ours(res, args.out), args.peer_x_python)),
@@ -946,7 +966,13 @@ def main(argv=None):
         res[name] = fn()
         print(f"{time.perf_counter() - t0:.0f} s", flush=True)
     res["machine"]["load_average_after"] = list(os.getloadavg())
-    if args.only:  # a partial run: its figures printed, results.json left as it was
+    out = Path(args.out)
+    if args.only and args.merge:  # the figures measured again, into the last full run
+        measured, machine = {name: res[name] for name, _ in steps}, res["machine"]
+        res = json.loads(out.read_text(encoding="utf-8"))
+        res.update(measured)
+        res["remeasured"] = {"figures": sorted(measured), "machine": machine}
+    elif args.only:  # a partial run: its figures printed, results.json left as it was
         print(json.dumps({name: res[name] for name, _ in steps}, indent=1))
         return
     res["table"] = table(res)
@@ -954,13 +980,16 @@ def main(argv=None):
     print(res["table"])
     load = res["machine"]
     print(f"\nload average before {load['load_average_before']}, after {load['load_average_after']}")
-    out = Path(args.out)
     fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
         json.dump(res, fh, indent=2, sort_keys=True)
         fh.write("\n")
     os.replace(tmp, out)
     print(f"wrote {out}")
+    if out == HERE / "results.json":  # the recorded run: the sliders' table of the README
+        (HERE / "sliders.md").write_text(browser.markdown(res), encoding="utf-8")
+        includes.update(HERE / "README.md")
+        print(f"wrote {HERE / 'sliders.md'} and its copy in {HERE / 'README.md'}")
 
 
 if __name__ == "__main__":
