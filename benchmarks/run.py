@@ -978,7 +978,7 @@ def main(argv=None):
     res["table"] = table(res)
     print()
     print(res["table"])
-    load = res["machine"]
+    load = res["remeasured"]["machine"] if args.merge else res["machine"]
     print(f"\nload average before {load['load_average_before']}, after {load['load_average_after']}")
     fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
