@@ -552,6 +552,18 @@ def p5(reps):
     }
 
 
+# --------------------------------------------------------------------------- S
+
+
+def sliders_in_chromium(presses):
+    """Figure S (``benchmarks/browser.py``); a page that fails costs this figure, not the run."""
+    try:
+        return browser.measure(presses)
+    except Exception as exc:
+        first = (str(exc).splitlines() or [""])[0]
+        return {"skipped": f"failed: {type(exc).__name__}: {first}"}
+
+
 # --------------------------------------------------------------------------- P6
 
 COLD = "import formation_lib; from formation_lib import scenarios; formation_lib.simulate(scenarios.paper())"
@@ -949,7 +961,7 @@ def main(argv=None):
         ("P4", lambda: p4(reps, 100 if args.quick else 400)),
         ("P4 cluster", lambda: p4_cluster(reps, 100 if args.quick else 400)),
         ("P5", lambda: p5(reps)),
-        ("S", lambda: browser.measure(15 if args.quick else browser.PRESSES)),
+        ("S", lambda: sliders_in_chromium(15 if args.quick else browser.PRESSES)),
         ("P6", lambda: p6(reps, 1 if args.quick else reps)),
         ("F", lambda: {"figures": f_figures(), "notebooks": f_notebooks()}),
         ("peer", lambda: peer(reps, args.peer_python, _ours(res, args.out), args.peer_x_python)),

@@ -549,3 +549,16 @@ def test_stacked_figures_are_one_over_the_other_aligned_left():
     assert picture.shape == (250, 300, 3)
     assert (picture[:100] == (255, 0, 0)).all() and (picture[100:, :200] == (0, 0, 255)).all()
     assert (picture[100:, 200:] == 255).all()
+
+
+def test_the_pngs_keep_every_pixel_and_an_unchanged_picture_is_not_encoded_again():
+    from formation_lib.view.rendering import encode_png
+
+    rgb = np.random.default_rng(5).integers(0, 256, size=(37, 53, 3), dtype=np.uint8)
+    assert np.array_equal(pixels(encode_png(rgb)), rgb)
+    with pytest.raises(ValueError, match="uint8"):
+        encode_png(rgb.astype(float))
+    ex = FormationExplorer(duration=DURATION)
+    still = ex.png("animation")
+    ex.update(sigma=0.06)  # the view from the leader at the first sample: the same picture
+    assert ex.png("animation") is still
