@@ -79,6 +79,7 @@ import numpy as np
 import formation_lib as fl
 from formation_lib import PointStore, scenarios
 from formation_lib.course import includes
+from formation_lib.files import atomic_write
 from formation_lib.hull import convex_hull
 from formation_lib.kinematics import arc_displacement
 from formation_lib.leader import leader_trajectory
@@ -1045,7 +1046,7 @@ def main(argv=None):
     os.replace(tmp, out)
     print(f"wrote {out}")
     if out == HERE / "results.json":  # the recorded run: the sliders' table of the README
-        (HERE / "sliders.md").write_text(browser.markdown(res), encoding="utf-8")
+        atomic_write(HERE / "sliders.md", browser.markdown(res).encode("utf-8"))
         includes.update(HERE / "README.md")
         print(f"wrote {HERE / 'sliders.md'} and its copy in {HERE / 'README.md'}")
 
