@@ -7,7 +7,8 @@ inference, the law of succession, and statistical inference", J. Amer. Statist. 
 1927): unlike the normal ("Wald") interval it stays inside [0, 1] and does not collapse to
 a point when every start, or none, succeeds, and its coverage stays close to the nominal
 one down to a handful of starts (L. D. Brown, T. T. Cai and A. DasGupta, "Interval
-estimation for a binomial proportion", Statist. Sci. 16, 2001).
+estimation for a binomial proportion", Statist. Sci. 16, 2001). :func:`median_interval`
+gives the distribution-free interval of a median, from the sample's order statistics.
 """
 
 from __future__ import annotations
@@ -65,3 +66,42 @@ def wilson(successes, n, z: float = 1.96):
     if lo.ndim == 0:
         return float(lo), float(hi)
     return lo, hi
+
+
+def median_interval(values, confidence: float = 0.95) -> tuple[float, float]:
+    """A distribution-free confidence interval of the median of ``values``.
+
+    The order statistics ``x_(j) <= x_(n+1-j)`` of the sorted sample bracket the population's
+    median unless fewer than ``j`` of the ``n`` values fall on one side of it, which happens
+    with probability ``2 P(B < j)`` for ``B ~ Binomial(n, 1/2)`` whatever the distribution
+    (the interval of a quantile: W. J. Conover, *Practical Nonparametric Statistics*, 3rd ed.,
+    Wiley 1999, chapter 3);
+    ``j`` is the largest rank that keeps the coverage at least ``confidence``. No resampling,
+    so the same values give the same interval on any machine.
+
+    Parameters
+    ----------
+    values : array_like of float
+        The sample, at least one finite value; NaN is refused.
+    confidence : float
+        The least coverage, in (0, 1): 0.95 by default.
+
+    Returns
+    -------
+    (lo, hi) : tuple of float
+        ``lo <= median(values) <= hi``. A sample too small for the coverage (fewer than 6
+        values at 95 %) gives its whole range, whose coverage ``1 - 2^(1-n)`` is less.
+    """
+    from scipy.stats import binom
+
+    x = np.sort(check.real_array("values", values, shape=(None,), what="(n,), a sample"))
+    if x.size == 0:
+        raise ValueError("values must hold at least one value")
+    level = check.finite("confidence", confidence)
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {level!r}")
+    n = x.size
+    # binom.ppf(q) is the least k with P(B <= k) >= q, so P(B <= j - 1) < q for j = k: the
+    # largest such j but where P(B <= k) = q exactly; at least 1, the sample's range
+    j = max(int(binom.ppf((1.0 - level) / 2.0, n, 0.5)), 1)
+    return float(x[j - 1]), float(x[n - j])

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from formation_lib.intervals import wilson
+from formation_lib.intervals import median_interval, wilson
 
 
 @pytest.mark.parametrize(
@@ -80,3 +80,29 @@ def test_wilson_bounds_and_symmetry_published():
 def test_wilson_bad_input_names_the_parameter(args, name):
     with pytest.raises(ValueError, match=f"^{name} must"):
         wilson(*args)
+
+
+def test_median_interval_takes_the_binomial_ranks():
+    """At n = 100 the 95 % interval is the 40th to the 61st value (the textbook's ranks), and it
+    brackets the median whatever the order of the values."""
+    x = np.arange(1.0, 101.0)
+    assert median_interval(x) == (40.0, 61.0)
+    assert median_interval(np.random.default_rng(1).permutation(x)) == (40.0, 61.0)
+    assert median_interval([3.0, 1.0, 2.0]) == (1.0, 3.0)  # too few for 95 %: the whole range
+
+
+def test_median_interval_covers_the_median_at_least_as_often_as_it_says():
+    rng = np.random.default_rng(5)
+    true_median = np.log(2.0)  # of the unit exponential
+    covered = [
+        lo <= true_median <= hi for lo, hi in (median_interval(rng.exponential(size=60)) for _ in range(2000))
+    ]
+    assert 0.95 <= np.mean(covered) <= 0.99
+
+
+@pytest.mark.parametrize(
+    ("args", "name"), [(([],), "values"), (([1.0, np.nan],), "values"), (([1.0], 1.0), "confidence")]
+)
+def test_median_interval_bad_input_names_the_parameter(args, name):
+    with pytest.raises(ValueError, match=f"^{name} must"):
+        median_interval(*args)

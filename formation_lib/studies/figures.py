@@ -38,6 +38,7 @@ from . import (
     methods,
     montecarlo,
     obstacles,
+    real_information,
     real_sensor,
     robots,
     robustness,
@@ -52,7 +53,7 @@ TIMINGS = "timings"
 #: same scenarios and code, a study reads its runs back instead of simulating them again.
 CACHE = "cache"
 #: The studies that ``make_study_figures(only=...)`` runs alone.
-ONLY = ("validity", "irsim")
+ONLY = ("validity", "irsim", "real_information")
 
 #: environment variable that selects the short sizes (set by the test harness)
 SHORT_ENV = "FORMATION_LAB_SHORT"
@@ -74,6 +75,7 @@ class StudySizes:
     ranges: tuple[float, ...] = (0.20, 0.30, 0.40)  # [m] sensor ranges of the robots study
     validity_starts: int = validity.STARTS  # random starts per cell of the validity map (>= 20)
     real_sensor_runs: int = 40  # random starts per formation of the real-sensor study (>= 20)
+    real_information_starts: int = real_information.STARTS  # random starts per point (>= 100)
     drive_starts: int = drives.STARTS  # random starts per cell and drive of the drive study (>= 200)
     obstacle_worlds: int = obstacles.N_WORLDS  # random cluttered worlds of the obstacle study
     hard_worlds: int = obstacles.HARD_WORLDS  # hard worlds of the obstacle study (>= 1000)
@@ -92,6 +94,7 @@ class StudySizes:
             ranges=(0.30,),
             validity_starts=2,
             real_sensor_runs=2,
+            real_information_starts=2,
             drive_starts=2,
             obstacle_worlds=3,
             hard_worlds=2,
@@ -241,6 +244,8 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
         return written
     if only == "irsim":
         return written + _irsim_study(sizes, executor, say, figure, data)
+    if only == "real_information":
+        return written + _real_information_study(sizes, executor, say, bars, style, figure, data)
 
     say(f"Monte Carlo: {sizes.mc_runs} runs per mode")
     mc = montecarlo.monte_carlo(sizes.mc_runs, base=base, executor=executor, progress=bars)
@@ -311,6 +316,7 @@ def _make_study_figures(out_dir, data_dir, sizes, executor, progress, bars, styl
     table(real.runs, "study_real_sensor.csv")
     table(real_sensor.real_sensor_table(real).set_index("D_RR"), "study_real_sensor.md")
 
+    written += _real_information_study(sizes, executor, say, bars, style, figure, data)
     written += _drive_study(sizes, executor, say, bars, data)
     written += _obstacle_studies(sizes, executor, say, bars, style, figure, table, data)
     written += _irsim_study(sizes, executor, say, figure, data)
@@ -383,6 +389,52 @@ def _validity_outputs(sizes, executor, say, bars, style, figure, table, data) ->
             _atomic_write(data / name, body.encode())
             written.append(data / name)
     return written
+
+
+def _real_information_study(sizes, executor, say, bars, style, figure, data) -> list[Path]:
+    """The claims with real poses, radio and sensors (:mod:`formation_lib.studies.real_information`):
+    its figure, the table of every point ``study_real_information.md``, the README's summary
+    ``study_real_information_summary.md`` and the runs as CSV. The time it took is said, not
+    written."""
+    say(f"real information: {sizes.real_information_starts} starts per point")
+    t0 = time.perf_counter()
+    base = Scenario(duration=sizes.duration)
+    study = real_information.real_information_study(
+        sizes.real_information_starts, base=base, executor=executor, progress=bars
+    )
+    fig = real_information.plot_real_information(study, axes=_real_information_axes(style))
+    figure(fig, "study_real_information")
+    written: list[Path] = []
+    if data is not None:
+        for name, body in (
+            ("study_real_information.md", real_information.markdown(study, markdown_table)),
+            ("study_real_information_summary.md", real_information.summary_markdown(study, markdown_table)),
+            ("study_real_information.csv", study.runs.to_csv(index=False, float_format="%.6g")),
+        ):
+            _atomic_write(data / name, body.encode())
+            written.append(data / name)
+    say(f"real information: {time.perf_counter() - t0:.0f} s")
+    return written
+
+
+#: [in] height of a row (one relaxation) of the real-information figure in the paper style
+REAL_INFORMATION_ROW = 1.6
+
+
+def _real_information_axes(style: FigureStyle):
+    """In the paper style, a row per relaxation and two columns, its errors and its shares, both
+    columns wide (the sensor's row names every detector under its ticks): the eight axes in the
+    order of :func:`~formation_lib.studies.real_information.plot_real_information`, the errors
+    first; None where the plot makes its own."""
+    if not style.compact:
+        return None
+    import matplotlib.pyplot as plt
+
+    rows = len(real_information.PANELS)
+    fig, grid = plt.subplots(
+        rows, 2, figsize=(style.wide or style.width, rows * REAL_INFORMATION_ROW), layout="constrained"
+    )
+    return [*grid[:, 0], *grid[:, 1]]
 
 
 def _drive_study(sizes, executor, say, bars, data) -> list[Path]:
