@@ -24,6 +24,7 @@ def test_every_study_has_a_notebook():
         "10_validity_map",
         "11_obstacle_detection",
         "12_avoidance_in_formation",
+        "13_real_information",
         "14_irsim",
     ):
         assert f"{stem}.ipynb" in names

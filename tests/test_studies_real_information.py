@@ -147,7 +147,7 @@ def test_every_point_at_the_short_sizes(tmp_path):
         "study_real_information_summary.md",
     ]
     text = (tmp_path / "data" / "study_real_information_summary.md").read_text()
-    assert "| assumption relaxed to |" in text and "noiseless range" in text
+    assert "| assumption | relaxed to |" in text and "noiseless range" in text
     with pytest.raises(ValueError, match="starts must be"):
         ri.real_information_study(0)
     with pytest.raises(ValueError, match="sensors must be one of"):

@@ -77,14 +77,14 @@ LOSSES = (0.5, 0.9, 0.99)
 BURSTS = CommunicationParams("gilbert_elliott", loss=0.0, loss_bad=1.0, to_bad=0.09, to_good=0.01)
 #: The detectors compared, each a name and its DetectionParams: the paper's heuristic first.
 DETECTORS: tuple[tuple[str, DetectionParams], ...] = (("heuristic", DetectionParams()),)
-#: The curves, each with the unit its levels are given in, and the factor from the parameter.
+#: The curves, each with its name in the tables and the unit its levels are given in.
 CURVES = {
-    "pose bias": ("GPS bias [mm]", 1000.0),
-    "pose noise": ("GPS white noise [mm]", 1000.0),
-    "delay": ("delay [samples]", 1.0),
-    "loss": ("loss [%]", 100.0),
-    "bursts": ("mean loss in bursts [%]", 100.0),
-    "sensor": ("sensor", 1.0),
+    "pose bias": ("GPS bias", "mm"),
+    "pose noise": ("GPS white noise", "mm"),
+    "delay": ("delay", "samples"),
+    "loss": ("loss", "%"),
+    "bursts": ("loss in bursts", "%"),
+    "sensor": ("sensor", ""),
 }
 #: The proportions the table gives, with their column titles.
 PROPORTIONS = {"beats": "cooperative beats separate", "c2": "C2", "c3": "C3"}
@@ -332,22 +332,23 @@ def _share(row: dict, name: str) -> str:
     return f"{row[f'{name} [%]']:.0f} [{row[f'{name} lo']:.0f}, {row[f'{name} hi']:.0f}]"
 
 
-def _level(row: dict) -> str:
+def point_name(row: dict) -> str:
+    """A point as the tables name it: ``"GPS bias 5 mm"``, ``"sensor khepera3, heuristic"``."""
+    name, unit = CURVES[row["curve"]]
     if row["curve"] == "sensor":
-        return f"{row['sensor']}, {row['detector']}"
-    return f"{row['level']:g}"
+        return f"{name} {row['sensor']}, {row['detector']}"
+    return f"{name} {row['level']:g} {unit}"
 
 
 def summary_table(study: RealInformationStudy) -> pd.DataFrame:
     """The table of every point: medians [mm] with their 95 % intervals, fractions [%] with theirs."""
     cols = {}
     for row in point_table(study).to_dict("records"):
-        label = CURVES[row["curve"]][0]
         cells = {f"{m} [mm]": _median(row, m) for m in MODES}
         cells |= {f"{title} [%]": _share(row, name) for name, title in PROPORTIONS.items()}
-        cols[(label, _level(row))] = cells
+        cols[point_name(row)] = cells
     table = pd.DataFrame.from_dict(cols, orient="index")
-    table.index = pd.MultiIndex.from_tuples(table.index, names=["curve", "level"])
+    table.index.name = "point"
     return table
 
 
@@ -396,14 +397,14 @@ def headline_table(study: RealInformationStudy) -> pd.DataFrame:
         if not sel.any():
             continue
         row = table[sel].iloc[0].to_dict()
-        rows[(assumption, relaxed)] = {
+        rows[len(rows)] = {
+            "assumption": assumption,
+            "relaxed to": relaxed,
             "cooperative [mm]": _median(row, "cooperative"),
             "separate [mm]": _median(row, "separate"),
             "C3 [%]": _share(row, "c3"),
         }
-    out = pd.DataFrame.from_dict(rows, orient="index")
-    out.index = pd.MultiIndex.from_tuples(out.index, names=["assumption", "relaxed to"])
-    return out
+    return pd.DataFrame.from_dict(rows, orient="index").set_index("assumption")
 
 
 def boundary_sentence(study: RealInformationStudy) -> str:
@@ -442,10 +443,60 @@ def summary_markdown(study: RealInformationStudy, table) -> str:
     )
 
 
-# --------------------------------------------------------------------------- the figure
+# --------------------------------------------------------------------------- one start
 
 #: Colours of the modes.
 COLORS = {"exact": "0.35", "separate": "tab:orange", "cooperative": "tab:blue"}
+
+#: The relaxations the chapter shows on the paper's start, one of each kind, each at a size
+#: where the study finds it costs the cooperative mode its claim or most of it.
+EXAMPLES = (
+    ("the paper", {}),
+    ("GPS bias 10 mm", {"localisation": LocalisationParams("gps", bias=0.01)}),
+    ("delay of 25 samples", {"communication": CommunicationParams("bernoulli", delay=25)}),
+    ("Khepera III sensors", {"sensors": sensor_setup("khepera3")}),
+)
+
+
+def example_runs(base: Scenario | None = None, examples=EXAMPLES, modes=("separate", "cooperative")) -> dict:
+    """Each example of ``examples`` ((name, changes to ``base``) pairs) in each mode of ``modes``:
+    ``{(name, mode): SimResult}``, from ``base``'s start (default: the paper's run)."""
+    from ..simulation import simulate
+
+    base = check.instance("base", Scenario() if base is None else base, Scenario)
+    return {
+        (name, mode): simulate(base.replace(mode=mode, **changes), warn=False)
+        for name, changes in examples
+        for mode in modes
+    }
+
+
+def plot_example_runs(runs: dict, axes=None):
+    """The worse robot's distance error d_S against time, one panel per example, one line per mode."""
+    import matplotlib.pyplot as plt
+
+    names = list(dict.fromkeys(name for name, _ in runs))
+    if axes is None:
+        fig, axes = plt.subplots(
+            1, len(names), figsize=(3.2 * len(names), 3.0), sharey=True, layout="constrained"
+        )
+    axes = list(np.atleast_1d(axes))
+    fig = axes[0].figure
+    for ax, name in zip(axes, names):
+        for (which, mode), run in runs.items():
+            if which == name:
+                ax.plot(run.t, 1000.0 * run.d_S.max(axis=1), color=COLORS[mode], lw=1.0, label=mode)
+        ax.set_yscale("log")
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("t [s]", fontsize=8)
+        ax.grid(True, lw=0.3, alpha=0.6)
+    axes[0].set_ylabel("worse robot's $d_S$ [mm]", fontsize=8)
+    axes[0].legend(fontsize=7)
+    return fig
+
+
+# --------------------------------------------------------------------------- the figure
+
 #: The verdicts of the lower panels: title, colour, marker.
 SHARES = {"c3": ("C3", "tab:green", "o"), "beats": ("cooperative beats separate", "tab:purple", "^")}
 #: The columns of the figure: a title and the curves it draws (the first solid, the second dashed).
@@ -509,7 +560,7 @@ def _panel(top, bottom, table: pd.DataFrame, curves) -> None:
 def _axis_names(top, bottom, table: pd.DataFrame, curves) -> None:
     """The x axis of a column: the curves' units, or the sensors and detectors by name."""
     if curves[0] != "sensor":
-        names = [CURVES[c][0] for c in curves if (table["curve"] == c).any()]
+        names = [f"{CURVES[c][0]} [{CURVES[c][1]}]" for c in curves if (table["curve"] == c).any()]
         label = "GPS error [mm]: bias, white noise (dashed)" if curves[0] == "pose bias" else names[0]
         if curves[0] == "loss" and len(names) > 1:
             label = "loss [%] (dashed: in bursts)"
