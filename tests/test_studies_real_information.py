@@ -23,7 +23,7 @@ from formation_lib.parameters import CommunicationParams, DetectionParams
 from formation_lib.studies import SerialExecutor
 from formation_lib.studies import real_information as ri
 from formation_lib.studies.batch import run_summaries
-from formation_lib.studies.figures import StudySizes, make_study_figures
+from formation_lib.studies.figures import StudySizes, make_study_figures, markdown_table
 from formation_lib.studies.montecarlo import random_scenarios
 
 HEADLINE_STARTS = 100  # the least number of starts per point
@@ -129,6 +129,16 @@ def test_every_point_at_the_short_sizes(tmp_path):
             at.loc[at["detector"] == "heuristic", "separate"],
             at.loc[at["detector"] != "heuristic", "separate"],
         )
+    detectors = ri.detector_table(study)
+    assert list(detectors.index) == [
+        "ideal, heuristic",
+        "ideal, current memory",
+        "khepera3, heuristic",
+        "khepera3, current memory",
+    ]
+    assert detectors.loc["ideal, heuristic", "beats heuristic [%]"] == ""  # the first is the reference
+    assert detectors.loc["khepera3, current memory", "beats heuristic [%]"].count("[") == 1
+    assert "| sensor, detector |" in ri.markdown(study, markdown_table)
     summary = ri.summary_table(study)
     assert len(summary) == len(points)
     assert all(cell.count("[") == 1 for cell in summary.to_numpy().ravel())

@@ -255,8 +255,10 @@ def real_information_study(
             if point.key(mode) in index:
                 continue
             index[point.key(mode)] = len(todo)
-            detection = table[point.detection(mode)]
-            sensors = base.sensors if point.sensor == "ideal" else sensor_setup(point.sensor)
+            # an exact run reads no sensor and detects nothing: the paper's sensor and detector
+            sensor = "ideal" if mode == "exact" else point.sensor
+            detection = table[point.detection(mode)] if mode != "exact" else base.detection
+            sensors = base.sensors if sensor == "ideal" else sensor_setup(sensor)
             channel = point.communication if mode == "cooperative" else CommunicationParams()
             todo += [
                 sc.replace(
@@ -408,7 +410,10 @@ def headline_table(study: RealInformationStudy) -> pd.DataFrame:
 
 
 def boundary_sentence(study: RealInformationStudy) -> str:
-    """One sentence, from the intervals: up to which GPS bias pooling still beats each robot alone."""
+    """One sentence, from the intervals: up to which GPS bias pooling still beats each robot alone
+    (empty without the GPS bias curve)."""
+    if not (study.runs["curve"] == "pose bias").any():
+        return ""
     b = beats_boundary(study, "pose bias")
     if np.isnan(b["holds_to"]):
         return "Over these starts the cooperative mode beats the separate one for most starts at no bias."
@@ -423,14 +428,47 @@ def boundary_sentence(study: RealInformationStudy) -> str:
     return text + ", the largest bias run."
 
 
+def detector_table(study: RealInformationStudy) -> pd.DataFrame:
+    """Per sensor, every detector against the first in the cooperative mode, start by start: the
+    worse robot's median error [mm] and C3 [%] with their 95 % intervals, and the starts in which
+    the detector's worse robot ends nearer its node than the first detector's [%] (Wilson 95 %;
+    blank for the first). One row per (sensor, detector); empty without the sensor curve."""
+    runs = study.runs[study.runs["curve"] == "sensor"]
+    table = point_table(study)
+    table = table[table["curve"] == "sensor"].set_index(["sensor", "detector"])
+    first = study.detectors[0]
+    rows = {}
+    for (sensor, detector), g in runs.groupby(["sensor", "detector"], sort=False):
+        row = table.loc[(sensor, detector)].to_dict()
+        cells = {"cooperative [mm]": _median(row, "cooperative"), "C3 [%]": _share(row, "c3")}
+        cells[f"beats {first} [%]"] = ""
+        if detector != first:
+            ref = runs[(runs["sensor"] == sensor) & (runs["detector"] == first)].set_index("start")
+            ok = g.set_index("start")["cooperative"] < ref["cooperative"].reindex(g["start"])
+            lo, hi = wilson(int(ok.sum()), len(ok))
+            cells[f"beats {first} [%]"] = f"{100 * ok.mean():.0f} [{100 * lo:.0f}, {100 * hi:.0f}]"
+        rows[f"{sensor}, {detector}"] = cells
+    out = pd.DataFrame.from_dict(rows, orient="index")
+    out.index.name = "sensor, detector"
+    return out
+
+
 def markdown(study: RealInformationStudy, table) -> str:
-    """The study's Markdown: a caption, :func:`summary_table` (``table`` formats a frame)."""
-    return (
+    """The study's Markdown: a caption and :func:`summary_table` (``table`` formats a frame), then,
+    with more than one detector, :func:`detector_table`."""
+    text = (
         f"Per point, {study.starts} random starts (seed {study.seed}), the same at every point: the "
         "worse robot's steady-state error, median [95 % interval] in mm, per mode, and the starts "
         "in which the cooperative worse robot beats the separate one, C2 and C3 hold, in % [95 % "
         f"Wilson interval]. {boundary_sentence(study)}\n\n" + table(summary_table(study))
     )
+    detectors = detector_table(study)
+    if len(study.detectors) > 1 and not detectors.empty:
+        text += (
+            f"\nThe detectors in the cooperative mode against the {study.detectors[0]}, the same starts: "
+            f"the starts in which each beats it, in % [95 % Wilson interval]\n\n" + table(detectors)
+        )
+    return text
 
 
 def summary_markdown(study: RealInformationStudy, table) -> str:
