@@ -570,6 +570,8 @@ def _bar(ax, x, rows: pd.DataFrame, column: str, unit: str, **style) -> None:
 
 
 def _panel(top, bottom, table: pd.DataFrame, curves) -> None:
+    from matplotlib.ticker import NullFormatter
+
     for n, curve in enumerate(curves):
         x, rows = _curve(table, curve)
         if rows.empty:
@@ -588,6 +590,7 @@ def _panel(top, bottom, table: pd.DataFrame, curves) -> None:
         alone = float(table.loc[table["curve"] == curves[0], "separate [mm]"].iloc[0])
         top.axhline(alone, color=COLORS["separate"], lw=1.0, label="separate (no radio)")
     top.set_yscale("log")
+    top.yaxis.set_minor_formatter(NullFormatter())  # a range of under a decade would crowd them
     bottom.axhline(50.0, color="0.5", lw=0.6, ls=":")
     bottom.set_ylim(-4.0, 104.0)
     for ax in (top, bottom):
