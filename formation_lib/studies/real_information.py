@@ -63,14 +63,18 @@ from .real_sensor import SENSORS, sensor_setup
 SEED = 23
 #: random starts per point (the issue asks >= 100)
 STARTS = 100
-#: [m] standard deviation of the GPS fix's bias, each coordinate (0: the paper's exact pose)
+#: [m] standard deviation of the GPS fix's bias, each coordinate (0: the paper's exact pose).
+#: choice: around the few millimetres where pooling and each robot alone cross, and up to 2 cm
 BIASES = (0.0, 0.002, 0.005, 0.01, 0.02)
-#: [m] standard deviation of the GPS fix's white noise, each coordinate
-NOISES = (0.001, 0.002, 0.005)
+#: [m] standard deviation of the GPS fix's white noise, each coordinate. choice: two of the
+#: biases' levels, to compare the two errors at the same size (each level costs three modes'
+#: runs, the study's largest share of its time budget)
+NOISES = (0.002, 0.005)
 #: [samples] delays of the partner's points (10 ms each), on a lossless channel
 DELAYS = (10, 25, 50)
-#: [-] chances that a message is lost, independently, on a channel without delay
-LOSSES = (0.5, 0.9, 0.99)
+#: [-] chances that a message is lost, independently, on a channel without delay. choice: heavy
+#: losses only; the paper's point (none lost) starts the curve
+LOSSES = (0.9, 0.99)
 #: The Gilbert-Elliott point: a link is bad 90 % of the time and loses every message there, in
 #: bursts of 1 s on average (to_good 1 % a sample), so its mean loss is the 90 % of one
 #: Bernoulli point. choice: the same mean loss tells what the bursts cost beyond it.
