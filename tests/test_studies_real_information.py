@@ -8,10 +8,14 @@ Headline, measured by the full study (100 random starts a point, seed 23; each f
   against 10.6 [8.59, 12] mm); at 10 mm in 33 % [25, 43] (14.1 [12.8, 15.1] against
   12 [9.99, 13.4] mm): each robot alone cancels its own bias, the pooled estimate mixes both;
 * 90 % of the messages lost, independently: C3 in 98 % [93, 99] of the starts;
-* the partner's points 25 samples late (0.25 s): C3 in 0 % [0, 4].
+* the partner's points 25 samples late (0.25 s): C3 in 0 % [0, 4];
+* the Khepera III's sensors, cooperative: the heuristic's median 57.8 [53.4, 62.5] mm, the
+  shape-agnostic (disc) tracker's 18.5 [16.9, 21.7] mm, better in 92 % [85, 96] of the starts;
+  the square tracker's 45.9 [39.6, 51.7] mm, better in 63 % [53, 72].
 
 The thresholds below sit inside those intervals: "beats for most starts" is the Wilson interval
-above one half (below it: the separate mode wins), and C3 under loss must keep 90 % of the starts.
+above one half (below it: the separate mode wins), C3 under loss must keep 90 % of the starts,
+and with the real sensor the disc tracker's median interval lies wholly below the heuristic's.
 """
 
 import numpy as np
@@ -33,6 +37,11 @@ LOSS = 90.0  # [%] of the messages lost, independently ...
 C3_UNDER_LOSS = 0.90  # ... C3 still holds in at least this share of the starts
 DELAY = 25.0  # [samples] a delay of 0.25 s ...
 C3_UNDER_DELAY = 0.5  # ... loses C3 for most starts: its Wilson interval lies below one half
+REAL_SENSOR = "khepera3"  # with the real sensor, cooperative: ...
+SHAPE_AGNOSTIC = (
+    "disc tracker"  # ... the disc tracker beats the heuristic for most starts, its median interval below
+)
+KNOWN_SHAPE = "square tracker"  # ... the square tracker beats it in more than half of the starts
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +52,7 @@ def headline():
         delays=(int(DELAY),),
         losses=(LOSS / 100.0,),
         bursts=(),
-        sensors=(),
+        sensors=(REAL_SENSOR,),
     )
     return ri.real_information_study(HEADLINE_STARTS, curves=curves)
 
@@ -78,6 +87,23 @@ def test_c3_survives_heavy_loss_but_not_a_quarter_second_delay(headline):
         assert np.array_equal(
             runs.loc[runs["curve"] == curve, "separate"], runs.loc[runs["curve"] == "loss", "separate"]
         )
+
+
+def test_the_tracker_beats_the_heuristic_with_the_real_sensor(headline):
+    table = ri.point_table(headline).set_index(["sensor", "detector"])
+    heuristic, disc, square = (
+        table.loc[(REAL_SENSOR, d)] for d in ("heuristic", SHAPE_AGNOSTIC, KNOWN_SHAPE)
+    )
+    assert min(heuristic["starts"], disc["starts"], square["starts"]) >= HEADLINE_STARTS
+    assert disc["cooperative hi"] < heuristic["cooperative lo"], (
+        disc["cooperative [mm]"],
+        heuristic["cooperative [mm]"],
+    )
+    _, lo, _ = ri.beats_detector(headline, REAL_SENSOR, SHAPE_AGNOSTIC)
+    assert lo > 50.0, ri.beats_detector(headline, REAL_SENSOR, SHAPE_AGNOSTIC)
+    share, _, _ = ri.beats_detector(headline, REAL_SENSOR, KNOWN_SHAPE)
+    assert share > 50.0, share
+    assert square["cooperative [mm]"] < heuristic["cooperative [mm]"]
 
 
 # --------------------------------------------------------------------------- the pipeline

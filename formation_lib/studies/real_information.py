@@ -19,7 +19,9 @@ point:
 * **the sensor and the detector** (``"sensor"``): the paper's ideal beam and the Khepera III's
   infrared sensors (:func:`formation_lib.studies.real_sensor.sensor_setup`), each with every
   detector compared, a named :class:`~formation_lib.parameters.DetectionParams` (the axis
-  ``detectors``: the paper's heuristic ellipse by default).
+  ``detectors``, :data:`DETECTORS`: the paper's heuristic ellipse and the Bayesian tracker of its
+  ref. [17] in both versions) in the cooperative mode, each measured against the paper's robot
+  alone (the separate mode with the first detector).
 
 Per point and start the three modes' steady-state errors give the claims' verdicts
 (:func:`formation_lib.claims.evaluate`): C2 (the worse robot's separate error at least twice
@@ -66,12 +68,13 @@ STARTS = 100
 #: [m] standard deviation of the GPS fix's bias, each coordinate (0: the paper's exact pose).
 #: choice: around the few millimetres where pooling and each robot alone cross, and up to 2 cm
 BIASES = (0.0, 0.002, 0.005, 0.01, 0.02)
-#: [m] standard deviation of the GPS fix's white noise, each coordinate. choice: two of the
-#: biases' levels, to compare the two errors at the same size (each level costs three modes'
-#: runs, the study's largest share of its time budget)
-NOISES = (0.002, 0.005)
-#: [samples] delays of the partner's points (10 ms each), on a lossless channel
-DELAYS = (10, 25, 50)
+#: [m] standard deviation of the GPS fix's white noise, each coordinate. choice: one of the
+#: biases' levels, to compare the two errors at the same size (a level costs three modes' runs,
+#: and the trackers take the rest of the study's time budget)
+NOISES = (0.005,)
+#: [samples] delays of the partner's points (10 ms each), on a lossless channel. choice: a tenth
+#: and a quarter of a second, either side of where C3 is lost
+DELAYS = (10, 25)
 #: [-] chances that a message is lost, independently, on a channel without delay. choice: heavy
 #: losses only; the paper's point (none lost) starts the curve
 LOSSES = (0.9, 0.99)
@@ -79,8 +82,16 @@ LOSSES = (0.9, 0.99)
 #: bursts of 1 s on average (to_good 1 % a sample), so its mean loss is the 90 % of one
 #: Bernoulli point. choice: the same mean loss tells what the bursts cost beyond it.
 BURSTS = CommunicationParams("gilbert_elliott", loss=0.0, loss_bad=1.0, to_bad=0.09, to_good=0.01)
-#: The detectors compared, each a name and its DetectionParams: the paper's heuristic first.
-DETECTORS: tuple[tuple[str, DetectionParams], ...] = (("heuristic", DetectionParams()),)
+#: The detectors compared, each a name and its DetectionParams: the paper's heuristic first,
+#: then the Bayesian tracker of ref. [17] (:mod:`formation_lib.tracking`) that knows the leader's
+#: square body and the shape-agnostic one, a disc of unknown radius, each with its default
+#: particles. choice: the trackers run on the sensor curve alone, in the cooperative mode: a
+#: tracker's run costs several heuristic ones, and the study keeps to its time budget.
+DETECTORS: tuple[tuple[str, DetectionParams], ...] = (
+    ("heuristic", DetectionParams()),
+    ("square tracker", DetectionParams(tracker="square")),
+    ("disc tracker", DetectionParams(tracker="disc")),
+)
 #: The curves, each with its name in the tables and the unit its levels are given in.
 CURVES = {
     "pose bias": ("GPS bias", "mm"),
@@ -377,28 +388,31 @@ def beats_boundary(study: RealInformationStudy, curve: str = "pose bias") -> dic
 
 
 #: The points of the summary, one or two per assumption the README names: (assumption, what it
-#: is relaxed to, curve, level, sensor), the levels those of the default curves.
+#: is relaxed to, curve, level, sensor, detector), the levels those of the default curves; None:
+#: the study's first detector.
 SUMMARY = (
-    ("none (the paper)", "exact pose, ideal radio and beam", "pose bias", 0.0, "ideal"),
-    ("exact pose", "GPS bias 5 mm", "pose bias", 5.0, "ideal"),
-    ("exact pose", "GPS bias 20 mm", "pose bias", 20.0, "ideal"),
-    ("exact pose", "GPS white noise 5 mm", "pose noise", 5.0, "ideal"),
-    ("instant sharing", "delay 0.25 s (25 samples)", "delay", 25.0, "ideal"),
-    ("lossless sharing", "90 % of the messages lost", "loss", 90.0, "ideal"),
-    ("lossless sharing", "90 % lost, in bursts of 1 s", "bursts", 90.0, "ideal"),
-    ("noiseless range", "the Khepera III's infrared sensors", "sensor", np.nan, "khepera3"),
+    ("none (the paper)", "exact pose, ideal radio and beam", "pose bias", 0.0, "ideal", None),
+    ("exact pose", "GPS bias 5 mm", "pose bias", 5.0, "ideal", None),
+    ("exact pose", "GPS bias 20 mm", "pose bias", 20.0, "ideal", None),
+    ("exact pose", "GPS white noise 5 mm", "pose noise", 5.0, "ideal", None),
+    ("instant sharing", "delay 0.25 s (25 samples)", "delay", 25.0, "ideal", None),
+    ("lossless sharing", "90 % of the messages lost", "loss", 90.0, "ideal", None),
+    ("lossless sharing", "90 % lost, in bursts of 1 s", "bursts", 90.0, "ideal", None),
+    ("noiseless range", "the Khepera III's infrared sensors", "sensor", np.nan, "khepera3", None),
+    ("noiseless range", "the same, the square tracker", "sensor", np.nan, "khepera3", "square tracker"),
+    ("noiseless range", "the same, the disc tracker", "sensor", np.nan, "khepera3", "disc tracker"),
 )
 
 
 def headline_table(study: RealInformationStudy) -> pd.DataFrame:
-    """The summary's points (:data:`SUMMARY`, with the first detector): what each assumption of
-    the paper costs when relaxed, the cooperative and separate medians [mm] and C3 [%] with their
-    95 % intervals. Points the study did not run are left out."""
+    """The summary's points (:data:`SUMMARY`): what each assumption of the paper costs when
+    relaxed, the cooperative and separate medians [mm] and C3 [%] with their 95 % intervals.
+    Points the study did not run are left out."""
     table = point_table(study)
-    first = study.detectors[0]
     rows = {}
-    for assumption, relaxed, curve, level, sensor in SUMMARY:
-        sel = (table["curve"] == curve) & (table["sensor"] == sensor) & (table["detector"] == first)
+    for assumption, relaxed, curve, level, sensor, detector in SUMMARY:
+        detector = study.detectors[0] if detector is None else detector
+        sel = (table["curve"] == curve) & (table["sensor"] == sensor) & (table["detector"] == detector)
         sel &= table["level"].isna() if np.isnan(level) else np.isclose(table["level"], level)
         if not sel.any():
             continue
@@ -432,25 +446,37 @@ def boundary_sentence(study: RealInformationStudy) -> str:
     return text + ", the largest bias run."
 
 
+def beats_detector(study: RealInformationStudy, sensor: str, detector: str) -> tuple[float, float, float]:
+    """With ``sensor``, the share of starts [%] in which ``detector``'s cooperative worse robot ends
+    nearer its node than the first detector's, start by start, and its 95 % Wilson interval."""
+    runs = study.runs[(study.runs["curve"] == "sensor") & (study.runs["sensor"] == sensor)]
+    mine = runs[runs["detector"] == detector].set_index("start")["cooperative"]
+    ref = runs[runs["detector"] == study.detectors[0]].set_index("start")["cooperative"]
+    if mine.empty or ref.empty:
+        raise ValueError(
+            f"the study has no sensor point {sensor!r} with {detector!r} and {study.detectors[0]!r}"
+        )
+    ok = (mine < ref.reindex(mine.index)).to_numpy()
+    lo, hi = wilson(int(ok.sum()), len(ok))
+    return 100.0 * float(ok.mean()), 100.0 * lo, 100.0 * hi
+
+
 def detector_table(study: RealInformationStudy) -> pd.DataFrame:
     """Per sensor, every detector against the first in the cooperative mode, start by start: the
     worse robot's median error [mm] and C3 [%] with their 95 % intervals, and the starts in which
-    the detector's worse robot ends nearer its node than the first detector's [%] (Wilson 95 %;
-    blank for the first). One row per (sensor, detector); empty without the sensor curve."""
-    runs = study.runs[study.runs["curve"] == "sensor"]
+    the detector's worse robot ends nearer its node than the first detector's [%] (Wilson 95 %,
+    :func:`beats_detector`; blank for the first). One row per (sensor, detector); empty without
+    the sensor curve."""
     table = point_table(study)
-    table = table[table["curve"] == "sensor"].set_index(["sensor", "detector"])
     first = study.detectors[0]
     rows = {}
-    for (sensor, detector), g in runs.groupby(["sensor", "detector"], sort=False):
-        row = table.loc[(sensor, detector)].to_dict()
+    for row in table[table["curve"] == "sensor"].to_dict("records"):
+        sensor, detector = row["sensor"], row["detector"]
         cells = {"cooperative [mm]": _median(row, "cooperative"), "C3 [%]": _share(row, "c3")}
         cells[f"beats {first} [%]"] = ""
         if detector != first:
-            ref = runs[(runs["sensor"] == sensor) & (runs["detector"] == first)].set_index("start")
-            ok = g.set_index("start")["cooperative"] < ref["cooperative"].reindex(g["start"])
-            lo, hi = wilson(int(ok.sum()), len(ok))
-            cells[f"beats {first} [%]"] = f"{100 * ok.mean():.0f} [{100 * lo:.0f}, {100 * hi:.0f}]"
+            share, lo, hi = beats_detector(study, sensor, detector)
+            cells[f"beats {first} [%]"] = f"{share:.0f} [{lo:.0f}, {hi:.0f}]"
         rows[f"{sensor}, {detector}"] = cells
     out = pd.DataFrame.from_dict(rows, orient="index")
     out.index.name = "sensor, detector"
@@ -548,6 +574,8 @@ PANELS = (
     ("the loss", ("loss", "bursts")),
     ("the sensor and detector", ("sensor",)),
 )
+#: The sensors' names under the ticks.
+SENSOR_NAMES = {"ideal": "ideal", "khepera3": "Khepera"}
 #: [%] the bursts' point is drawn this far right of the Bernoulli point of the same mean loss.
 BURSTS_SHIFT = 1.5
 
@@ -612,9 +640,12 @@ def _axis_names(top, bottom, table: pd.DataFrame, curves) -> None:
         bottom.set_xlabel(label, fontsize=8)
         return
     rows = table[table["curve"] == "sensor"]
-    labels = [f"{s}\n{d}" for s, d in zip(rows["sensor"], rows["detector"])]
+    labels = [
+        f"{d.replace(' tracker', '')}\n{SENSOR_NAMES.get(s, s)}"
+        for s, d in zip(rows["sensor"], rows["detector"])
+    ]
     for ax in (top, bottom):
-        ax.set_xticks(np.arange(len(rows)), labels, fontsize=6.5)
+        ax.set_xticks(np.arange(len(rows)), labels, fontsize=6)
         ax.set_xlim(-0.5, max(len(rows), 1) - 0.5)
 
 
