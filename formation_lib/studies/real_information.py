@@ -66,8 +66,10 @@ SEED = 23
 #: random starts per point (the issue asks >= 100)
 STARTS = 100
 #: [m] standard deviation of the GPS fix's bias, each coordinate (0: the paper's exact pose).
-#: choice: around the few millimetres where pooling and each robot alone cross, and up to 2 cm
-BIASES = (0.0, 0.002, 0.005, 0.01, 0.02)
+#: choice: either side of the few millimetres where pooling and each robot alone cross, and up
+#: to 2 cm; a level costs three modes' runs and a Python draw of the bias per run, the study's
+#: dearest points after the trackers'
+BIASES = (0.0, 0.005, 0.01, 0.02)
 #: [m] standard deviation of the GPS fix's white noise, each coordinate. choice: one of the
 #: biases' levels, to compare the two errors at the same size (a level costs three modes' runs,
 #: and the trackers take the rest of the study's time budget)
