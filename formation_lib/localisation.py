@@ -59,12 +59,14 @@ def gauss_markov(rng, samples: int, shape: tuple, std: float, tau: float, dt: fl
     out = np.zeros((samples, *shape))
     if std == 0.0 or samples == 0:
         return out
+    from scipy.signal import lfilter  # here: the package's import does not wait for SciPy's
+
     a = math.exp(-dt / tau)
     steps = rng.standard_normal((samples, *shape))
     out[0] = std * steps[0]
     scale = math.sqrt(1.0 - a * a) * std
-    for k in range(1, samples):
-        out[k] = a * out[k - 1] + scale * steps[k]
+    if samples > 1:  # the recursion as a first-order filter: SciPy's C loop, the same sums
+        out[1:] = lfilter([scale], [1.0, -a], steps[1:], axis=0, zi=(a * out[0])[None])[0]
     return out
 
 

@@ -80,6 +80,19 @@ def test_the_bias_is_a_stationary_gauss_markov_process():
     assert lag == pytest.approx(math.exp(-dt / tau), abs=0.005)
 
 
+def test_the_bias_is_its_recursion_from_the_same_draws_to_the_last_bit():
+    # the filter is the recursion b[k+1] = a b[k] + sqrt(1 - a^2) std w[k+1], written out
+    std, tau, dt = 0.01, 60.0, 0.01
+    b = gauss_markov(np.random.default_rng(4), 500, (3, 2), std, tau, dt)
+    w = np.random.default_rng(4).standard_normal((500, 3, 2))
+    a = math.exp(-dt / tau)
+    want = np.empty_like(w)
+    want[0] = std * w[0]
+    for k in range(1, 500):
+        want[k] = a * want[k - 1] + math.sqrt(1.0 - a * a) * std * w[k]
+    np.testing.assert_array_equal(b, want)
+
+
 def test_odometry_drifts_between_fixes_and_a_fix_resets_it():
     # encoder noise integrated: the error just before a fix is larger than just after it
     loc = LocalisationParams("odometry", sigma=0.001, encoder=0.05, fix_rate=1.0)
