@@ -51,6 +51,7 @@ from .. import _validate as check
 from ..claims import C3_BOUND, evaluate
 from ..intervals import median_interval, wilson
 from ..parameters import (
+    MODE_TABLE,
     MODES,
     CommunicationParams,
     DetectionParams,
@@ -140,15 +141,16 @@ class Point:
         """What a run of ``mode`` depends on: ``exact`` steers by the true leader (no sensor, no
         detector), only the ``cooperative`` mode uses the channel and ``detector``, and the
         ``separate`` mode detects with ``alone``."""
-        if mode == "exact":
+        meaning = MODE_TABLE[mode]
+        if not meaning.detects:
             return (mode, self.localisation)
-        if mode == "separate":
+        if not meaning.pooled:
             return (mode, self.localisation, self.sensor, self.alone)
         return (mode, self.localisation, self.communication, self.sensor, self.detector)
 
     def detection(self, mode: str) -> str:
         """The name of the detector of a run of ``mode``."""
-        return self.alone if mode == "separate" else self.detector
+        return self.detector if MODE_TABLE[mode].pooled else self.alone
 
 
 @dataclass(frozen=True)
@@ -273,10 +275,11 @@ def real_information_study(
                 continue
             index[point.key(mode)] = len(todo)
             # an exact run reads no sensor and detects nothing: the paper's sensor and detector
-            sensor = "ideal" if mode == "exact" else point.sensor
-            detection = table[point.detection(mode)] if mode != "exact" else base.detection
+            detects, pooled = MODE_TABLE[mode]
+            sensor = point.sensor if detects else "ideal"
+            detection = table[point.detection(mode)] if detects else base.detection
             sensors = base.sensors if sensor == "ideal" else sensor_setup(sensor)
-            channel = point.communication if mode == "cooperative" else CommunicationParams()
+            channel = point.communication if pooled else CommunicationParams()
             todo += [
                 sc.replace(
                     mode=mode,
@@ -612,9 +615,10 @@ def _panel(top, bottom, table: pd.DataFrame, curves) -> None:
             continue
         line = {"ls": "none" if curve == "sensor" else "--" if n else "-", "marker": "s" if n else "o"}
         for mode in MODES:
-            if mode == "exact" and curve not in ("pose bias", "pose noise", "sensor"):
+            detects, pooled = MODE_TABLE[mode]
+            if not detects and curve not in ("pose bias", "pose noise", "sensor"):
                 continue  # the exact mode does not talk
-            if mode == "separate" and curve in ("delay", "loss", "bursts"):
+            if detects and not pooled and curve in ("delay", "loss", "bursts"):
                 continue  # nor does the separate one: its line is drawn once, below
             _bar(top, x, rows, mode, " [mm]", color=COLORS[mode], label=None if n else mode, **line)
         for name, (title, color, marker) in SHARES.items():
