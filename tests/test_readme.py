@@ -22,7 +22,7 @@ from formation_lib.course import book, includes
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
-MAX_LINES = 180  # room for the paper's claims, where they hold, and what its assumptions cost
+MAX_LINES = 150  # room for the paper's claims and where they hold; the rest is the book's
 HAL = "https://hal.science/hal-01714851"
 #: What the comment above a typed table may declare its numbers to be.
 DECLARED = ("the paper", "parameters", "commands", "the course plan")

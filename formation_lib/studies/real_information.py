@@ -61,6 +61,7 @@ from ..parameters import (
 from .batch import run_summaries
 from .montecarlo import random_scenarios
 from .real_sensor import SENSORS, sensor_setup
+from .validity import verdict as validity_verdict
 
 #: seed of the starts (any fixed value; the issue's number)
 SEED = 23
@@ -341,9 +342,9 @@ def point_table(study: RealInformationStudy) -> pd.DataFrame:
 
 
 def verdict(lo: float, hi: float) -> str:
-    """A fraction [%] read by its interval: ``"holds"`` for most starts when all of it lies above
-    one half, ``"fails"`` when all of it lies below, else ``"undecided"``."""
-    return "holds" if lo > 50.0 else "fails" if hi < 50.0 else "undecided"
+    """A fraction [%] read by its interval, as :func:`formation_lib.studies.validity.verdict`
+    reads one in [0, 1]: ``"holds"``, ``"fails"`` or ``"undecided"`` for most starts."""
+    return validity_verdict(lo / 100.0, hi / 100.0)
 
 
 def _median(row: dict, mode: str) -> str:
