@@ -29,6 +29,8 @@ import os
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 #: Environment variable: "0" runs the model interpreted; anything else (or unset) compiles it.
 ENV = "FORMATION_LAB_JIT"
 
@@ -84,6 +86,7 @@ def _compile(numba, fn, options=OPTIONS):
     except RuntimeError as exc:  # numba finds no folder to cache in
         _tell("uncached", f"compiled kernels cannot be cached here ({exc}); each process compiles them anew")
         return numba.njit(**{**options, "cache": False})(fn)
+    _unliteral_calls(numba, compiled)
     cache = getattr(compiled, "_cache", None)
     if cache is not None and hasattr(cache, "load_overload") and hasattr(cache, "save_overload"):
         cache.load_overload = _guarded(
@@ -98,6 +101,22 @@ def _compile(numba, fn, options=OPTIONS):
             "a compiled kernel could not be written to the cache; it stays in memory",
         )
     return compiled
+
+
+def _unliteral_calls(numba, compiled) -> None:
+    """Compile a kernel once for the types of its arguments, never for their literal values.
+
+    numba types a constant argument of a call between kernels (``0``, ``False``, a method
+    code) as its literal value and compiles the callee anew for each; a kernel here is written
+    for the type, so every call is compiled for the type alone (fewer signatures to compile).
+    """
+    unliteral = numba.core.types.unliteral
+    template = compiled.get_call_template
+
+    def get_call_template(args, kws):
+        return template(tuple(unliteral(a) for a in args), {k: unliteral(v) for k, v in kws.items()})
+
+    compiled.get_call_template = get_call_template
 
 
 def package_stamp() -> str:
@@ -199,3 +218,54 @@ def phase(fn):
 def python_function(fn):
     """The plain Python function behind a kernel (``fn`` itself when interpreted)."""
     return getattr(fn, "py_func", fn)
+
+
+_UNKNOWN = object()
+#: Argument types whose numba type is their Python type alone.
+_PLAIN = (float, bool, type(None), np.float64, np.int64, np.int8, np.bool_, np.random.Generator)
+
+
+def _kind(x):
+    """What numba's type of the argument ``x`` depends on, cheaply: an array's dtype, number of
+    dimensions, layout, whether it is writeable and aligned; a tuple's class and members; an
+    int's range (int64 or uint64); else ``_UNKNOWN``, which the fast entry does not keep."""
+    t = type(x)
+    if t is np.ndarray:
+        f = x.flags
+        return (x.dtype, x.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned)
+    if isinstance(x, tuple):
+        kinds = tuple(_kind(v) for v in x)
+        return _UNKNOWN if any(k is _UNKNOWN for k in kinds) else (t, kinds)
+    if t is int:
+        return (t, -(2**63) <= x < 2**63)
+    return t if t in _PLAIN else _UNKNOWN
+
+
+def entry(compiled):
+    """``compiled`` (a kernel) for calls from Python, without numba's typing of every argument.
+
+    numba types each argument of a call anew, member by member: for the loop's records of
+    arrays that is about 0.7 ms a call (the log's record dtype alone 0.2 ms), against 35 us
+    for the compiled function itself. The first call with arguments of a kind goes through
+    numba as usual; the compiled function it chose is kept under the arguments' kinds
+    (:func:`_kind`: what numba's types depend on) and called directly from then on. An
+    argument of any other kind always goes through numba. Interpreted, ``compiled`` itself.
+    """
+    if _NUMBA is None:
+        return compiled
+    kept = {}
+
+    def call(*args):
+        kinds = tuple(_kind(a) for a in args)
+        known = kept.get(kinds) if _UNKNOWN not in kinds else None
+        if known is not None:
+            return known(*args)
+        result = compiled(*args)
+        if _UNKNOWN not in kinds:
+            chosen = compiled.overloads.get(tuple(compiled.typeof_pyval(a) for a in args))
+            if chosen is not None:
+                kept[kinds] = chosen.entry_point
+        return result
+
+    call.__doc__, call.__name__, call.__wrapped__ = compiled.__doc__, compiled.__name__, compiled
+    return call

@@ -18,9 +18,14 @@ from . import _validate as check
 from .bodies import WITH_LEADER, WITH_OBSTACLE, WITH_ROBOT
 from .claims import STEADY_FRACTION
 from .closed_loop import DETECTION, LOG_FIELDS, Log, as_log, check_log_size, closed_loop
+from .jit import entry
 from .leader import LeaderTrajectory
 from .parameters import MODES, Scenario
 from .run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run
+
+#: The loop as :func:`simulate` calls it: numba's typing of its records done once per kind
+#: of arguments (:func:`formation_lib.jit.entry`).
+_run_loop = entry(closed_loop)
 
 
 class FeasibilityWarning(UserWarning):
@@ -269,7 +274,7 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
     guesses = guesses_of(sc)
     plan = plan_run(sc, leader, node, guesses)
     state, stores, objects, log = new_run(plan)
-    _, objects = closed_loop(plan, state, stores, objects, np.random.default_rng(sc.seed), log)
+    _, objects = _run_loop(plan, state, stores, objects, np.random.default_rng(sc.seed), log)
     detected = Detected.from_loop(objects, len(plan.guess)) if objects.slots else None
     result = SimResult(
         scenario=sc, t=leader.t, leader=leader.pose, guess=guesses, log=as_log(log), detected=detected
@@ -293,7 +298,7 @@ def warnings_of(result: SimResult) -> list[tuple[type, str]]:
     out = []
     if result.scenario.detects:
         first, seen = result.first_detection(), result.seen_fraction()
-        off = result.estimate_error[-1]
+        off = np.hypot(*(result.estimate[-1] - result.leader[-1, :2]).T)  # the last row of estimate_error
         for i in range(result.scenario.n_robots):
             if np.isnan(first[i]):
                 out.append((InformationWarning, (

@@ -57,3 +57,37 @@ def test_numba_that_fails_on_import_runs_interpreted_and_says_so():
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith("False ")
     assert "CompileWarning: formation_lib runs interpreted" in p.stderr
+
+
+def test_the_fast_entry_runs_the_loop_numba_chose_and_types_other_kinds_anew():
+    """``jit.entry``: the compiled loop called directly, after numba typed a first call, gives
+    the log numba's own call gives, bit for bit; arguments of another kind (a read-only
+    array, another dtype) are not taken for the kind kept."""
+    import numpy as np
+
+    from formation_lib import jit, scenarios
+    from formation_lib.closed_loop import closed_loop
+    from formation_lib.run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run
+
+    if not jit.COMPILED:
+        assert jit.entry(closed_loop) is closed_loop
+        return
+    sc = scenarios.paper("cooperative").replace(duration=3.0)
+    leader = leader_motion(sc)
+    plan = plan_run(sc, leader, nodes_of(sc, leader), guesses_of(sc))
+    fast, logs = jit.entry(closed_loop), []
+    for call in (closed_loop, fast, fast):  # numba, numba again (kept), the kept entry
+        state, stores, objects, log = new_run(plan)
+        call(plan, state, stores, objects, np.random.default_rng(7), log)
+        logs.append(log)
+    for log in logs[1:]:
+        assert log.tobytes() == logs[0].tobytes()
+    a = np.zeros(3)
+    assert jit._kind(a) != jit._kind(a.astype(np.float32))
+    frozen = a.copy()
+    frozen.flags.writeable = False
+    assert jit._kind(a) != jit._kind(frozen)
+    assert jit._kind(a) != jit._kind(np.zeros((3, 2))[:, 0])  # not contiguous: another layout
+    assert jit._kind((1, 2.0)) != jit._kind((1.0, 2.0))
+    assert jit._kind(2**63) != jit._kind(1)  # uint64 against int64
+    assert jit._kind([1.0]) is jit._UNKNOWN  # a list: numba's call every time
