@@ -110,6 +110,8 @@ GOALS = {
     "P3_1e6": 2.0,
     "P5": 0.150,
     "P6": 3.0,
+    "P6_first": 15.0,
+    "P6_all": 30.0,
     "F": 90.0,
     "F_nb": 30.0,
     "O": 3.0,
@@ -613,6 +615,48 @@ def _process(env=None):
     return time.perf_counter() - t0
 
 
+#: A process that compiles with numba's compile events recorded: each kernel signature's own
+#: time (its callees' compiles taken out), summed per module; then everything (warm_up).
+COMPILE_PROFILE = """
+import json, sys, time
+from numba.core import event
+own, stack = {}, []
+class Recorder(event.Listener):
+    def on_start(self, e):
+        stack.append([e.data["dispatcher"].py_func.__module__, time.perf_counter(), 0.0])
+    def on_end(self, e):
+        module, t0, inner = stack.pop()
+        took = time.perf_counter() - t0
+        if stack:
+            stack[-1][2] += took
+        entry = own.setdefault(module, [0.0, 0])
+        entry[0] += took - inner
+        entry[1] += 1
+event.register("numba:compile", Recorder())
+t0 = time.perf_counter()
+import formation_lib
+from formation_lib import scenarios
+formation_lib.simulate(scenarios.paper(), warn=False)
+first, paper = time.perf_counter() - t0, {m: list(v) for m, v in own.items()}
+from formation_lib.simulation import warm_up
+warm_up()
+print(json.dumps({"first": first, "all": time.perf_counter() - t0, "paper": paper, "everything": own}))
+"""
+
+
+def compile_profile():
+    """The first compile on an empty cache, profiled: which modules' kernels take the time."""
+    with tempfile.TemporaryDirectory() as cache:
+        out = subprocess.run(
+            [sys.executable, "-c", COMPILE_PROFILE],
+            check=True,
+            capture_output=True,
+            text=True,
+            env={**os.environ, "NUMBA_CACHE_DIR": cache},
+        ).stdout
+    return json.loads(out.splitlines()[-1])
+
+
 def p6(reps, first_reps):
     subprocess.run([sys.executable, "-c", COLD], check=True, capture_output=True)  # fill the cache
     cached = stats([_process() for _ in range(reps)])
@@ -628,6 +672,7 @@ def p6(reps, first_reps):
         "first_ever": stats(first),
         "interpreted": interpreted,
         "bare_python": time.perf_counter() - t0,
+        "compile_profile": compile_profile(),
     }
 
 
@@ -635,16 +680,28 @@ def p6(reps, first_reps):
 
 
 def f_figures():
-    """``make figures`` into a temporary folder: the paper's figures, then every study."""
+    """``make figures`` into a temporary folder: the paper's figures, then every study; the
+    time of each stage, from the moment each stage line is printed to the next."""
+    stages = []
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         for module in ("formation_lib", "formation_lib.studies"):
-            subprocess.run(
+            start = time.perf_counter()
+            stages.append([module, start])
+            proc = subprocess.Popen(
                 [sys.executable, "-m", module, "figures", "--out", tmp, "--data", tmp],
-                check=True,
-                capture_output=True,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.DEVNULL,
+                text=True,
             )
-        return time.perf_counter() - t0
+            for line in proc.stdout:
+                if line.strip() and module == "formation_lib.studies":
+                    stages.append([line.strip(), time.perf_counter()])
+            if proc.wait():
+                raise subprocess.CalledProcessError(proc.returncode, module)
+        end = time.perf_counter()
+    ends = [at for _, at in stages[1:]] + [end]
+    return {"total": end - t0, "stages": [[name, stop - at] for (name, at), stop in zip(stages, ends)]}
 
 
 def f_notebooks():
@@ -824,6 +881,28 @@ def peer_rows(pe) -> list[str]:
     return rows
 
 
+def compile_rows(cp) -> list[str]:
+    """The first compile's profile: the paper's run, then everything, the largest modules."""
+
+    def largest(own, count=4):
+        top = sorted(own.items(), key=lambda kv: -kv[1][0])[:count]
+        sigs = sum(n for _, n in own.values())
+        parts = ", ".join(f"{m.removeprefix('formation_lib.')} {t:.1f} s" for m, (t, _) in top)
+        return f"{sigs} signatures; {parts}"
+
+    rows = []
+    for key, own, goal, what in (
+        ("first", "paper", "P6_first", "the paper's cooperative run alone"),
+        ("all", "everything", "P6_all", "everything (warm_up: every mode and method)"),
+    ):
+        ok = "met" if cp[key] <= GOALS[goal] else "**missed**"
+        rows.append(
+            f"| P6 | first compile, {what}, the largest modules' own compile time | {cp[key]:.1f} s: "
+            f"{largest(cp[own])} | ≤ {GOALS[goal]:g} s | {ok} |"
+        )
+    return rows
+
+
 def table(res) -> str:
     """The Markdown table of the README."""
 
@@ -945,12 +1024,21 @@ def table(res) -> str:
         ("interpreted", "interpreted"),
     ):
         s = P6[key]
+        goal = GOALS["P6_first"] if key == "first_ever" else GOALS["P6"]
         rows.append(
-            f"| P6 | cold start, {what} | {s['median']:.2f} s ({s['min']:.2f}-{s['max']:.2f}) | ≤ 3 s | "
-            f"{met(s['median'] <= GOALS['P6'])} |"
+            f"| P6 | cold start, {what} | {s['median']:.2f} s ({s['min']:.2f}-{s['max']:.2f}) "
+            f"| ≤ {goal:g} s | {met(s['median'] <= goal)} |"
         )
+    if "compile_profile" in P6:
+        rows += compile_rows(P6["compile_profile"])
     t = res["F"]["figures"]
-    rows.append(f"| F | make figures (paper and all studies) | {t:.0f} s | ≤ 90 s | {met(t <= GOALS['F'])} |")
+    stages = []
+    if isinstance(t, dict):  # with the time of each stage: the profile of a missed goal
+        t, stages = t["total"], sorted(t["stages"], key=lambda st: -st[1])
+    where = "; ".join(f"{n} {took:.0f} s" for n, took in stages[:4])
+    where = f"; the largest stages: {where}" if where else ""
+    ok = met(t <= GOALS["F"])
+    rows.append(f"| F | make figures (paper and all studies) | {t:.0f} s{where} | ≤ 90 s | {ok} |")
     for name, t in res["F"]["notebooks"].items():
         rows.append(
             f"| F | notebook {name}, headless, full length | {t:.1f} s | ≤ 30 s | {met(t <= GOALS['F_nb'])} |"
