@@ -47,6 +47,14 @@ T   The cost per sample of each detector: the paper's cooperative run with the h
     sensor and the Khepera III's, interleaved; each over the heuristic's.
 O   The paper's cooperative run in the obstacle study's cluttered worlds (10 obstacles each)
     over the same run in the empty world, interleaved; the goal is at most 3x.
+K   Where the time of one paper run goes, phase by phase (``benchmarks/profile.py``): the
+    compiled closed loop of each mode, and the cooperative run in the first cluttered world,
+    run through a copy of the loop instrumented mechanically from the library's own source
+    (a cycle counter around every phase call, one around the whole loop: "other" is the
+    loop's own bookkeeping), its log checked bit for bit against the library's; the median
+    of 11 runs (5 with ``--quick``) of each phase, its share of the loop and its calls, and
+    the library's own loop timed beside it. No goal: it explains what P1 leaves. Its tables
+    are written to ``benchmarks/profile.md``, which ``benchmarks/README.md`` includes.
 F   ``make figures`` (the paper's figures and every study, into a temporary folder), and
     every notebook run top to bottom headless (nbclient, full length). Goals: <= 90 s and
     <= 30 s a notebook.
@@ -61,6 +69,7 @@ Peers: IR-SIM 2.12 closed loop, in this interpreter (formation_lib.irsim_adapter
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import logging
 import os
@@ -92,6 +101,19 @@ sys.path.insert(0, str(ROOT / "tests"))
 import browser  # noqa: E402
 from baseline import point_sets, timed  # noqa: E402
 from oracle import heuristic_all_pairs  # noqa: E402
+
+
+def _by_path(name: str):
+    """The module ``benchmarks/NAME.py``, loaded by its path: ``profile`` is also a module of
+    the standard library, which ``import profile`` may find first."""
+    spec = importlib.util.spec_from_file_location(f"benchmark_{name}", HERE / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+kprofile = _by_path("profile")
 
 #: The version before the model was written once: its compiled engine and its NumPy loop.
 BASELINE = "3dc3058"
@@ -298,6 +320,15 @@ def o_cluttered(reps, n_worlds=10):
     out = {"free": stats(free), "cluttered": stats(cluttered), "worlds": n_worlds}
     out["ratio"] = ratio(out["cluttered"], out["free"])
     return out
+
+
+# --------------------------------------------------------------------------- K
+
+
+def k_profile(reps):
+    """K: the per-phase profiles of the paper's run in each mode and of the cluttered cooperative
+    run (:func:`benchmarks.profile.profiles`), each the median of ``2 reps + 1`` runs, at least 5."""
+    return kprofile.profiles(max(2 * reps + 1, 5))
 
 
 # --------------------------------------------------------------------------- T
@@ -897,6 +928,17 @@ def table(res) -> str:
             f"the empty world | {ms(obs['cluttered'])} ÷ {ms(obs['free'])} = {obs['ratio']:.2f}× | "
             f"≤ {GOALS['O']:g}× | {met(obs['ratio'] <= GOALS['O'])} |"
         )
+    if "K" in res:
+        for name, r in res["K"]["profiles"].items():
+            top = ", ".join(
+                f"{phase} {v['ms']:.1f} ms ({100 * v['share']:.0f} %)" for phase, v in kprofile.largest(r)
+            )
+            w = r["wall_ms"]
+            rows.append(
+                f"| K | where one paper run's time goes, {name}: the compiled loop, its three largest "
+                f"phases (benchmarks/profile.md) | {w['median']:.1f} ms ({w['min']:.1f}-{w['max']:.1f}), "
+                f"instrumented {r['instrumented_wall_ms']['median']:.1f} ms: {top} | | |"
+            )
     P4 = res["P4"]
     for name in ("default: threads", "processes", "processes, reduced", "one process"):
         v = P4[name]
@@ -1002,6 +1044,7 @@ def main(argv=None):
         ("baseline", lambda: baseline(reps)),
         ("loop baseline", lambda: loop_baseline(reps)),
         ("O", lambda: o_cluttered(reps)),
+        ("K", lambda: k_profile(reps)),
         ("T", lambda: t_trackers(reps)),
         ("P2", lambda: p2(reps)),
         ("P3", lambda: p3(reps)),
@@ -1045,10 +1088,14 @@ def main(argv=None):
         fh.write("\n")
     os.replace(tmp, out)
     print(f"wrote {out}")
-    if out == HERE / "results.json":  # the recorded run: the sliders' table of the README
+    if out == HERE / "results.json":  # the recorded run: the sliders' and K's tables of the README
         atomic_write(HERE / "sliders.md", browser.markdown(res).encode("utf-8"))
+        written = [HERE / "sliders.md"]
+        if "K" in res:
+            atomic_write(HERE / "profile.md", kprofile.document(res["K"]).encode("utf-8"))
+            written.append(HERE / "profile.md")
         includes.update(HERE / "README.md")
-        print(f"wrote {HERE / 'sliders.md'} and its copy in {HERE / 'README.md'}")
+        print(f"wrote {' and '.join(str(p) for p in written)} and their copies in {HERE / 'README.md'}")
 
 
 if __name__ == "__main__":
