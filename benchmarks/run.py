@@ -6,7 +6,7 @@ minimum and maximum beside it, and every ratio is taken between figures measured
 run, on the same machine, one after the other (the machine may be shared: the load average
 is recorded). ``--quick`` takes fewer runs, for trying the script out. ``--only S,P5 --merge``
 measures those figures again and writes them into the last ``results.json`` (the others kept,
-the figures measured again named under ``remeasured``).
+each figure measured again named under ``remeasured`` with the machine's load then).
 
 The baseline: the version before the model was written once (commit ``BASELINE``, its two
 copies of the loop), extracted from git into ``.bench/`` and measured in the same run by
@@ -74,6 +74,7 @@ import json
 import logging
 import os
 import platform
+import re
 import statistics
 import subprocess
 import sys
@@ -126,6 +127,10 @@ LOOP_BASELINE = "ecf93f3"
 #: between LOOP_BASELINE and that commit's parent.
 LOOP_BASELINE_FILES = {"formation_lib/hull.py": "4f11504"}
 GOALS = {
+    "P1": 0.003,
+    "P1_ratio": 0.4,
+    "P4": 500.0,
+    "M": 300.0,
     "P4_cluster": 0.9,
     "P2": 1.5,
     "P3": 0.010,
@@ -755,6 +760,45 @@ def f_notebooks():
     return out
 
 
+# --------------------------------------------------------------------------- M
+
+#: A test's time in pytest's --durations report: "12.34s call     tests/test_x.py::test_y".
+DURATION = re.compile(r"^\s*([\d.]+)s (setup|call|teardown)\s+(tests/[^:\s]+)")
+
+
+def suite():
+    """``make test`` with an empty compile cache (the compile included, as on a fresh clone
+    whose ``.venv`` exists): its wall time, and every test file's time summed over its tests
+    (pytest's durations, in the workers: they add up to more than the wall time)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTEST_ADDOPTS": "--durations=0 -p no:randomly"}
+        t0 = time.perf_counter()
+        done = subprocess.run(["make", "test"], cwd=ROOT, env=env, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+    files: dict[str, float] = {}
+    for line in done.stdout.splitlines():
+        hit = DURATION.match(line)
+        if hit:
+            files[hit[3]] = files.get(hit[3], 0.0) + float(hit[1])
+    passed = re.search(r"(\d+) passed", done.stdout)
+    return {
+        "wall": wall,
+        "returncode": done.returncode,
+        "passed": int(passed[1]) if passed else 0,
+        "files": dict(sorted(files.items(), key=lambda kv: -kv[1])),
+    }
+
+
+def suite_rows(m) -> list[str]:
+    top = "; ".join(f"{Path(f).stem} {t:.0f} s" for f, t in list(m["files"].items())[:5])
+    ok = "met" if m["wall"] <= GOALS["M"] and m["returncode"] == 0 else "**missed**"
+    state = f"{m['passed']} passed" if m["returncode"] == 0 else f"failed (status {m['returncode']})"
+    return [
+        f"| M | make test, compile included (an empty cache), {state} | {m['wall'] / 60:.1f} min; "
+        f"the largest files (their tests' time on a worker): {top} | ≤ {GOALS['M'] / 60:g} min | {ok} |"
+    ]
+
+
 # --------------------------------------------------------------------------- peer
 
 
@@ -952,14 +996,19 @@ def table(res) -> str:
         else:
             b = base["P1"][mode]
             was = f"baseline {BASELINE} {ms(b)}: {ratio(b, f['baseline_model']):.2f}× as long"
-            goal = "≤ baseline (aim ≤ 3 ms)" if mode == "cooperative" else ""
-            ok = met(f["baseline_model"]["median"] <= b["median"]) if mode == "cooperative" else ""
+            goal = f"≤ {GOALS['P1_ratio']:g}× the baseline" if mode == "cooperative" else ""
+            ok = met(ratio(f["baseline_model"], b) <= GOALS["P1_ratio"]) if mode == "cooperative" else ""
         rows.append(
             f"| P1 | one paper run, {mode}, compiled, the baseline's model (unicycle, true guess) | "
             f"{ms(f['baseline_model'])}; {was} | {goal} | {ok} |"
         )
         today = "today's defaults (two wheels, a guess)"
-        rows.append(f"| P1 | one paper run, {mode}, compiled, {today} | {ms(f['compiled'])} | | |")
+        goal, ok = (
+            ("≤ 3 ms", met(f["compiled"]["median"] <= GOALS["P1"])) if mode == "cooperative" else ("", "")
+        )
+        rows.append(
+            f"| P1 | one paper run, {mode}, compiled, {today} | {ms(f['compiled'])} | {goal} | {ok} |"
+        )
         loop = res.get("loop baseline", {"skipped": "not measured"})
         if "skipped" in loop:
             rows.append(f"| P1 | the loop before its phases | {loop['skipped']} | | |")
@@ -1025,7 +1074,10 @@ def table(res) -> str:
         rate += f"CPU {1e3 * v['cpu_per_run_s']:.1f} ms a run"
         if name != "one process":
             rate += f": {v['idle_cores_runs_per_s']:.0f} runs/s on {P4['cores']} idle cores"
-        rows.append(f"| P4 | Monte Carlo, {P4['runs']} runs, {name} | {rate} | | |")
+        goal, ok = ("", "")
+        if name == "default: threads":
+            goal, ok = f"≥ {GOALS['P4']:g} runs/s", met(v["runs_per_s"] >= GOALS["P4"])
+        rows.append(f"| P4 | Monte Carlo, {P4['runs']} runs, {name} | {rate} | {goal} | {ok} |")
     P4c = res["P4 cluster"]
     if "skipped" in P4c:
         rows.append(f"| P4 | Monte Carlo on Dask | {P4c['skipped']} | | |")
@@ -1093,8 +1145,113 @@ def table(res) -> str:
                     f"{v['median'] * 1e6:.1f} µs ({v['min'] * 1e6:.1f}-{v['max'] * 1e6:.1f}); "
                     f"{v['over_heuristic']:.1f}× the heuristic | | |"
                 )
+    if "M" in res:
+        rows += suite_rows(res["M"])
     rows += peer_rows(res["peer"])
     return "\n".join(rows)
+
+
+def summary(res) -> str:
+    """The README's lines on performance: each goal of the performance issue, as measured in
+    ``results.json``, met or missed, and where a missed one's profile is."""
+
+    def ms(s):
+        return f"{1e3 * s['median']:.1f} ms ({1e3 * s['min']:.1f}-{1e3 * s['max']:.1f})"
+
+    def verdict(ok):
+        return "met" if ok else "missed"
+
+    lines = []
+    coop = res["P1"]["cooperative"]
+    line = (
+        f"- **A paper run.** `simulate()` of the cooperative run, its warnings included, takes "
+        f"{ms(coop['compiled'])} (goal {1e3 * GOALS['P1']:g} ms: "
+        f"{verdict(coop['compiled']['median'] <= GOALS['P1'])})"
+    )
+    base = res.get("baseline", {})
+    if "P1" in base:
+        r = ratio(coop["baseline_model"], base["P1"]["cooperative"])
+        line += f"; on the baseline's own model {r:.2f}× the time of {BASELINE} in the same run"
+        line += f" (goal {GOALS['P1_ratio']:g}×: {verdict(r <= GOALS['P1_ratio'])})"
+    if "K" in res:
+        k = res["K"]["profiles"]["cooperative"]
+        top = sorted(((v["ms"], n) for n, v in k["phases"].items() if v["parent"] is None), reverse=True)[:3]
+        line += (
+            f". Where its time goes is figure K ([profile](benchmarks/profile.md)): of its loop's "
+            f"{k['loop_ms']:.1f} ms, " + ", ".join(f"{n} {t:.1f} ms" for t, n in top)
+        )
+    P4 = res["P4"]["default: threads"]
+    lines.append(
+        f"{line}. Monte Carlo on {res['P4']['cores']} cores: {P4['runs_per_s']:.0f} runs/s "
+        f"(goal {GOALS['P4']:g}: {verdict(P4['runs_per_s'] >= GOALS['P4'])})."
+    )
+    P6 = res["P6"]
+    line = (
+        "- **The first minute.** A new process imports the package and runs the paper, the compiled "
+        f"model cached, in {P6['cached']['median']:.1f} s"
+    )
+    cp = P6.get("compile_profile")
+    first = cp["first"] if cp else P6["first_ever"]["median"]
+    line += (
+        f"; the first compile on a new machine takes {first:.0f} s for the paper's run "
+        f"(goal {GOALS['P6_first']:g} s: {verdict(first <= GOALS['P6_first'])})"
+    )
+    if cp:
+        all_ok = verdict(cp["all"] <= GOALS["P6_all"])
+        line += f", {cp['all']:.0f} s for everything (goal {GOALS['P6_all']:g} s: {all_ok})"
+    lines.append(line + "; `make` compiles it once, at set-up.")
+    F = res["F"]["figures"]
+    total = F["total"] if isinstance(F, dict) else F
+    line = (
+        f"- **`make figures`** with nothing cached: {total / 60:.1f} min "
+        f"(goal {GOALS['F'] / 60:g} min: {verdict(total <= GOALS['F'])})"
+    )
+    if isinstance(F, dict):
+        big = sorted(F["stages"], key=lambda st: -st[1])[:3]
+        line += "; the largest stages: " + "; ".join(f"{n.rstrip(':')} {t / 60:.1f} min" for n, t in big)
+    notebooks = res["F"]["notebooks"]
+    slow = [f"{n} ({t:.0f} s)" for n, t in notebooks.items() if t > GOALS["F_nb"]]
+    line += f". Every notebook runs headless in under {GOALS['F_nb']:g} s" + (
+        f" but {', '.join(slow)}" if slow else ""
+    )
+    lines.append(line + ".")
+    if "M" in res:
+        m = res["M"]
+        top = "; ".join(f"{Path(f).stem} {t / 60:.1f} min" for f, t in list(m["files"].items())[:3])
+        lines.append(
+            f"- **`make test`** once `.venv` exists, the compile included: {m['wall'] / 60:.1f} min "
+            f"(goal {GOALS['M'] / 60:g} min: {verdict(m['wall'] <= GOALS['M'] and m['returncode'] == 0)}); "
+            f"the longest files: {top}."
+        )
+    if "S" in res:
+        s = res["S"]
+        where = ", ".join(
+            f"{name} {1e3 * s[key]['shown']['median']:.0f} ms"
+            for key, name in (("jupyterlab", "JupyterLab"), ("voila", "Voilà"))
+            if key in s and "shown" in s[key]
+        )
+        lines.append(
+            f"- **The sliders**, from a key press to the new picture in Chromium: {where} "
+            f"(goal {1e3 * GOALS['P5']:g} ms; [what the time is](benchmarks/README.md#the-sliders-s))."
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_docs(res) -> list[Path]:
+    """The pages written from ``results.json``: the sliders' and K's tables, the whole table and
+    the README's summary; then their copies in the READMEs' include blocks."""
+    pages = {
+        HERE / "sliders.md": browser.markdown(res),
+        HERE / "table.md": res["table"] + "\n",
+        HERE / "summary.md": summary(res),
+    }
+    if "K" in res:
+        pages[HERE / "profile.md"] = kprofile.document(res["K"])
+    for path, text in pages.items():
+        atomic_write(path, text.encode("utf-8"))
+    includes.update(HERE / "README.md")
+    includes.update(ROOT / "README.md")
+    return list(pages)
 
 
 def main(argv=None):
@@ -1112,7 +1269,17 @@ def main(argv=None):
         action="store_true",
         help="with --only: write the figures measured into the results.json of the last full run",
     )
+    p.add_argument(
+        "--docs",
+        action="store_true",
+        help="measure nothing: write the pages of the recorded results.json again",
+    )
     args = p.parse_args(argv)
+    if args.docs:
+        res = json.loads((HERE / "results.json").read_text(encoding="utf-8"))
+        res["table"] = table(res)
+        print("wrote", ", ".join(str(p) for p in write_docs(res)))
+        return
     if args.merge and not args.only:
         p.error("--merge needs --only: the figures to measure again")
     reps = 2 if args.quick else 5
@@ -1142,6 +1309,7 @@ def main(argv=None):
         ("S", lambda: sliders_in_chromium(15 if args.quick else browser.PRESSES)),
         ("P6", lambda: p6(reps, 1 if args.quick else reps)),
         ("F", lambda: {"figures": f_figures(), "notebooks": f_notebooks()}),
+        ("M", suite),
         ("peer", lambda: peer(reps, args.peer_python, _ours(res, args.out), args.peer_x_python)),
     ]
     if args.only:
@@ -1161,14 +1329,16 @@ def main(argv=None):
         measured, machine = {name: res[name] for name, _ in steps}, res["machine"]
         res = json.loads(out.read_text(encoding="utf-8"))
         res.update(measured)
-        res["remeasured"] = {"figures": sorted(measured), "machine": machine}
+        before = res.get("remeasured", {})
+        before = {} if "machine" in before else before  # the older record: one run's figures alone
+        res["remeasured"] = {**before, **{name: machine for name in measured}}  # figure -> its machine
     elif args.only:  # a partial run: its figures printed, results.json left as it was
         print(json.dumps({name: res[name] for name, _ in steps}, indent=1))
         return
     res["table"] = table(res)
     print()
     print(res["table"])
-    load = res["remeasured"]["machine"] if args.merge else res["machine"]
+    load = res["machine"] if not args.merge else machine
     print(f"\nload average before {load['load_average_before']}, after {load['load_average_after']}")
     fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
@@ -1176,14 +1346,9 @@ def main(argv=None):
         fh.write("\n")
     os.replace(tmp, out)
     print(f"wrote {out}")
-    if out == HERE / "results.json":  # the recorded run: the sliders' and K's tables of the README
-        atomic_write(HERE / "sliders.md", browser.markdown(res).encode("utf-8"))
-        written = [HERE / "sliders.md"]
-        if "K" in res:
-            atomic_write(HERE / "profile.md", kprofile.document(res["K"]).encode("utf-8"))
-            written.append(HERE / "profile.md")
-        includes.update(HERE / "README.md")
-        print(f"wrote {' and '.join(str(p) for p in written)} and their copies in {HERE / 'README.md'}")
+    if out == HERE / "results.json":  # the recorded run: the pages written from it
+        written = write_docs(res)
+        print(f"wrote {', '.join(str(p) for p in written)} and their copies in the READMEs")
 
 
 if __name__ == "__main__":

@@ -108,7 +108,7 @@ def test_every_include_block_holds_its_file_as_it_is():
     found = includes.blocks(text)
     assert found, "README.md has no include block"
     for path, body in found:
-        assert path.startswith("data/") and path.endswith(".md"), path
+        assert path.startswith(("data/", "benchmarks/")) and path.endswith(".md"), path
         current = (ROOT / path).read_text(encoding="utf-8").strip()
         assert body == current, f"the include block of {path} is stale: run make figures"
     assert includes.rewrite(text) == text
