@@ -771,7 +771,7 @@ def suite():
     whose ``.venv`` exists): its wall time, and every test file's time summed over its tests
     (pytest's durations, in the workers: they add up to more than the wall time)."""
     with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTEST_ADDOPTS": "--durations=0 -p no:randomly"}
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTEST_ADDOPTS": "--durations=0"}
         t0 = time.perf_counter()
         done = subprocess.run(["make", "test"], cwd=ROOT, env=env, capture_output=True, text=True)
         wall = time.perf_counter() - t0
