@@ -776,21 +776,29 @@ def suite():
         done = subprocess.run(["make", "test"], cwd=ROOT, env=env, capture_output=True, text=True)
         wall = time.perf_counter() - t0
     files: dict[str, float] = {}
+    tests = []
     for line in done.stdout.splitlines():
         hit = DURATION.match(line)
         if hit:
             files[hit[3]] = files.get(hit[3], 0.0) + float(hit[1])
+            tests.append([line.split()[-1], hit[2], float(hit[1])])
     passed = re.search(r"(\d+) passed", done.stdout)
     return {
         "wall": wall,
         "returncode": done.returncode,
         "passed": int(passed[1]) if passed else 0,
-        "files": dict(sorted(files.items(), key=lambda kv: -kv[1])),
+        "files": files,
+        "slowest": sorted(tests, key=lambda t: -t[2])[:25],
     }
 
 
+def _largest(times: dict, count: int) -> list:
+    """The ``count`` largest entries of ``times`` (name -> seconds), largest first."""
+    return sorted(times.items(), key=lambda kv: -kv[1])[:count]
+
+
 def suite_rows(m) -> list[str]:
-    top = "; ".join(f"{Path(f).stem} {t:.0f} s" for f, t in list(m["files"].items())[:5])
+    top = "; ".join(f"{Path(f).stem} {t:.0f} s" for f, t in _largest(m["files"], 5))
     ok = "met" if m["wall"] <= GOALS["M"] and m["returncode"] == 0 else "**missed**"
     state = f"{m['passed']} passed" if m["returncode"] == 0 else f"failed (status {m['returncode']})"
     return [
@@ -1217,7 +1225,7 @@ def summary(res) -> str:
     lines.append(line + ".")
     if "M" in res:
         m = res["M"]
-        top = "; ".join(f"{Path(f).stem} {t / 60:.1f} min" for f, t in list(m["files"].items())[:3])
+        top = "; ".join(f"{Path(f).stem} {t / 60:.1f} min" for f, t in _largest(m["files"], 3))
         lines.append(
             f"- **`make test`** once `.venv` exists, the compile included: {m['wall'] / 60:.1f} min "
             f"(goal {GOALS['M'] / 60:g} min: {verdict(m['wall'] <= GOALS['M'] and m['returncode'] == 0)}); "
