@@ -75,6 +75,7 @@ import logging
 import os
 import platform
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -334,8 +335,69 @@ def o_cluttered(reps, n_worlds=10):
 
 def k_profile(reps):
     """K: the per-phase profiles of the paper's run in each mode and of the cluttered cooperative
-    run (:func:`benchmarks.profile.profiles`), each the median of ``2 reps + 1`` runs, at least 5."""
-    return kprofile.profiles(max(2 * reps + 1, 5))
+    run (:func:`benchmarks.profile.profiles`), each the median of ``2 reps + 1`` runs, at least 5;
+    and where the processor's time goes underneath the phases (:func:`machine_profile`)."""
+    out = kprofile.profiles(max(2 * reps + 1, 5))
+    out["machine"] = machine_profile()
+    return out
+
+
+#: A process that prints where numba's reference counting lives (NRT_incref, NRT_decref: a
+#: few bytes each, the atomic add the hot instruction), then runs the paper's cooperative
+#: run RUNS times through simulate().
+PERF_PROBE = """
+import sys, formation_lib as fl
+from numba.core.runtime import rtsys
+sc = fl.scenarios.paper("cooperative")
+fl.simulate(sc, warn=False)
+at = [rtsys.library.get_pointer_to_function(n) for n in ("NRT_incref", "NRT_decref")]
+print("NRT", *at, file=sys.stderr, flush=True)
+for _ in range(RUNS):
+    fl.simulate(sc, warn=False)
+"""
+
+#: A sample line of ``perf report --sort dso,symbol``: its share, the object, the symbol.
+PERF_LINE = re.compile(r"^\s*([\d.]+)%\s+(.+?)\s+\[\.\]\s+(\S+)")
+
+
+def machine_profile(runs=600):
+    """Where the processor's time goes in ``runs`` cooperative paper runs, sampled by ``perf``
+    (skipped without it): the shares of the compiled kernels ([JIT]), of numba's reference
+    counting within them (every array view and record member a kernel takes is counted in and
+    out, atomically), of the maths library (sin, cos, hypot...) and of Python itself."""
+    perf = shutil.which("perf")
+    if perf is None:
+        return {"skipped": "perf is not installed"}
+    with tempfile.TemporaryDirectory() as tmp:
+        data = str(Path(tmp) / "perf.data")
+        probe = [sys.executable, "-c", PERF_PROBE.replace("RUNS", str(runs))]
+        done = subprocess.run(
+            [perf, "record", "-F", "2000", "-o", data, *probe], capture_output=True, text=True
+        )
+        nrt = [line.split()[1:] for line in done.stderr.splitlines() if line.startswith("NRT ")]
+        if done.returncode or not nrt:
+            return {"skipped": f"perf record failed here ({done.stderr.strip().splitlines()[-1:]})"}
+        report = subprocess.run(
+            [perf, "report", "-i", data, "--no-children", "--sort", "dso,symbol", "-g", "none", "--stdio"],
+            capture_output=True,
+            text=True,
+        ).stdout
+    incref, decref = (int(a) for a in nrt[0])
+    share = {"jit": 0.0, "refcounts": 0.0, "libm": 0.0, "python": 0.0}
+    for line in report.splitlines():
+        hit = PERF_LINE.match(line)
+        if not hit:
+            continue
+        pct, dso, symbol = float(hit[1]), hit[2], hit[3]
+        if dso.startswith("[JIT]"):
+            share["jit"] += pct
+            if symbol.startswith("0x") and min(incref, decref) <= int(symbol, 16) < max(incref, decref) + 16:
+                share["refcounts"] += pct
+        elif dso.startswith("libm"):
+            share["libm"] += pct
+        elif dso.startswith("libpython"):
+            share["python"] += pct
+    return {"runs": runs, "shares_percent": share}
 
 
 # --------------------------------------------------------------------------- T

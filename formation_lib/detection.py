@@ -275,15 +275,16 @@ def store_carry(stores, s, centre, dx, dy, dth):
 
 
 @kernel
-def carry_estimate(est, ell, dx, dy, dth):
-    """Carry an estimate ``est`` (2,) and its ellipse ``ell`` (h, k, a, b, angle) with the leader's
-    motion over one sample: both shift by ``(dx, dy)`` (the rotation is about the estimate
-    itself), the ellipse's axis turns by ``dth``."""
-    est[0] = est[0] + dx
-    est[1] = est[1] + dy
-    ell[H] = ell[H] + dx
-    ell[K] = ell[K] + dy
-    ell[ANGLE] = (ell[ANGLE] + dth + 0.5 * np.pi) % np.pi - 0.5 * np.pi
+def carry_estimate(est, ell, st, dx, dy, dth):
+    """Carry store ``st``'s estimate ``est[st]`` (2,) and its ellipse ``ell[st]`` (h, k, a, b,
+    angle) with the leader's motion over one sample: both shift by ``(dx, dy)`` (the rotation is
+    about the estimate itself), the ellipse's axis turns by ``dth``. (Indexed here rather than
+    handed the rows: a row is a view, counted in and out each time.)"""
+    est[st, 0] = est[st, 0] + dx
+    est[st, 1] = est[st, 1] + dy
+    ell[st, H] = ell[st, H] + dx
+    ell[st, K] = ell[st, K] + dy
+    ell[st, ANGLE] = (ell[st, ANGLE] + dth + 0.5 * np.pi) % np.pi - 0.5 * np.pi
 
 
 @phase
@@ -322,7 +323,7 @@ def ride(stores, parts, tracker, estimate, motion):
     dx, dy, dth = motion
     for st in range(est.shape[0]):
         store_carry(stores, st, (est[st, 0], est[st, 1]), dx, dy, dth)
-        carry_estimate(est[st], ell[st], dx, dy, dth)
+        carry_estimate(est, ell, st, dx, dy, dth)
         if tracker.active:
             carry_particles(parts, st, dx, dy)
 
