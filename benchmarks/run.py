@@ -1137,6 +1137,18 @@ def table(res) -> str:
                 f"phases (benchmarks/profile.md) | {w['median']:.1f} ms ({w['min']:.1f}-{w['max']:.1f}), "
                 f"instrumented {r['instrumented_wall_ms']['median']:.1f} ms: {top} | | |"
             )
+    mach = res.get("K", {}).get("machine")
+    if mach and "skipped" not in mach:
+        sh = mach["shares_percent"]
+        rows.append(
+            f"| K | beneath the phases: {mach['runs']} cooperative paper runs in one process, "
+            "sampled by perf | "
+            f"compiled kernels {sh['jit']:.0f} % of the processor's time, of which numba's reference "
+            f"counting {sh['refcounts']:.0f} % ({sh['refcounts'] / sh['jit']:.0%} of the kernels' time); "
+            f"maths library {sh['libm']:.0f} %; Python {sh['python']:.0f} % (the import included) | | |"
+        )
+    elif mach:
+        rows.append(f"| K | beneath the phases | {mach['skipped']} | | |")
     P4 = res["P4"]
     for name in ("default: threads", "processes", "processes, reduced", "one process"):
         v = P4[name]
@@ -1250,6 +1262,11 @@ def summary(res) -> str:
             f". Where its time goes is figure K ([profile](benchmarks/profile.md)): of its loop's "
             f"{k['loop_ms']:.1f} ms, " + ", ".join(f"{n} {t:.1f} ms" for t, n in top)
         )
+        mach = res["K"].get("machine", {})
+        if "shares_percent" in mach:
+            sh = mach["shares_percent"]
+            counting = sh["refcounts"] / sh["jit"]
+            line += f"; numba's reference counting is {counting:.0%} of the compiled kernels' time"
     P4 = res["P4"]["default: threads"]
     lines.append(
         f"{line}. Monte Carlo on {res['P4']['cores']} cores: {P4['runs_per_s']:.0f} runs/s "
