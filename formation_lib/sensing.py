@@ -289,11 +289,14 @@ def sense(poses, leader, box, sensor, obstacles, rng, out):
     reach = radius + max_range + box.half_x + box.half_y  # no beam of a robot farther away can touch
     lx, ly = leader[0], leader[1]
     c, s = math.cos(leader[2]), math.sin(leader[2])  # the leader's frame, once a sample
+    # every array taken out of its record once: a record's member read in a loop is counted
+    # in and out (atomically) at each read
     ux, uy, points, ranges, labels = out.ux, out.uy, out.points, out.ranges, out.labels
+    directions, cluttered = sensor.directions, obstacles.bounds.shape[0] > 0
     for i in range(N):
         near = math.hypot(poses[i, 0] - lx, poses[i, 1] - ly) <= reach
         for j in range(M):
-            ang = poses[i, 2] + sensor.directions[j]
+            ang = poses[i, 2] + directions[j]
             ux[i, j], uy[i, j] = math.cos(ang), math.sin(ang)
             ox, oy = poses[i, 0] + radius * ux[i, j], poses[i, 1] + radius * uy[i, j]  # on the rim
             points[i, j, 0], points[i, j, 1] = ox, oy
@@ -301,7 +304,7 @@ def sense(poses, leader, box, sensor, obstacles, rng, out):
             if near:
                 ranges[i, j] = beam_range(ox, oy, ux[i, j], uy[i, j], (lx, ly, c, s), box, max_range)
             labels[i, j] = -1 if math.isnan(ranges[i, j]) else 0
-            if obstacles.bounds.shape[0] > 0:
+            if cluttered:
                 t, q = obstacle_range(ox, oy, ux[i, j], uy[i, j], obstacles, max_range)
                 if q >= 0 and (math.isnan(ranges[i, j]) or t < ranges[i, j]):
                     ranges[i, j], labels[i, j] = t, 1 + q
@@ -309,12 +312,11 @@ def sense(poses, leader, box, sensor, obstacles, rng, out):
     if sensor.noisy:
         corrupt(ranges, rng, sensor.max_range, sensor.noise_std, sensor.outlier_prob)
     if _DRAWS[sensor.model] or sensor.noisy:  # a reading may have been lost, or made up
-        relabel(ranges, out.labels)
-    N, M = ranges.shape
+        relabel(ranges, labels)
     for i in range(N):
         for j in range(M):
-            out.points[i, j, 0] = out.points[i, j, 0] + ranges[i, j] * out.ux[i, j]
-            out.points[i, j, 1] = out.points[i, j, 1] + ranges[i, j] * out.uy[i, j]
+            points[i, j, 0] = points[i, j, 0] + ranges[i, j] * ux[i, j]
+            points[i, j, 1] = points[i, j, 1] + ranges[i, j] * uy[i, j]
 
 
 def sensor_of(params, radius: float) -> Sensor:
