@@ -1026,6 +1026,18 @@ def peer_rows(pe) -> list[str]:
     return rows
 
 
+def arithmetic_estimate(res):
+    """The paper's cooperative loop without numba's reference counting: K's loop time scaled by
+    the share of the kernels' samples (compiled code and the maths library) that is not counting
+    references; None without the machine profile. The estimate published beside the kernel."""
+    k = res.get("K", {})
+    sh = k.get("machine", {}).get("shares_percent")
+    if not sh:
+        return None
+    kernels = sh["jit"] + sh["libm"]
+    return k["profiles"]["cooperative"]["loop_ms"] * (kernels - sh["refcounts"]) / kernels
+
+
 def compile_rows(cp) -> list[str]:
     """The first compile's profile: the paper's run, then everything, the largest modules."""
 
@@ -1147,6 +1159,12 @@ def table(res) -> str:
             f"counting {sh['refcounts']:.0f} % ({sh['refcounts'] / sh['jit']:.0%} of the kernels' time); "
             f"maths library {sh['libm']:.0f} %; Python {sh['python']:.0f} % (the import included) | | |"
         )
+        loop, estimate = res["K"]["profiles"]["cooperative"]["loop_ms"], arithmetic_estimate(res)
+        rows.append(
+            f"| K | the cooperative loop against its arithmetic: the loop's time less the share of "
+            f"reference counting | {loop:.1f} ms against {estimate:.1f} ms of arithmetic: "
+            f"{loop / estimate:.1f}× | ≤ 1.5× | {met(loop / estimate <= 1.5)} |"
+        )
     elif mach:
         rows.append(f"| K | beneath the phases | {mach['skipped']} | | |")
     P4 = res["P4"]
@@ -1266,7 +1284,10 @@ def summary(res) -> str:
         if "shares_percent" in mach:
             sh = mach["shares_percent"]
             counting = sh["refcounts"] / sh["jit"]
-            line += f"; numba's reference counting is {counting:.0%} of the compiled kernels' time"
+            line += (
+                f"; numba's reference counting is {counting:.0%} of the compiled kernels' time, and the "
+                f"loop takes {k['loop_ms'] / arithmetic_estimate(res):.1f}× its arithmetic (goal 1.5×)"
+            )
     P4 = res["P4"]["default: threads"]
     lines.append(
         f"{line}. Monte Carlo on {res['P4']['cores']} cores: {P4['runs_per_s']:.0f} runs/s "
