@@ -29,6 +29,7 @@ from formation_lib.studies import real_information as ri
 from formation_lib.studies.batch import run_summaries
 from formation_lib.studies.figures import StudySizes, make_study_figures, markdown_table
 from formation_lib.studies.montecarlo import random_scenarios
+from formation_lib.studies.validity import verdict
 
 HEADLINE_STARTS = 100  # the least number of starts per point
 BEATS_TO = 5.0  # [mm] the cooperative mode beats the separate one for most starts up to this GPS bias
@@ -68,8 +69,9 @@ def _row(study, curve, level):
 
 def test_pooling_beats_each_robot_alone_only_up_to_a_few_millimetres_of_gps_bias(headline):
     near, far = _row(headline, "pose bias", BEATS_TO), _row(headline, "pose bias", SEPARATE_FROM)
-    assert ri.verdict(near["beats lo"], near["beats hi"]) == "holds", near[["beats lo", "beats hi"]]
-    assert ri.verdict(far["beats lo"], far["beats hi"]) == "fails", far[["beats lo", "beats hi"]]
+    for row, said in ((near, "holds"), (far, "fails")):  # the fractions are in %
+        lo, hi = row["beats lo"] / 100.0, row["beats hi"] / 100.0
+        assert verdict(lo, hi) == said, row[["beats lo", "beats hi"]]
     # in the medians too: the pooled one below the separate one at 5 mm, above it at 10 mm
     assert near["cooperative [mm]"] < near["separate [mm]"]
     assert far["cooperative [mm]"] > far["separate [mm]"]

@@ -61,7 +61,7 @@ from ..parameters import (
 from .batch import run_summaries
 from .montecarlo import random_scenarios
 from .real_sensor import SENSORS, sensor_setup
-from .validity import verdict as validity_verdict
+from .validity import verdict
 
 #: seed of the starts (any fixed value; the issue's number)
 SEED = 23
@@ -341,12 +341,6 @@ def point_table(study: RealInformationStudy) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def verdict(lo: float, hi: float) -> str:
-    """A fraction [%] read by its interval, as :func:`formation_lib.studies.validity.verdict`
-    reads one in [0, 1]: ``"holds"``, ``"fails"`` or ``"undecided"`` for most starts."""
-    return validity_verdict(lo / 100.0, hi / 100.0)
-
-
 def _median(row: dict, mode: str) -> str:
     return f"{row[f'{mode} [mm]']:.3g} [{row[f'{mode} lo']:.3g}, {row[f'{mode} hi']:.3g}]"
 
@@ -385,7 +379,7 @@ def beats_boundary(study: RealInformationStudy, curve: str = "pose bias") -> dic
     table = table[table["curve"] == curve].sort_values("level")
     out = {"holds_to": np.nan, "fails_at": np.nan, "undecided_at": np.nan}
     for row in table.to_dict("records"):
-        said = verdict(row["beats lo"], row["beats hi"])
+        said = verdict(row["beats lo"] / 100.0, row["beats hi"] / 100.0)  # the fractions are in %
         if said != "holds":
             out["fails_at" if said == "fails" else "undecided_at"] = row["level"]
             break
