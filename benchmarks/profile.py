@@ -52,7 +52,7 @@ from numba.extending import intrinsic
 from formation_lib import closed_loop as loop_module
 from formation_lib import jit, scenarios
 from formation_lib.parameters import MODES
-from formation_lib.run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run
+from formation_lib.run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run, world_of
 
 #: The functions instrumented: the loop first, then the phases whose own calls are profiled
 #: (each called by the loop; its rows are named ``"control.attraction"``, ...).
@@ -229,7 +229,7 @@ def _run(loop, plan, seed, *counters):
     state, stores, objects, log = new_run(plan)
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
-    loop(plan, state, stores, objects, rng, log, *counters)
+    loop(plan, world_of(plan), state, stores, objects, rng, log, *counters)
     return time.perf_counter() - t0, log
 
 

@@ -215,13 +215,15 @@ class State(NamedTuple):
 
 
 @kernel
-def closed_loop(plan, state, stores, objects, rng, log):
+def closed_loop(plan, world, state, stores, objects, rng, log):
     """Run the loop of Fig. 2 over the leader's samples, writing the log table ``log``.
 
-    ``plan`` is the run's :class:`~formation_lib.run_plan.RunPlan`, ``state`` its
-    :class:`State`, ``stores`` the leader's point stores (one per estimate) and ``objects``
-    the obstacle objects (:class:`~formation_lib.segmentation.Objects`); ``rng`` is the
-    source of range noise. Returns the stores and objects as they end (they may have grown).
+    ``plan`` is the run's :class:`~formation_lib.run_plan.RunPlan`; ``world`` its obstacles,
+    or None in an empty world (:func:`~formation_lib.run_plan.world_of`: the phases of a
+    cluttered world are then not even compiled); ``state`` its :class:`State`, ``stores`` the
+    leader's point stores (one per estimate) and ``objects`` the obstacle objects
+    (:class:`~formation_lib.segmentation.Objects`); ``rng`` is the source of range noise.
+    Returns the stores and objects as they end (they may have grown).
 
     Every phase is a kernel of the module of its idea; those called once a sample or a store
     with the run's records are inlined into the driver (:func:`formation_lib.jit.phase`).
@@ -249,7 +251,7 @@ def closed_loop(plan, state, stores, objects, rng, log):
             transmit(k, hits, plan.pooled, plan.messenger, state.inbox)  # send: to the partners
             for st in range(S):
                 m = gather(k, st, hits, plan.pooled, plan.messenger, state.inbox, into)
-                if objects.slots:
+                if world is not None:  # segment: in a world with obstacles
                     centre = est[st] if plan.detects else leader[:2]
                     objects, m = segment(pool, m, st, centre, plan.segmenter, objects)
                 if plan.detects:
@@ -265,9 +267,7 @@ def closed_loop(plan, state, stores, objects, rng, log):
                         leader,
                         (est, ell),
                     )
-        control(
-            k, rules, robots, (counts, hits), sel, objects, log
-        )  # select, control, limit, brake, record, advance
+        control(k, rules, robots, (counts, hits), sel, world, objects, log)  # select ... advance
         if plan.detects and k < T - 1:  # the data ride on the leader's known motion
             motion = arc(leader[2], track.leader_v[k], track.leader_omega[k], dt)
             ride(stores, state.particles, plan.tracker, (est, ell), motion)
@@ -275,7 +275,7 @@ def closed_loop(plan, state, stores, objects, rng, log):
 
 
 @phase
-def control(k, rules, robots, seen_now, sel, objects, log):
+def control(k, rules, robots, seen_now, sel, world, objects, log):
     """Phases 5 to 8 and the robots' advance, for every robot at sample ``k``.
 
     **select** the controller (attraction, or the limit cycle of a detected obstacle), apply
@@ -286,7 +286,8 @@ def control(k, rules, robots, seen_now, sel, objects, log):
     ground truth recorded and the advance made from where it is.
     ``rules`` = (track, follower, avoider, wheels, detects, pooled, locator) of the run plan;
     ``seen_now`` = (counts, hits): the sample's (readings, mislabelled points, n_data of each
-    store, what each robot heard), and its readings (ranges, points, labels).
+    store, what each robot heard), and its readings (ranges, points, labels); ``world`` the
+    obstacles, None in an empty world (then select, remember, steer and brake are not compiled).
     """
     track, f, avoider, wheels, detects, _, locator = rules  # pooled: the stores say it (est)
     # every array taken out of its record once: an attribute read in the loop counts a reference
@@ -306,9 +307,9 @@ def control(k, rules, robots, seen_now, sel, objects, log):
             (x, y, th), (ex, ey, lth), (vs, beta, D[i], phi[i]), (f.v_max, f.sigma)
         )
         applied = ATTRACTION
-        if objects.slots:  # remember: its own readings the brake and the free heading may use
+        if world is not None:  # remember: its own readings the brake and the free heading may use
             remember(i, (x, y, th), (ranges[i], points[i]), (ex, ey), avoider.gate, sel)
-        if objects.slots:  # select: the hierarchical action selection of section III
+        if world is not None:  # select: the hierarchical action selection of section III
             node = world_point(tx, ty, x, y, th)  # the secondary target in the world
             applied, heading, v = select_controller(i, (x, y, th), node, (v, vs), objects, st, avoider, sel)
             if applied == AVOIDANCE:
@@ -322,7 +323,7 @@ def control(k, rules, robots, seen_now, sel, objects, log):
                 sp_prev[i] = np.nan
         w = turn_rate(spi, sp_prev[i], w_prev[i], f.dt, f.k_p)
         v, w, limited = limit(wheels, v, w, spi, applied == AVOIDANCE)
-        if objects.slots:  # brake: short of every point the robot knows ahead
+        if world is not None:  # brake: short of every point the robot knows ahead
             near = (ranges[i], points[i], sel.near[i], sel.near_n[i])
             v = braked_speed(v, (x, y, th), near, objects, st, guard)
         row = log[k, i]

@@ -318,7 +318,7 @@ def simulate_irsim(scenario: Scenario) -> SimResult:
     at errors only.
     """
     sc = check_expressible(scenario)
-    from .run_plan import new_run
+    from .run_plan import new_run, world_of
 
     leader = leader_motion(sc)
     node = nodes_of(sc, leader)
@@ -328,7 +328,7 @@ def simulate_irsim(scenario: Scenario) -> SimResult:
     state, stores, objects, log = new_run(plan)
     track, robots, pool = plan.track, state.robots, state.pool
     rules = (track, plan.follower, plan.avoider, plan.wheels, plan.detects, plan.pooled, plan.locator)
-    T = track.leader_pose.shape[0]
+    T, world = track.leader_pose.shape[0], world_of(plan)
     with irsim_environment(irsim_world(sc, leader)) as env:
         ctx = _context(env, sc)
         for k in range(T):
@@ -337,7 +337,7 @@ def simulate_irsim(scenario: Scenario) -> SimResult:
                 stores, objects = _detect(k, plan, state, stores, objects, track.leader_pose[k])
             counts = (pool.seen, pool.wrong, stores.gathered, state.inbox.heard)
             hits = (state.readings.ranges, state.readings.points, state.readings.labels)
-            control(k, rules, robots, (counts, hits), state.selection, objects, log)
+            control(k, rules, robots, (counts, hits), state.selection, world, objects, log)
             if k == T - 1:
                 break
             actions = [np.array([[track.leader_v[k]], [track.leader_omega[k]]])]

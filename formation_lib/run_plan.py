@@ -179,6 +179,17 @@ def plan_run(scenario: Scenario, leader: LeaderTrajectory | None = None, node=No
     )
 
 
+def world_of(plan: RunPlan) -> Obstacles | None:
+    """The loop's ``world`` argument: the plan's obstacles, or None in an empty world.
+
+    choice: the loop is told an empty world by the type of an argument, not by a value. Its
+    phases of a cluttered world (segment, remember, select, steer, brake) stand behind ``world
+    is not None``, a branch numba settles from the argument's type before it compiles; a run in
+    an empty world, the paper's, compiles none of them (about a third of its first compile).
+    """
+    return plan.obstacles if len(plan.obstacles.bounds) else None
+
+
 def new_run(plan: RunPlan):
     """What the loop writes into: ``(state, stores, objects, log)`` for ``plan`` (``log`` a log table)."""
     N, M = plan.pose0.shape[0], plan.sensor.directions.shape[0]

@@ -21,7 +21,7 @@ from .closed_loop import DETECTION, LOG_FIELDS, Log, as_log, check_log_size, clo
 from .jit import entry
 from .leader import LeaderTrajectory
 from .parameters import MODES, Scenario
-from .run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run
+from .run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run, world_of
 
 #: The loop as :func:`simulate` calls it: numba's typing of its records done once per kind
 #: of arguments (:func:`formation_lib.jit.entry`).
@@ -274,7 +274,7 @@ def simulate(scenario: Scenario, *, warn: bool = True) -> SimResult:
     guesses = guesses_of(sc)
     plan = plan_run(sc, leader, node, guesses)
     state, stores, objects, log = new_run(plan)
-    _, objects = _run_loop(plan, state, stores, objects, np.random.default_rng(sc.seed), log)
+    _, objects = _run_loop(plan, world_of(plan), state, stores, objects, np.random.default_rng(sc.seed), log)
     detected = Detected.from_loop(objects, len(plan.guess)) if objects.slots else None
     result = SimResult(
         scenario=sc, t=leader.t, leader=leader.pose, guess=guesses, log=as_log(log), detected=detected
@@ -327,9 +327,12 @@ def warnings_of(result: SimResult) -> list[tuple[type, str]]:
 
 
 def warm_up() -> None:
-    """Compile the kernels, or load them from the disk cache: a two-sample run of every mode."""
+    """Compile the kernels, or load them from the disk cache: a two-sample run of every mode,
+    in an empty world and in one with an obstacle (the loop compiled for each: ``world_of``)."""
     from .ellipse import heuristic_ellipse
+    from .world import Circle, World
 
     for mode in MODES:
         simulate(Scenario(mode=mode, duration=0.02), warn=False)
+    simulate(Scenario(duration=0.02, world=World((Circle(1.0, 1.0, 0.05),))), warn=False)
     heuristic_ellipse([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])

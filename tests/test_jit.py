@@ -67,7 +67,7 @@ def test_the_fast_entry_runs_the_loop_numba_chose_and_types_other_kinds_anew():
 
     from formation_lib import jit, scenarios
     from formation_lib.closed_loop import closed_loop
-    from formation_lib.run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run
+    from formation_lib.run_plan import guesses_of, leader_motion, new_run, nodes_of, plan_run, world_of
 
     if not jit.COMPILED:
         assert jit.entry(closed_loop) is closed_loop
@@ -78,7 +78,7 @@ def test_the_fast_entry_runs_the_loop_numba_chose_and_types_other_kinds_anew():
     fast, logs = jit.entry(closed_loop), []
     for call in (closed_loop, fast, fast):  # numba, numba again (kept), the kept entry
         state, stores, objects, log = new_run(plan)
-        call(plan, state, stores, objects, np.random.default_rng(7), log)
+        call(plan, world_of(plan), state, stores, objects, np.random.default_rng(7), log)
         logs.append(log)
     for log in logs[1:]:
         assert log.tobytes() == logs[0].tobytes()
