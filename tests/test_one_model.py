@@ -68,11 +68,24 @@ MUTATIONS = {
     ),
 }
 
+#: The phases of a cluttered world (``world is not None`` in the loop): a run in an empty world
+#: must compile none of them (:func:`formation_lib.run_plan.world_of`).
+CLUTTERED_PHASES = (
+    "segmentation.segment",
+    "avoidance.remember",
+    "avoidance.select_controller",
+    "avoidance.steer",
+    "avoidance.braked_speed",
+)
+
 _PROBE = (
-    "import formation_lib as f, numpy as np;"
+    "import importlib, formation_lib as f, numpy as np;"
     "r = f.simulate(f.scenarios.paper('cooperative'));"
+    f"phases = {CLUTTERED_PHASES!r};"
+    "kernel = lambda m, name: getattr(importlib.import_module('formation_lib.' + m), name);"
+    "built = [p for p in phases if kernel(*p.split('.')).signatures] or ['none'];"
     "print(f.__file__, f.COMPILED, repr(float(np.abs(r.pose).sum())),"
-    "      repr(float(r.steady_state_error().max())))"
+    "      repr(float(r.steady_state_error().max())), ','.join(built))"
 )
 
 
@@ -98,8 +111,10 @@ def _start(root, cache):
 def _finish(proc, root, where):
     out, err = proc.communicate(timeout=900)
     assert proc.returncode == 0, err
-    path, compiled, pose_sum, worst = out.split()
+    path, compiled, pose_sum, worst, built = out.split()
     assert Path(path).is_relative_to(root) and compiled == "True", where  # the copy ran, compiled
+    # compiled anew for an empty world: none of the cluttered world's phases with it
+    assert built == "none", f"{where}: a run in an empty world compiled {built}"
     return float(pose_sum), float(worst)
 
 
@@ -107,7 +122,8 @@ def test_a_mutated_equation_changes_every_default_run(tmp_path):
     """The project's guard that no second copy of the model can return: the default paper run
     of a package copy whose eq. (17) or eq. (16) was changed in its one line differs; and so
     does a run that reuses the compiled cache of the copy from before the edit (the cache of
-    the loop is stamped with every model module, not only its own)."""
+    the loop is stamped with every model module, not only its own). Each of those runs,
+    compiled on an empty cache, compiles none of the phases of a cluttered world."""
     base = simulate(scenarios.paper("cooperative"))
     expected = (float(np.abs(base.pose).sum()), float(base.steady_state_error().max()))
     edited, cache = _copy(tmp_path / "edited"), tmp_path / "edited-cache"
