@@ -4,11 +4,13 @@ import os
 import subprocess
 import sys
 
+#: Two small kernels, one calling another (a fraction of a second to compile: the cache's
+#: behaviour does not depend on a kernel's size, and each run here compiles anew).
 PROBE = (
     "import warnings; warnings.simplefilter('always');"
-    "import numpy as np, formation_lib as f;"
-    "p = np.random.default_rng(0).random((200, 2));"
-    "print(f.COMPILED, f.heuristic_ellipse(p))"
+    "import formation_lib as f;"
+    "from formation_lib.kinematics import arc, local_point;"
+    "print(f.COMPILED, arc(0.3, 0.1, 0.5, 0.1), local_point(1.0, 2.0, 0.5, 0.25, 0.3))"
 )
 
 

@@ -118,24 +118,44 @@ def _finish(proc, root, where):
     return float(pose_sum), float(worst)
 
 
+def _package_cache(root, cache):
+    """Fill ``cache`` (a NUMBA_CACHE_DIR) for the copy at ``root`` with the package's own
+    compiled kernels, where numba looks for the copy's: its first run loads them, compiling
+    nothing. Returns whether there was a cache to copy."""
+    from numba.core.caching import UserProvidedCacheLocator
+
+    from formation_lib.closed_loop import closed_loop
+
+    ours = getattr(getattr(closed_loop, "_cache", None), "_cache_path", None)
+    if not ours or not Path(ours).is_dir():
+        return False
+    where = cache / UserProvidedCacheLocator.get_suitable_cache_subpath(str(root / "formation_lib" / "x.py"))
+    where.mkdir(parents=True)
+    for entry in Path(ours).iterdir():
+        if entry.suffix in (".nbi", ".nbc"):
+            shutil.copy2(entry, where / entry.name)
+    return True
+
+
 def test_a_mutated_equation_changes_every_default_run(tmp_path):
     """The project's guard that no second copy of the model can return: the default paper run
     of a package copy whose eq. (17) or eq. (16) was changed in its one line differs; and so
-    does a run that reuses the compiled cache of the copy from before the edit (the cache of
-    the loop is stamped with every model module, not only its own). Each of those runs,
-    compiled on an empty cache, compiles none of the phases of a cluttered world."""
+    does a run that reuses the compiled cache from before the edit (the cache of the loop is
+    stamped with every model module, not only its own): the pristine copy runs first on the
+    package's own compiled kernels, and the K_p copy is that copy edited, its cache kept. Each
+    of the edited runs, compiled anew, compiles none of the phases of a cluttered world."""
     base = simulate(scenarios.paper("cooperative"))
     expected = (float(np.abs(base.pose).sum()), float(base.steady_state_error().max()))
     edited, cache = _copy(tmp_path / "edited"), tmp_path / "edited-cache"
+    _package_cache(edited, cache)
+    assert _finish(_start(edited, cache), edited, "pristine copy") == expected  # the copy is the package
     sigma = _copy(tmp_path / "sigma")
     _mutate(sigma, "eq. (16): sigma times 2")
-    first, other = _start(edited, cache), _start(sigma, tmp_path / "sigma-cache")
-    assert _finish(first, edited, "pristine copy") == expected  # the copy is the package
-    changed = _finish(other, sigma, "sigma")
-    assert changed[0] != expected[0] and changed[1] != expected[1], "eq. (16) sigma left the run unchanged"
     _mutate(edited, "eq. (17): K_p theta~ times 2")  # controller.py edited, the loop's cache kept
-    changed = _finish(_start(edited, cache), edited, "K_p")
-    assert changed[0] != expected[0] and changed[1] != expected[1], "eq. (17) K_p left the run unchanged"
+    runs = {"sigma": (_start(sigma, tmp_path / "sigma-cache"), sigma), "K_p": (_start(edited, cache), edited)}
+    for where, (proc, root) in runs.items():  # the two compile side by side
+        changed = _finish(proc, root, where)
+        assert changed[0] != expected[0] and changed[1] != expected[1], f"{where} left the run unchanged"
 
 
 def _source_lines(pattern):
