@@ -307,9 +307,10 @@ def control(k, rules, robots, seen_now, sel, world, objects, log):
             (x, y, th), (ex, ey, lth), (vs, beta, D[i], phi[i]), (f.v_max, f.sigma)
         )
         applied = ATTRACTION
-        if world is not None:  # remember: its own readings the brake and the free heading may use
+        if world is not None:  # remember, then select: the hierarchical action selection of section III
             remember(i, (x, y, th), (ranges[i], points[i]), (ex, ey), avoider.gate, sel)
-        if world is not None:  # select: the hierarchical action selection of section III
+            # what it knows ahead, its readings and those it remembers (views): steer and brake read it
+            known = (ranges[i], points[i], sel.near[i], sel.near_n[i])
             node = world_point(tx, ty, x, y, th)  # the secondary target in the world
             applied, heading, v = select_controller(i, (x, y, th), node, (v, vs), objects, st, avoider, sel)
             if applied == AVOIDANCE:
@@ -317,15 +318,13 @@ def control(k, rules, robots, seen_now, sel, world, objects, log):
             if applied != controller[i]:
                 sp_prev[i] = np.nan  # a new controller: no feed-forward from the other's set-point
             controller[i] = applied
-            known = (ranges[i], points[i], sel.near[i], sel.near_n[i])  # views: only where used
             spi, restart = steer(i, (x, y, th), spi, known, objects, st, (guard, avoider.hysteresis), sel)
             if restart:
                 sp_prev[i] = np.nan
         w = turn_rate(spi, sp_prev[i], w_prev[i], f.dt, f.k_p)
         v, w, limited = limit(wheels, v, w, spi, applied == AVOIDANCE)
         if world is not None:  # brake: short of every point the robot knows ahead
-            near = (ranges[i], points[i], sel.near[i], sel.near_n[i])
-            v = braked_speed(v, (x, y, th), near, objects, st, guard)
+            v = braked_speed(v, (x, y, th), known, objects, st, guard)
         row = log[k, i]
         row["theta_tilde"], row["v"], row["omega"], row["saturated"], row["limited"] = spi, v, w, sat, limited
         row["controller"], row["spin"] = applied, int(spin[i]) if applied == AVOIDANCE else 0

@@ -121,20 +121,20 @@ def _finish(proc, root, where):
 def _package_cache(root, cache):
     """Fill ``cache`` (a NUMBA_CACHE_DIR) for the copy at ``root`` with the package's own
     compiled kernels, where numba looks for the copy's: its first run loads them, compiling
-    nothing. Returns whether there was a cache to copy."""
+    nothing (without a cache of the package's, it compiles them and writes its own)."""
     from numba.core.caching import UserProvidedCacheLocator
 
     from formation_lib.closed_loop import closed_loop
 
     ours = getattr(getattr(closed_loop, "_cache", None), "_cache_path", None)
     if not ours or not Path(ours).is_dir():
-        return False
-    where = cache / UserProvidedCacheLocator.get_suitable_cache_subpath(str(root / "formation_lib" / "x.py"))
+        return
+    module = root / "formation_lib" / "closed_loop.py"  # numba's folder is the module's folder's
+    where = cache / UserProvidedCacheLocator.get_suitable_cache_subpath(str(module))
     where.mkdir(parents=True)
     for entry in Path(ours).iterdir():
         if entry.suffix in (".nbi", ".nbc"):
             shutil.copy2(entry, where / entry.name)
-    return True
 
 
 def test_a_mutated_equation_changes_every_default_run(tmp_path):

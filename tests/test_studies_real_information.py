@@ -166,8 +166,8 @@ def test_every_point_at_the_short_sizes(tmp_path):
     ]
     assert detectors.loc["ideal, heuristic", "beats heuristic [%]"] == ""  # the first is the reference
     assert detectors.loc["khepera3, current memory", "beats heuristic [%]"].count("[") == 1
-    assert "| sensor, detector |" in ri.markdown(study, markdown_table)
-    summary = ri.summary_table(study)
+    assert "| sensor, detector |" in ri.information_markdown(study, markdown_table)
+    summary = ri.point_summary(study)
     assert len(summary) == len(points)
     assert all(cell.count("[") == 1 for cell in summary.to_numpy().ravel())
     fig = ri.plot_real_information(study)

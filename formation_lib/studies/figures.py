@@ -342,7 +342,7 @@ def _irsim_study(sizes, executor, say, figure, data) -> list[Path]:
     written: list[Path] = []
     if data is not None:
         for name, body in (
-            ("study_irsim.md", irsim_agreement.markdown(study, markdown_table)),
+            ("study_irsim.md", irsim_agreement.agreement_markdown(study, markdown_table)),
             ("study_irsim_summary.md", irsim_agreement.summary_line(study)),
             ("study_irsim.csv", study.runs.to_csv(index=False, float_format="%.6g")),
         ):
@@ -407,8 +407,8 @@ def _real_information_study(sizes, executor, say, bars, style, figure, data) -> 
     written: list[Path] = []
     if data is not None:
         for name, body in (
-            ("study_real_information.md", real_information.markdown(study, markdown_table)),
-            ("study_real_information_summary.md", real_information.summary_markdown(study, markdown_table)),
+            ("study_real_information.md", real_information.information_markdown(study, markdown_table)),
+            ("study_real_information_summary.md", real_information.headline_markdown(study, markdown_table)),
             ("study_real_information.csv", study.runs.to_csv(index=False, float_format="%.6g")),
         ):
             _atomic_write(data / name, body.encode())

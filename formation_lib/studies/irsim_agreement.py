@@ -233,7 +233,7 @@ def claims_in_both(study: AgreementStudy) -> pd.DataFrame:
     return frame
 
 
-def markdown(study: AgreementStudy, table) -> str:
+def agreement_markdown(study: AgreementStudy, table) -> str:
     """The study's Markdown: its two tables with their captions (``table`` formats a frame)."""
     return (
         f"The paper's three modes in this library and in IR-SIM, {study.starts} random starts each "

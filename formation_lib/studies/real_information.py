@@ -357,7 +357,7 @@ def point_name(row: dict) -> str:
     return f"{name} {row['level']:g} {unit}"
 
 
-def summary_table(study: RealInformationStudy) -> pd.DataFrame:
+def point_summary(study: RealInformationStudy) -> pd.DataFrame:
     """The table of every point: medians [mm] with their 95 % intervals, fractions [%] with theirs."""
     cols = {}
     for row in point_table(study).to_dict("records"):
@@ -483,14 +483,14 @@ def detector_table(study: RealInformationStudy) -> pd.DataFrame:
     return out
 
 
-def markdown(study: RealInformationStudy, table) -> str:
-    """The study's Markdown: a caption and :func:`summary_table` (``table`` formats a frame), then,
+def information_markdown(study: RealInformationStudy, table) -> str:
+    """The study's Markdown: a caption and :func:`point_summary` (``table`` formats a frame), then,
     with more than one detector, :func:`detector_table`."""
     text = (
         f"Per point, {study.starts} random starts (seed {study.seed}), the same at every point: the "
         "worse robot's steady-state error, median [95 % interval] in mm, per mode, and the starts "
         "in which the cooperative worse robot beats the separate one, C2 and C3 hold, in % [95 % "
-        f"Wilson interval]. {boundary_sentence(study)}\n\n" + table(summary_table(study))
+        f"Wilson interval]. {boundary_sentence(study)}\n\n" + table(point_summary(study))
     )
     detectors = detector_table(study)
     if len(study.detectors) > 1 and not detectors.empty:
@@ -501,7 +501,7 @@ def markdown(study: RealInformationStudy, table) -> str:
     return text
 
 
-def summary_markdown(study: RealInformationStudy, table) -> str:
+def headline_markdown(study: RealInformationStudy, table) -> str:
     """The README's Markdown: a caption, :func:`boundary_sentence` and :func:`headline_table`."""
     return (
         f"Cooperative and separate detection from {study.starts} random starts a point: the worse "
